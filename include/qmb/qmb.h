@@ -1,0 +1,111 @@
+/* qmb.h - Quaternion MultiBody UKF (QMB-UKF): public API.
+ *
+ * One quaternion UKF per rigid body, then a covariance-weighted projection of
+ * all bodies onto the joint (encoder) and ground-contact constraints
+ * (Hauschildt et al., "Multi Body Kalman Filtering with Articulation
+ * Constraints for Humanoid Robot Pose and Motion Estimation").
+ *
+ *   static qmb_data d;                      caller-owned, no heap
+ *   qmb_model_check(&model);                once
+ *   qmb_reset(&model, &d, p, q, enc);       pose of the root + encoder angles
+ *   every control step: fill a qmb_input, qmb_step(&model, &d, &in)
+ *
+ * Nothing here allocates, prints or exits. Functions returning qmb_status
+ * leave their outputs unchanged on an error (< 0).
+ */
+#ifndef QMB_H
+#define QMB_H
+
+#include "qmb_config.h"
+#include "qmb_types.h"
+#include "qmb_model.h"
+#include "qmb_data.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define QMB_VERSION_MAJOR 0
+#define QMB_VERSION_MINOR 1
+
+/* one IMU sample (sensor axes) */
+typedef struct qmb_imu_sample_ {
+  int acc_valid;            /* 1: acc holds a sample */
+  qmb_real acc[3];          /* specific force (m/s^2): +g upwards at rest */
+  unsigned gyro_valid;      /* bit mask of valid axes: 1 x, 2 y, 4 z */
+  qmb_real gyro[3];         /* rad/s */
+} qmb_imu_sample;
+
+/* everything measured in one control step */
+typedef struct qmb_input_ {
+  qmb_real dt;                              /* s since the previous step */
+  qmb_imu_sample imu[QMB_MAX_IMUS];
+  int enc_n;                                /* number of encoder values given (>= model nenc) */
+  qmb_real enc[QMB_MAX_ENCODERS];           /* rad */
+  unsigned char enc_valid[QMB_MAX_ENCODERS];/* 1: valid */
+  int has_enc_rate;                         /* 1: enc_rate is given; 0: differenced */
+  qmb_real enc_rate[QMB_MAX_ENCODERS];      /* rad/s */
+  int fsr_n;                                /* number of force-sensor values given */
+  qmb_real fsr[QMB_MAX_FSR];                /* N, >= 0 */
+  unsigned char fsr_valid[QMB_MAX_FSR];
+  unsigned posfix_valid;                    /* bit per model posfix */
+  qmb_real posfix[QMB_MAX_POSFIX][3];       /* world position (m) */
+} qmb_input;
+
+/* one body as an output: state, frame origin and covariance diagonal */
+typedef struct qmb_body_out_ {
+  qmb_state x;              /* centre-of-mass state */
+  qmb_real frame_pos[3];    /* origin of the body frame (m) */
+  qmb_real std[QMB_NX];     /* sqrt of the covariance diagonal */
+} qmb_body_out;
+
+/* short text for a status code */
+const char *qmb_status_str(qmb_status s);
+
+/* fill opt with the library's default settings (documented in qmb_model.c) */
+void qmb_default_options(qmb_options *opt);
+
+/* check a model against itself and the compile-time capacities */
+qmb_status qmb_model_check(const qmb_model *m);
+
+/* start the filter: the root body at frame origin root_pos with orientation
+ * root_quat, at rest, every other body placed by forward kinematics from the
+ * encoder angles enc[nenc] (NULL = all zero); contacts released; covariances
+ * from body pos_std0 / vel_std0. */
+qmb_status qmb_reset(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3],
+                     const qmb_real root_quat[4], const qmb_real *enc);
+
+/* overwrite one body's state (e.g. from ground truth); cov = NULL keeps the
+ * covariance, else a 12x12 SPD matrix in the error-state layout */
+qmb_status qmb_set_body(const qmb_model *m, qmb_data *d, int body, const qmb_state *x,
+                        const qmb_real *cov);
+
+/* one control step: predict, update, contacts, project; see DESIGN sec. 3 */
+qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in);
+
+/* set an input to "nothing measured" with the given dt */
+void qmb_input_clear(qmb_input *in, qmb_real dt);
+
+/* outputs */
+qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_body_out *out);
+/* whole-body centre of mass and its velocity, as of the last step or reset */
+void qmb_get_com(const qmb_data *d, qmb_real com[3], qmb_real com_vel[3]);
+
+/* forward kinematics only: the frame pose of every body from a root frame
+ * pose and encoder angles (used by reset, tools and tests);
+ * pos[nbody][3], quat[nbody][4] */
+qmb_status qmb_forward_kinematics(const qmb_model *m, const qmb_real root_pos[3],
+                                  const qmb_real root_quat[4], const qmb_real *enc,
+                                  qmb_real (*pos)[3], qmb_real (*quat)[4]);
+
+/* centre of mass of the whole robot (estimated bodies + kinematic links) for
+ * a root frame pose and encoder angles, by forward kinematics */
+qmb_status qmb_kinematic_com(const qmb_model *m, const qmb_real root_pos[3],
+                             const qmb_real root_quat[4], const qmb_real *enc,
+                             qmb_real com[3]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* QMB_H */
