@@ -5,6 +5,3 @@ target_include_directories(qmb_port PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/qmb>)
 target_compile_options(qmb_port PRIVATE ${QMB_WARNINGS})
-if(QMB_ASSERTS)
-  target_link_libraries(qmb PUBLIC qmb_port)
-endif()
