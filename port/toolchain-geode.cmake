@@ -1,0 +1,38 @@
+# toolchain-geode.cmake - build qmb for the NAO V3 computer: AMD Geode LX 800
+# (i586 + cmov/MMX/3DNow!, x87 FPU only, no SSE).
+#
+#   cmake -S . -B build-geode -DCMAKE_TOOLCHAIN_FILE=port/toolchain-geode.cmake
+#   cmake --build build-geode && ctest --test-dir build-geode
+#
+# The host's multilib gcc builds 32-bit code (packages gcc-multilib,
+# libc6-dev-i386, and check:i386 + libsubunit-dev:i386 for the unit tests).
+# Tests run under user-mode QEMU emulating a CPU without SSE (pentium2): an
+# SSE instruction anywhere in a test program, libc included, traps with
+# SIGILL. Host tools (MuJoCo, LCM) are not built for the target.
+set(CMAKE_SYSTEM_NAME Linux)
+set(CMAKE_SYSTEM_PROCESSOR i586)
+
+if(NOT CMAKE_C_COMPILER)
+  set(CMAKE_C_COMPILER gcc)
+endif()
+
+set(QMB_GEODE_FLAGS "-m32 -march=geode -mtune=geode -mfpmath=387 -mno-sse -mno-sse2")
+set(CMAKE_C_FLAGS_INIT "${QMB_GEODE_FLAGS}")
+set(CMAKE_EXE_LINKER_FLAGS_INIT "-m32")
+set(CMAKE_SHARED_LINKER_FLAGS_INIT "-m32")
+set(CMAKE_MODULE_LINKER_FLAGS_INIT "-m32")
+
+# 32-bit libraries and pkg-config files of the i386 multiarch packages
+set(CMAKE_LIBRARY_ARCHITECTURE i386-linux-gnu)
+set(ENV{PKG_CONFIG_LIBDIR} "/usr/lib/i386-linux-gnu/pkgconfig:/usr/share/pkgconfig")
+set(ENV{PKG_CONFIG_PATH} "")
+
+# run target programs (ctest, try_run) under QEMU; pentium2 has MMX but no SSE
+find_program(QMB_QEMU_I386 qemu-i386)
+if(QMB_QEMU_I386)
+  set(CMAKE_CROSSCOMPILING_EMULATOR "${QMB_QEMU_I386};-cpu;pentium2;-L;/")
+endif()
+
+# the host tools need MuJoCo and LCM for the host; not part of a target build
+set(QMB_BUILD_TOOLS OFF CACHE BOOL "host tools are not built for the Geode" FORCE)
+set(QMB_GEODE ON CACHE INTERNAL "the Geode cross build")
