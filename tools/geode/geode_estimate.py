@@ -1,0 +1,266 @@
+#!/usr/bin/python3
+"""geode_estimate.py - deterministic Geode LX 800 time estimate of a workload.
+
+Runs a statically linked, non-PIE 32-bit workload (built with
+port/toolchain-geode.cmake) under user-mode QEMU with the qmb_icount TCG
+plugin, which counts every executed instruction by address; the workload calls
+two marker functions (default qmb_geode_step_begin / qmb_geode_step_end)
+around every step it measures. Each executed instruction is weighted by the
+cost table geode_cost.tsv (mnemonics from `objdump -d` of the same binary;
+libc and libm are counted too, the binary is static). The figure is an
+estimate: QEMU is the counter, the cost table the clock. Output: per step
+instructions and cycles, the median and the worst step, milliseconds at
+500 MHz, and where the cycles go (per function, per mnemonic).
+
+  geode_estimate.py --plugin libqmb_icount.so WORKLOAD [ARGS...]
+        [--json FILE] [--top N] [--mhz 500] [--cost-table geode_cost.tsv]
+
+The workload's own stdout lines of the form "key value" (numbers) are
+collected into the JSON under "workload".
+"""
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PREFIXES = {"rep", "repz", "repe", "repnz", "repne", "lock", "data16", "data32", "addr16",
+            "addr32", "cs", "ds", "es", "ss", "fs", "gs", "notrack", "bnd", "xacquire",
+            "xrelease"}
+
+
+def load_cost_table(path):
+    rows = []
+    with open(path) as f:
+        for line in f:
+            line = line.split("#", 1)[0].strip()
+            if not line:
+                continue
+            parts = line.split()
+            if len(parts) < 2:
+                raise SystemExit("%s: bad row %r" % (path, line))
+            rows.append((re.compile(parts[0] + r"\Z"), int(parts[1]), parts[0]))
+    return rows
+
+
+def cost_of(rows, mnem):
+    for rx, cyc, _ in rows:
+        if rx.match(mnem):
+            return cyc
+    return 1
+
+
+def symbols(binary, names):
+    out = subprocess.run(["nm", binary], check=True, capture_output=True, text=True).stdout
+    found = {}
+    for line in out.splitlines():
+        p = line.split()
+        if len(p) == 3 and p[2] in names:
+            found[p[2]] = int(p[0], 16)
+    for n in names:
+        if n not in found:
+            raise SystemExit("geode_estimate: symbol %s not in %s" % (n, binary))
+    return found
+
+
+def disassemble(binary):
+    """{addr: (mnemonic, function)} for every instruction of the binary"""
+    out = subprocess.run(["objdump", "-d", "--no-show-raw-insn", "-w", binary], check=True,
+                         capture_output=True, text=True).stdout
+    insns = {}
+    func = "?"
+    fre = re.compile(r"^([0-9a-f]+) <(.*)>:$")
+    for line in out.splitlines():
+        m = fre.match(line)
+        if m:
+            func = m.group(2)
+            continue
+        if not line.startswith(" ") or ":\t" not in line:
+            continue
+        a, _, rest = line.partition(":\t")
+        try:
+            addr = int(a.strip(), 16)
+        except ValueError:
+            continue
+        toks = rest.split()
+        while len(toks) > 1 and toks[0] in PREFIXES:
+            toks = toks[1:]
+        if not toks or toks[0].startswith("(bad)"):
+            mn = "(bad)"
+        else:
+            mn = toks[0]
+        insns[addr] = (mn, func)
+    return insns
+
+
+def median_low(xs):
+    s = sorted(xs)
+    return s[(len(s) - 1) // 2]
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plugin", required=True, help="libqmb_icount.so")
+    ap.add_argument("--qemu", default="qemu-i386")
+    ap.add_argument("--cpu", default="pentium2", help="QEMU CPU model (no SSE)")
+    ap.add_argument("--cost-table", default=os.path.join(HERE, "geode_cost.tsv"))
+    ap.add_argument("--begin", default="qmb_geode_step_begin")
+    ap.add_argument("--end", default="qmb_geode_step_end")
+    ap.add_argument("--mhz", type=float, default=500.0)
+    ap.add_argument("--json", help="write the result as JSON")
+    ap.add_argument("--top", type=int, default=15, help="functions in the breakdown")
+    ap.add_argument("--skip", type=int, default=0, help="ignore the first N steps")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("workload")
+    ap.add_argument("args", nargs=argparse.REMAINDER)
+    a = ap.parse_args(argv)
+
+    rows = load_cost_table(a.cost_table)
+    syms = symbols(a.workload, [a.begin, a.end])
+    insns = disassemble(a.workload)
+    classes = sorted({mn for mn, _ in insns.values()})
+    cidx = {mn: i for i, mn in enumerate(classes)}
+    ccost = [cost_of(rows, mn) for mn in classes]
+
+    with tempfile.TemporaryDirectory(prefix="geode-") as tmp:
+        mpath = os.path.join(tmp, "map")
+        opath = os.path.join(tmp, "counts")
+        with open(mpath, "w") as f:
+            for i, mn in enumerate(classes):
+                f.write("class %d %d %s\n" % (i, ccost[i], mn))
+            for addr in sorted(insns):
+                f.write("%x %d\n" % (addr, cidx[insns[addr][0]]))
+        plug = "%s,map=%s,begin=0x%x,end=0x%x,out=%s" % (
+            os.path.abspath(a.plugin), mpath, syms[a.begin], syms[a.end], opath)
+        cmd = [a.qemu, "-cpu", a.cpu, "-plugin", plug, a.workload] + a.args
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        if run.returncode != 0:
+            sys.stderr.write(run.stderr)
+            raise SystemExit("geode_estimate: workload failed (%d): %s" %
+                             (run.returncode, " ".join(cmd)))
+        steps, addrs, names = [], [], {}
+        with open(opath) as f:
+            for line in f:
+                p = line.split()
+                if p[0] == "step":
+                    cls = {}
+                    for kv in p[6:]:
+                        k, v = kv.split(":")
+                        cls[int(k)] = int(v)
+                    steps.append((int(p[3]), int(p[5]), cls))
+                elif p[0] == "addr":
+                    addrs.append((int(p[1], 16), int(p[2]), int(p[3]), int(p[4])))
+                elif p[0] == "class":
+                    names[int(p[1])] = (int(p[2]), p[3])
+    if a.skip:
+        steps = steps[a.skip:]
+    if not steps:
+        raise SystemExit("geode_estimate: the workload closed no step")
+    unknown = len(classes)  # the plugin's extra class
+
+    # recompute cycles from the class counts (must agree with the plugin)
+    per_cycles = []
+    for insn, cyc, cls in steps:
+        c = sum(n * (ccost[k] if k < unknown else 1) for k, n in cls.items())
+        if c != cyc:
+            raise SystemExit("geode_estimate: cycle mismatch %d != %d" % (c, cyc))
+        per_cycles.append(c)
+    per_insn = [s[0] for s in steps]
+    nstep = len(steps)
+    worst_i = max(range(nstep), key=lambda i: (per_cycles[i], -i))
+    hz = a.mhz * 1e6
+
+    # per function: mean over all steps (totals / steps) and the costliest step
+    # (the plugin's worst step is over all steps, before --skip)
+    func = {}
+    unknown_insn = 0
+    for addr, k, tot, worst in addrs:
+        if addr in insns:
+            mn, fn = insns[addr]
+            cyc = ccost[cidx[mn]]
+        else:
+            fn, cyc = "?", 1
+            unknown_insn += tot
+        e = func.setdefault(fn, [0, 0, 0, 0])
+        e[0] += tot
+        e[1] += tot * cyc
+        e[2] += worst
+        e[3] += worst * cyc
+    tot_steps = nstep + a.skip
+    tot_cyc = sum(e[1] for e in func.values()) or 1
+    worst_cyc_all = sum(e[3] for e in func.values()) or 1
+    breakdown = []
+    for fn, e in sorted(func.items(), key=lambda kv: -kv[1][1]):
+        breakdown.append({"function": fn, "instr_mean": e[0] / tot_steps,
+                          "cycles_mean": e[1] / tot_steps, "share": e[1] / tot_cyc,
+                          "instr_worst": e[2], "cycles_worst": e[3],
+                          "share_worst": e[3] / worst_cyc_all})
+    # per mnemonic class over all steps
+    mclass = {}
+    for insn, cyc, cls in steps:
+        for k, n in cls.items():
+            nm = classes[k] if k < unknown else "unknown"
+            cc = ccost[k] if k < unknown else 1
+            e = mclass.setdefault(nm, [0, 0, cc])
+            e[0] += n
+            e[1] += n * cc
+    mn_break = [{"mnemonic": k, "cost": v[2], "instr_mean": v[0] / nstep,
+                 "cycles_mean": v[1] / nstep, "share": v[1] / max(1, sum(per_cycles))}
+                for k, v in sorted(mclass.items(), key=lambda kv: -kv[1][1])]
+
+    workload = {}
+    for line in run.stdout.splitlines():
+        p = line.split()
+        if len(p) == 2:
+            try:
+                workload[p[0]] = int(p[1])
+            except ValueError:
+                try:
+                    workload[p[0]] = float(p[1])
+                except ValueError:
+                    pass
+
+    res = {
+        "workload": os.path.basename(a.workload), "counter": "qemu-i386 TCG plugin qmb_icount",
+        "cost_table": os.path.basename(a.cost_table), "mhz": a.mhz, "steps": nstep,
+        "instr_median": median_low(per_insn), "instr_worst": max(per_insn),
+        "cycles_median": median_low(per_cycles), "cycles_worst": per_cycles[worst_i],
+        "worst_step": worst_i + a.skip,
+        "geode_ms_median": median_low(per_cycles) / hz * 1e3,
+        "geode_ms_worst": per_cycles[worst_i] / hz * 1e3,
+        "unknown_instr": unknown_insn,
+        "per_step_cycles": per_cycles, "per_step_instr": per_insn,
+        "functions": breakdown[:max(a.top, 0) or None], "mnemonics": mn_break[:40],
+        "workload_out": workload,
+    }
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=1)
+    if not a.quiet:
+        print("Geode LX estimate of %s: %d steps (counter: QEMU plugin; cost table %s; %.0f MHz)"
+              % (res["workload"], nstep, res["cost_table"], a.mhz))
+        print("  instructions/step  median %10d   worst %10d" % (res["instr_median"],
+                                                                res["instr_worst"]))
+        print("  cycles/step        median %10d   worst %10d  (step %d)" % (
+            res["cycles_median"], res["cycles_worst"], res["worst_step"]))
+        print("  ms/step            median %10.3f   worst %10.3f" % (res["geode_ms_median"],
+                                                                res["geode_ms_worst"]))
+        print("  where the cycles go (mean step | worst step):")
+        for b in breakdown[:a.top]:
+            print("    %-34s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
+                b["function"][:34], 100 * b["share"], b["cycles_mean"], 100 * b["share_worst"],
+                b["cycles_worst"]))
+        print("  by mnemonic (mean step):")
+        for b in mn_break[:12]:
+            print("    %-10s x%-4d %9.0f instr %9.0f cyc %5.1f%%" % (
+                b["mnemonic"], b["cost"], b["instr_mean"], b["cycles_mean"], 100 * b["share"]))
+        if unknown_insn:
+            print("  warning: %d executed instructions outside the disassembly" % unknown_insn)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
