@@ -1,0 +1,41 @@
+# Host-in-the-loop tools: the estimator node (qmb-estimator), the evaluator
+# (qmb-eval, with the plot script qmb_plot.py) and the one-command runner
+# (qmb-hil, a shell script generated into the top of the build tree).
+find_program(QMB_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT QMB_SYSTEM_PYTHON)
+  set(QMB_SYSTEM_PYTHON /usr/bin/python3)
+endif()
+
+# evaluator: LCM log -> errors.csv, report.json, comparison table
+add_executable(qmb-eval qmb_eval.c)
+target_link_libraries(qmb-eval PRIVATE qmb_lcm m)
+target_compile_options(qmb-eval PRIVATE ${QMB_WARNINGS})
+
+# estimator node: needs the library and the generated NAO models
+if(TARGET qmb AND TARGET qmb_model_nao)
+  add_executable(qmb-estimator qmb_estimator.c)
+  target_link_libraries(qmb-estimator PRIVATE qmb qmb_model_nao qmb_lcm qmb_port m)
+  target_compile_options(qmb-estimator PRIVATE ${QMB_WARNINGS})
+  set(QMB_HIL_ESTIMATOR $<TARGET_FILE:qmb-estimator>)
+else()
+  message(STATUS "qmb-estimator: the library or the generated model qmb_model_nao is missing; not built")
+  set(QMB_HIL_ESTIMATOR "")
+endif()
+
+if(TARGET qmb-sim)
+  set(QMB_HIL_SIM $<TARGET_FILE:qmb-sim>)
+else()
+  set(QMB_HIL_SIM "")
+endif()
+
+# the runner: tool paths baked in at generate time
+set(QMB_HIL_EVAL $<TARGET_FILE:qmb-eval>)
+set(QMB_HIL_SIM_LOCKSTEP_OPT "--lockstep 2")
+set(QMB_HIL_SIM_IMPACT_OPT "--collision-time")
+set(QMB_HIL_PLOT ${CMAKE_CURRENT_SOURCE_DIR}/qmb_plot.py CACHE INTERNAL "plot script")
+configure_file(qmb-hil.in ${CMAKE_CURRENT_BINARY_DIR}/qmb-hil.gen @ONLY)
+file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/qmb-hil
+     INPUT ${CMAKE_CURRENT_BINARY_DIR}/qmb-hil.gen
+     FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                      WORLD_READ WORLD_EXECUTE)
+set(QMB_HIL_RUNNER ${PROJECT_BINARY_DIR}/qmb-hil CACHE INTERNAL "host-in-the-loop runner")
