@@ -51,6 +51,7 @@ typedef struct qmb_scratch_ {
   qmb_real lam[QMB_MAX_ROWS];
   qmb_real delta[QMB_MAX_BODIES][QMB_NX];   /* displacement from x0 */
   qmb_real delta_prev[QMB_MAX_BODIES][QMB_NX];
+  qmb_real Y[QMB_NX][QMB_MAX_ROWS];         /* L^-1 G^T of one body (covariance projection) */
 } qmb_scratch;
 
 /* counters since qmb_reset (saturate at their maximum) */

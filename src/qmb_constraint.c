@@ -1,0 +1,264 @@
+/* qmb_constraint.c - constraint rows in maximal coordinates.
+ *
+ * Each block holds up to three rows touching at most two bodies, with the
+ * Jacobian with respect to each body's (dp, dtheta) (position blocks) or
+ * (dv, dw) (motion blocks), dtheta a left (world-frame) rotation.
+ *
+ * Joint j, parent a, child b, anchors r_a = R_a (pos_parent - ipos_a),
+ * r_b = R_b (pos_child - ipos_b):
+ *   position     p_a + r_a - p_b - r_b = 0          J_a = [I, -[r_a]x], J_b = [-I, [r_b]x]
+ *   orientation  log(q_b * (q_a * q_rel(theta))^-1) = 0
+ *                                                   J_a = [0, -Jr^-1(e)], J_b = [0, Jl^-1(e)]
+ *   velocity     v_a + w_a x r_a - v_b - w_b x r_b = 0
+ *   angular      w_b - w_a - sum_k rate_k u_k = 0   (u_k: hinge axis in the world)
+ * A hinge without an encoder takes its angle from the current estimate and
+ * the orientation / angular rows are reduced to the two directions normal to
+ * its axis. Contact c on foot f with sole offset s = R_f (pos - ipos_f) and
+ * anchor (p*, q*):
+ *   p_f + s - p* = 0, log(q_f q_sole (q*)^-1) = 0, v_f + w_f x s = 0, w_f = 0.
+ */
+#include "qmb_internal.h"
+#include "qmb_la.h"
+#include "qmb_quat.h"
+
+enum { K_JPOS, K_JROT, K_CPOS, K_CROT, K_JVEL, K_JANG, K_CVEL, K_CANG };
+
+/* two unit vectors normal to the unit vector u */
+static void normal_basis(const qmb_real u[3], qmb_real b1[3], qmb_real b2[3]) {
+  qmb_real t[3] = {0, 0, 0};
+  qmb_real ax = QMB_FABS(u[0]), ay = QMB_FABS(u[1]), az = QMB_FABS(u[2]);
+  if (ax <= ay && ax <= az) t[0] = 1;
+  else if (ay <= az) t[1] = 1;
+  else t[2] = 1;
+  qmb_v3_cross(b1, u, t);
+  qmb_real n = qmb_v3_norm(b1);
+  for (int i = 0; i < 3; i++) b1[i] /= n;
+  qmb_v3_cross(b2, u, b1);
+}
+
+static qmb_block *new_block(qmb_data *d, int *nblk, int *nrow, int kind, int a, int b,
+                            int rows, qmb_real comp) {
+  qmb_block *k = &d->scratch.blk[(*nblk)++];
+  k->kind = kind;
+  k->nrow = rows;
+  k->row0 = *nrow;
+  k->body[0] = a;
+  k->body[1] = b;
+  qmb_la_zero(&k->J[0][0][0], 2 * 3 * 6);
+  for (int i = 0; i < 3; i++) {
+    k->c[i] = 0;
+    k->comp[i] = comp;
+  }
+  *nrow += rows;
+  return k;
+}
+
+/* J = [I, -[r]x] scaled by sign on rows 0..2 */
+static void set_point_jac(qmb_real J[3][6], const qmb_real r[3], qmb_real sign) {
+  for (int i = 0; i < 3; i++) {
+    for (int c = 0; c < 6; c++) J[i][c] = 0;
+    J[i][i] = sign;
+  }
+  /* -[r]x */
+  J[0][4] = sign * r[2];  J[0][5] = -sign * r[1];
+  J[1][3] = -sign * r[2]; J[1][5] = sign * r[0];
+  J[2][3] = sign * r[1];  J[2][4] = -sign * r[0];
+}
+
+/* reduce a 3-row block to the 2 rows normal to u */
+static void reduce_rows(qmb_block *k, const qmb_real u[3]) {
+  qmb_real b1[3], b2[3], J[2][3][6], c[3];
+  normal_basis(u, b1, b2);
+  const qmb_real *B[2] = {b1, b2};
+  for (int s = 0; s < 2; s++) {
+    for (int r = 0; r < 2; r++) {
+      for (int col = 0; col < 6; col++) {
+        J[s][r][col] = B[r][0] * k->J[s][0][col] + B[r][1] * k->J[s][1][col] +
+                       B[r][2] * k->J[s][2][col];
+      }
+    }
+  }
+  for (int r = 0; r < 2; r++) c[r] = qmb_v3_dot(B[r], k->c);
+  qmb_la_zero(&k->J[0][0][0], 2 * 3 * 6);
+  for (int s = 0; s < 2; s++) {
+    for (int r = 0; r < 2; r++) {
+      for (int col = 0; col < 6; col++) k->J[s][r][col] = J[s][r][col];
+    }
+  }
+  k->c[0] = c[0];
+  k->c[1] = c[1];
+  k->c[2] = 0;
+  k->nrow = 2;
+}
+
+/* world-frame anchor offset of a body point */
+static void anchor(const qmb_model *m, const qmb_data *d, int b, const qmb_real pos[3],
+                   qmb_real r[3]) {
+  qmb_real t[3];
+  for (int i = 0; i < 3; i++) t[i] = pos[i] - m->body[b].ipos[i];
+  qmb_quat_rotate(r, d->x[b].q, t);
+}
+
+/* hinge chain of joint jt at the current state: the world orientation of
+ * the joint frame before hinge k, for every k (qpre[k]), the free angle of
+ * an unmeasured hinge (index *ufree, -1 if none) */
+static void joint_chain(const qmb_joint *jt, const qmb_data *d, qmb_real qpre[QMB_MAX_HINGES + 1][4],
+                        int *ufree, qmb_real *free_angle) {
+  const qmb_real *enc = d->enc;
+  *ufree = -1;
+  *free_angle = 0;
+  for (int k = 0; k < jt->nhinge; k++) {
+    if (jt->hinge[k].encoder < 0) *ufree = k;
+  }
+  if (*ufree >= 0) {
+    /* twist of the hinge that explains the current relative rotation:
+     * M = (q_a q_p H_1..H_{k-1})^-1 q_b q_c (H_{k+1}..H_n)^-1 */
+    int f = *ufree;
+    qmb_real ql[4], qr[4] = {1, 0, 0, 0}, hq[4], M[4], t[4];
+    qmb_quat_mul(ql, d->x[jt->parent].q, jt->quat_parent);
+    for (int k = 0; k < f; k++) {
+      qmb_quat_axis_angle(hq, jt->hinge[k].axis, qmb_hinge_angle(&jt->hinge[k], enc));
+      qmb_quat_mul(ql, ql, hq);
+    }
+    for (int k = f + 1; k < jt->nhinge; k++) {
+      qmb_quat_axis_angle(hq, jt->hinge[k].axis, qmb_hinge_angle(&jt->hinge[k], enc));
+      qmb_quat_mul(qr, qr, hq);
+    }
+    qmb_quat_mul(t, d->x[jt->child].q, jt->quat_child);
+    qmb_quat_mul_conj(t, t, qr);
+    qmb_quat_conj(M, ql);
+    qmb_quat_mul(M, M, t);
+    *free_angle = qmb_quat_twist(M, jt->hinge[f].axis);
+  }
+  qmb_quat_mul(qpre[0], d->x[jt->parent].q, jt->quat_parent);
+  for (int k = 0; k < jt->nhinge; k++) {
+    const qmb_hinge *h = &jt->hinge[k];
+    qmb_real th = h->encoder >= 0 ? qmb_hinge_angle(h, enc) : *free_angle, hq[4];
+    qmb_quat_axis_angle(hq, h->axis, th);
+    qmb_quat_mul(qpre[k + 1], qpre[k], hq);
+  }
+}
+
+int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
+  const qmb_options *o = &m->opt;
+  int nblk = 0;
+  *nrow = 0;
+  for (int j = 0; j < m->njoint; j++) {
+    const qmb_joint *jt = &m->joint[j];
+    int a = jt->parent, b = jt->child;
+    qmb_real ra[3], rb[3];
+    anchor(m, d, a, jt->pos_parent, ra);
+    anchor(m, d, b, jt->pos_child, rb);
+
+    qmb_block *k = new_block(d, &nblk, nrow, K_JPOS, a, b, 3, o->comp_joint_pos);
+    for (int i = 0; i < 3; i++) k->c[i] = d->x[a].p[i] + ra[i] - d->x[b].p[i] - rb[i];
+    set_point_jac(k->J[0], ra, 1);
+    set_point_jac(k->J[1], rb, -1);
+
+    /* orientation: target q_t = q_a q_rel, e = log(q_b q_t^-1) */
+    qmb_real qpre[QMB_MAX_HINGES + 1][4], fa, qt[4], dq[4], e[3], Jli[9];
+    int uf;
+    joint_chain(jt, d, qpre, &uf, &fa);
+    qmb_quat_mul_conj(qt, qpre[jt->nhinge], jt->quat_child);
+    qmb_quat_mul_conj(dq, d->x[b].q, qt);
+    qmb_quat_log(e, dq);
+    qmb_so3_jl_inv(Jli, e);
+    k = new_block(d, &nblk, nrow, K_JROT, a, b, 3, o->comp_joint_rot);
+    for (int i = 0; i < 3; i++) {
+      k->c[i] = e[i];
+      for (int c = 0; c < 3; c++) {
+        k->J[1][i][3 + c] = Jli[i * 3 + c];
+        k->J[0][i][3 + c] = -Jli[c * 3 + i]; /* -Jr^-1 = -(Jl^-1)^T */
+      }
+    }
+    if (uf >= 0) {
+      qmb_real u[3];
+      qmb_quat_rotate(u, qpre[uf], jt->hinge[uf].axis);
+      *nrow -= 1;
+      reduce_rows(k, u);
+    }
+  }
+  for (int c = 0; c < m->ncontact; c++) {
+    if (!d->contact_active[c]) continue;
+    const qmb_contact *ct = &m->contact[c];
+    int f = ct->body;
+    qmb_real s[3];
+    anchor(m, d, f, ct->pos, s);
+    qmb_block *k = new_block(d, &nblk, nrow, K_CPOS, f, -1, 3, o->comp_contact_pos);
+    for (int i = 0; i < 3; i++) k->c[i] = d->x[f].p[i] + s[i] - d->anchor_pos[c][i];
+    set_point_jac(k->J[0], s, 1);
+
+    qmb_real qs[4], dq[4], e[3], Jli[9];
+    qmb_quat_mul(qs, d->x[f].q, ct->quat);
+    qmb_quat_mul_conj(dq, qs, d->anchor_quat[c]);
+    qmb_quat_log(e, dq);
+    qmb_so3_jl_inv(Jli, e);
+    k = new_block(d, &nblk, nrow, K_CROT, f, -1, 3, o->comp_contact_rot);
+    for (int i = 0; i < 3; i++) {
+      k->c[i] = e[i];
+      for (int cc = 0; cc < 3; cc++) k->J[0][i][3 + cc] = Jli[i * 3 + cc];
+    }
+  }
+  return nblk;
+}
+
+int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow) {
+  const qmb_options *o = &m->opt;
+  int nblk = 0;
+  *nrow = 0;
+  for (int j = 0; j < m->njoint; j++) {
+    const qmb_joint *jt = &m->joint[j];
+    int a = jt->parent, b = jt->child;
+    const qmb_state *xa = &d->x[a], *xb = &d->x[b];
+    qmb_real ra[3], rb[3], wa[3], wb[3];
+    anchor(m, d, a, jt->pos_parent, ra);
+    anchor(m, d, b, jt->pos_child, rb);
+    qmb_v3_cross(wa, xa->w, ra);
+    qmb_v3_cross(wb, xb->w, rb);
+    qmb_block *k = new_block(d, &nblk, nrow, K_JVEL, a, b, 3, o->comp_joint_vel);
+    for (int i = 0; i < 3; i++) k->c[i] = xa->v[i] + wa[i] - xb->v[i] - wb[i];
+    set_point_jac(k->J[0], ra, 1);
+    set_point_jac(k->J[1], rb, -1);
+
+    qmb_real qpre[QMB_MAX_HINGES + 1][4], fa;
+    int uf;
+    joint_chain(jt, d, qpre, &uf, &fa);
+    k = new_block(d, &nblk, nrow, K_JANG, a, b, 3, o->comp_joint_angvel);
+    for (int i = 0; i < 3; i++) {
+      k->c[i] = xb->w[i] - xa->w[i];
+      k->J[0][i][3 + i] = -1;
+      k->J[1][i][3 + i] = 1;
+    }
+    for (int h = 0; h < jt->nhinge; h++) {
+      if (h == uf) continue;
+      qmb_real u[3];
+      qmb_quat_rotate(u, qpre[h], jt->hinge[h].axis);
+      qmb_real rate = qmb_hinge_rate(&jt->hinge[h], d->enc_rate);
+      for (int i = 0; i < 3; i++) k->c[i] -= rate * u[i];
+    }
+    if (uf >= 0) {
+      qmb_real u[3];
+      qmb_quat_rotate(u, qpre[uf], jt->hinge[uf].axis);
+      *nrow -= 1;
+      reduce_rows(k, u);
+    }
+  }
+  for (int c = 0; c < m->ncontact; c++) {
+    if (!d->contact_active[c]) continue;
+    const qmb_contact *ct = &m->contact[c];
+    int f = ct->body;
+    const qmb_state *xf = &d->x[f];
+    qmb_real s[3], ws[3];
+    anchor(m, d, f, ct->pos, s);
+    qmb_v3_cross(ws, xf->w, s);
+    qmb_block *k = new_block(d, &nblk, nrow, K_CVEL, f, -1, 3, o->comp_contact_vel);
+    for (int i = 0; i < 3; i++) k->c[i] = xf->v[i] + ws[i];
+    set_point_jac(k->J[0], s, 1);
+    k = new_block(d, &nblk, nrow, K_CANG, f, -1, 3, o->comp_contact_angvel);
+    for (int i = 0; i < 3; i++) {
+      k->c[i] = xf->w[i];
+      k->J[0][i][3 + i] = 1;
+    }
+  }
+  return nblk;
+}

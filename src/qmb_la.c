@@ -1,0 +1,137 @@
+/* qmb_la.c - small dense linear algebra. */
+#include "qmb_la.h"
+
+int qmb_la_finite(const qmb_real *a, int n) {
+  for (int i = 0; i < n; i++) {
+    if (!qmb_finite(a[i])) return 0;
+  }
+  return 1;
+}
+
+void qmb_la_zero(qmb_real *a, int n) {
+  for (int i = 0; i < n; i++) a[i] = 0;
+}
+
+void qmb_la_copy(qmb_real *dst, const qmb_real *src, int n) {
+  for (int i = 0; i < n; i++) dst[i] = src[i];
+}
+
+qmb_real qmb_la_maxabs(const qmb_real *a, int n) {
+  qmb_real m = 0;
+  for (int i = 0; i < n; i++) {
+    qmb_real x = QMB_FABS(a[i]);
+    if (x > m || !qmb_finite(x)) m = x;
+  }
+  return m;
+}
+
+void qmb_v3_cross(qmb_real r[3], const qmb_real a[3], const qmb_real b[3]) {
+  qmb_real x = a[1] * b[2] - a[2] * b[1];
+  qmb_real y = a[2] * b[0] - a[0] * b[2];
+  qmb_real z = a[0] * b[1] - a[1] * b[0];
+  r[0] = x; r[1] = y; r[2] = z;
+}
+
+qmb_real qmb_v3_dot(const qmb_real a[3], const qmb_real b[3]) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+qmb_real qmb_v3_norm(const qmb_real a[3]) { return QMB_SQRT(qmb_v3_dot(a, a)); }
+
+void qmb_v3_skew(qmb_real S[9], const qmb_real v[3]) {
+  S[0] = 0;     S[1] = -v[2]; S[2] = v[1];
+  S[3] = v[2];  S[4] = 0;     S[5] = -v[0];
+  S[6] = -v[1]; S[7] = v[0];  S[8] = 0;
+}
+
+void qmb_m3_mulv(qmb_real r[3], const qmb_real M[9], const qmb_real v[3]) {
+  qmb_real x = M[0] * v[0] + M[1] * v[1] + M[2] * v[2];
+  qmb_real y = M[3] * v[0] + M[4] * v[1] + M[5] * v[2];
+  qmb_real z = M[6] * v[0] + M[7] * v[1] + M[8] * v[2];
+  r[0] = x; r[1] = y; r[2] = z;
+}
+
+void qmb_m3_mulvt(qmb_real r[3], const qmb_real M[9], const qmb_real v[3]) {
+  qmb_real x = M[0] * v[0] + M[3] * v[1] + M[6] * v[2];
+  qmb_real y = M[1] * v[0] + M[4] * v[1] + M[7] * v[2];
+  qmb_real z = M[2] * v[0] + M[5] * v[1] + M[8] * v[2];
+  r[0] = x; r[1] = y; r[2] = z;
+}
+
+void qmb_la_mul(qmb_real *C, const qmb_real *A, const qmb_real *B, int n, int m, int p) {
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < p; j++) {
+      qmb_real s = 0;
+      for (int k = 0; k < m; k++) s += A[i * m + k] * B[k * p + j];
+      C[i * p + j] = s;
+    }
+  }
+}
+
+void qmb_la_mul_bt(qmb_real *C, const qmb_real *A, const qmb_real *B, int n, int m, int p) {
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < p; j++) {
+      qmb_real s = 0;
+      for (int k = 0; k < m; k++) s += A[i * m + k] * B[j * m + k];
+      C[i * p + j] = s;
+    }
+  }
+}
+
+void qmb_la_symmetrize(qmb_real *A, int n) {
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < i; j++) {
+      qmb_real s = QMB_R(0.5) * (A[i * n + j] + A[j * n + i]);
+      A[i * n + j] = s;
+      A[j * n + i] = s;
+    }
+  }
+}
+
+int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel) {
+  qmb_real mr = 1;
+  for (int j = 0; j < n; j++) {
+    qmb_real *rj = A + j * lda;
+    /* pivot: a_jj - sum_k l_jk^2 */
+    qmb_real d = rj[j];
+    qmb_real a = d;
+    for (int k = 0; k < j; k++) d -= rj[k] * rj[k];
+    if (!(d > 0) || !qmb_finite(d)) {
+      if (min_rel) *min_rel = 0;
+      return j + 1;
+    }
+    if (a > 0 && d / a < mr) mr = d / a;
+    qmb_real l = QMB_SQRT(d);
+    qmb_real inv = QMB_R(1) / l;
+    rj[j] = l;
+    for (int k = j + 1; k < n; k++) rj[k] = 0;
+    /* column below the pivot */
+    for (int i = j + 1; i < n; i++) {
+      qmb_real *ri = A + i * lda;
+      qmb_real s = ri[j];
+      for (int k = 0; k < j; k++) s -= ri[k] * rj[k];
+      ri[j] = s * inv;
+    }
+  }
+  if (min_rel) *min_rel = mr;
+  return 0;
+}
+
+void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int first) {
+  for (int i = first; i < n; i++) {
+    const qmb_real *ri = L + i * lda;
+    qmb_real s = b[i];
+    for (int k = first; k < i; k++) s -= ri[k] * b[k];
+    b[i] = s / ri[i];
+  }
+}
+
+void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b) {
+  qmb_la_fwd_subst(L, n, lda, b, 0);
+  /* back substitution with L^T */
+  for (int i = n - 1; i >= 0; i--) {
+    qmb_real s = b[i];
+    for (int k = i + 1; k < n; k++) s -= L[k * lda + i] * b[k];
+    b[i] = s / L[i * lda + i];
+  }
+}

@@ -1,0 +1,71 @@
+/* qmb_la.h - small dense linear algebra (internal).
+ * Row-major flat arrays, output argument first, sizes explicit. */
+#ifndef QMB_LA_H
+#define QMB_LA_H
+
+#include <math.h>
+#include <stddef.h>
+#include "qmb/qmb_types.h"
+
+#ifdef QMB_USE_FLOAT
+#define QMB_SQRT sqrtf
+#define QMB_SIN sinf
+#define QMB_COS cosf
+#define QMB_ATAN2 atan2f
+#define QMB_FABS fabsf
+#define QMB_EPS 1.1920929e-7f
+#else
+#define QMB_SQRT sqrt
+#define QMB_SIN sin
+#define QMB_COS cos
+#define QMB_ATAN2 atan2
+#define QMB_FABS fabs
+#define QMB_EPS 2.220446049250313e-16
+#endif
+#define QMB_R(x) ((qmb_real)(x))
+
+/* debug assertion: programmer errors only; the handler lives in port/ */
+#ifdef QMB_ENABLE_ASSERT
+#include "qmb_port.h"
+#define QMB_ASSERT(c) ((c) ? (void)0 : qmb_port_assert_failed(__FILE__, __LINE__, #c))
+#else
+#define QMB_ASSERT(c) ((void)0)
+#endif
+
+/* finite: not NaN, not +-Inf (works under -ffast-math too) */
+static inline int qmb_finite(qmb_real x) { return x == x && x - x == QMB_R(0); }
+int qmb_la_finite(const qmb_real *a, int n);
+
+void qmb_la_zero(qmb_real *a, int n);
+void qmb_la_copy(qmb_real *dst, const qmb_real *src, int n);
+qmb_real qmb_la_maxabs(const qmb_real *a, int n);
+
+/* 3-vectors */
+void qmb_v3_cross(qmb_real r[3], const qmb_real a[3], const qmb_real b[3]);
+qmb_real qmb_v3_dot(const qmb_real a[3], const qmb_real b[3]);
+qmb_real qmb_v3_norm(const qmb_real a[3]);
+void qmb_v3_skew(qmb_real S[9], const qmb_real v[3]);
+/* r = M v, r = M^T v for 3x3 M */
+void qmb_m3_mulv(qmb_real r[3], const qmb_real M[9], const qmb_real v[3]);
+void qmb_m3_mulvt(qmb_real r[3], const qmb_real M[9], const qmb_real v[3]);
+
+/* C(n x p) = A(n x m) B(m x p) */
+void qmb_la_mul(qmb_real *C, const qmb_real *A, const qmb_real *B, int n, int m, int p);
+/* C(n x p) = A(n x m) B(p x m)^T */
+void qmb_la_mul_bt(qmb_real *C, const qmb_real *A, const qmb_real *B, int n, int m, int p);
+
+/* A = (A + A^T) / 2 for n x n */
+void qmb_la_symmetrize(qmb_real *A, int n);
+
+/* In-place Cholesky A = L L^T of the n x n matrix A (leading dimension lda;
+ * only the lower triangle is read; L is written to the lower triangle, the
+ * strict upper triangle is zeroed). Returns 0 on success or k + 1 when
+ * pivot k is not positive (A then holds garbage from row k on). *min_rel
+ * (optional) receives the smallest pivot^2 / A_kk ratio seen. */
+int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel);
+/* solve L L^T x = b in place (b of length n) with the factor of qmb_la_chol */
+void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b);
+/* solve L y = b in place, b[0..first) known to be zero */
+void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int first);
+
+#endif /* QMB_LA_H */

@@ -1,0 +1,171 @@
+/* qmb_model.c - default options, status strings, model check. */
+#include "qmb_internal.h"
+#include "qmb_la.h"
+
+const char *qmb_status_str(qmb_status s) {
+  switch (s) {
+    case QMB_OK: return "ok";
+    case QMB_WARN_INPUT: return "some sensor values rejected";
+    case QMB_WARN_NOT_CONVERGED: return "position projection not converged";
+    case QMB_WARN_PROJECTION: return "projection could not be solved";
+    case QMB_WARN_NUMERIC: return "a body's filter step was refused";
+    case QMB_ERR_NULL: return "null pointer";
+    case QMB_ERR_MODEL: return "inconsistent model";
+    case QMB_ERR_CAPACITY: return "model exceeds compile-time capacity";
+    case QMB_ERR_DT: return "bad time step";
+    case QMB_ERR_STATE: return "state not finite";
+    case QMB_ERR_NOT_SPD: return "matrix not positive definite";
+    case QMB_ERR_RANGE: return "index out of range";
+    case QMB_ERR_NOT_INIT: return "not initialised (call qmb_reset)";
+  }
+  return "unknown status";
+}
+
+/* Defaults. Compliances are the variances of the constraint "measurements":
+ * joint rows ~ encoder resolution (12 bit: 1.5 mrad), contact rows ~ a foot
+ * that may roll or slip by a millimetre; motion rows use differenced
+ * encoders (noisy: ~0.1 rad/s at 5 ms). Float builds use looser numbers so
+ * the factorisation keeps its precision. */
+void qmb_default_options(qmb_options *o) {
+  if (!o) return;
+  o->dt_max = QMB_R(0.1);
+  o->max_iter = 4;
+  o->project_pos = 1;
+  o->project_vel = 1;
+  o->cov_project = 1;
+#ifdef QMB_USE_FLOAT
+  o->tol = QMB_R(2e-5);
+  o->comp_joint_pos = QMB_R(1e-7);
+  o->comp_joint_rot = QMB_R(1e-6);
+  o->pivot_warn = QMB_R(1e-5);
+  o->var_min = QMB_R(1e-10);
+#else
+  o->tol = QMB_R(1e-7);
+  o->comp_joint_pos = QMB_R(1e-8);
+  o->comp_joint_rot = QMB_R(2e-7);
+  o->pivot_warn = QMB_R(1e-10);
+  o->var_min = QMB_R(1e-14);
+#endif
+  o->comp_contact_pos = QMB_R(1e-6);
+  o->comp_contact_rot = QMB_R(1e-5);
+  o->comp_joint_vel = QMB_R(1e-6);
+  o->comp_joint_angvel = QMB_R(1e-2);
+  o->comp_contact_vel = QMB_R(1e-4);
+  o->comp_contact_angvel = QMB_R(1e-3);
+  o->var_max_pos = QMB_R(1.0);
+  o->var_max_vel = QMB_R(100.0);
+  o->enc_max = QMB_R(6.2831853);
+  o->enc_rate_max = QMB_R(50.0);
+  o->fsr_max = QMB_R(1000.0);
+  o->ukf_kappa = 0;
+}
+
+static int unit3(const qmb_real v[3]) {
+  qmb_real n = qmb_v3_norm(v);
+  return qmb_finite(n) && QMB_FABS(n - 1) < QMB_R(1e-4);
+}
+
+static int unit4(const qmb_real q[4]) {
+  qmb_real n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  return qmb_finite(n) && QMB_FABS(n - 1) < QMB_R(1e-4);
+}
+
+static int hinge_ok(const qmb_model *m, const qmb_hinge *h) {
+  if (!unit3(h->axis)) return 0;
+  if (h->encoder < -1 || h->encoder >= m->nenc) return 0;
+  return qmb_finite(h->scale) && qmb_finite(h->offset);
+}
+
+qmb_status qmb_model_check(const qmb_model *m) {
+  if (!m) return QMB_ERR_NULL;
+  /* counts against capacities */
+  if (m->nbody < 1 || m->njoint < 0 || m->nkin < 0 || m->nimu < 0 || m->nposfix < 0 ||
+      m->ncontact < 0 || m->nenc < 0 || m->nfsr < 0)
+    return QMB_ERR_MODEL;
+  if (m->nbody > QMB_MAX_BODIES || m->njoint > QMB_MAX_JOINTS || m->nkin > QMB_MAX_KIN ||
+      m->nimu > QMB_MAX_IMUS || m->nposfix > QMB_MAX_POSFIX ||
+      m->ncontact > QMB_MAX_CONTACTS || m->nenc > QMB_MAX_ENCODERS || m->nfsr > QMB_MAX_FSR)
+    return QMB_ERR_CAPACITY;
+  /* every joint gives at most 6 rows, every contact 6 */
+  if (6 * (m->njoint + m->ncontact) > QMB_MAX_ROWS) return QMB_ERR_CAPACITY;
+  /* a tree: joint j attaches body j + 1 to an earlier body */
+  if (m->njoint != m->nbody - 1) return QMB_ERR_MODEL;
+  if (!qmb_la_finite(m->gravity, 3)) return QMB_ERR_MODEL;
+
+  for (int i = 0; i < m->nbody; i++) {
+    const qmb_body *b = &m->body[i];
+    if (!(b->mass > 0) || !qmb_finite(b->mass)) return QMB_ERR_MODEL;
+    if (!qmb_la_finite(b->ipos, 3) || !qmb_la_finite(b->inertia, 9)) return QMB_ERR_MODEL;
+    if (!(b->acc_std >= 0) || !(b->angacc_std >= 0) || !(b->pos_std0 > 0) ||
+        !(b->vel_std0 > 0) || !qmb_finite(b->acc_std) || !qmb_finite(b->angacc_std) ||
+        !qmb_finite(b->pos_std0) || !qmb_finite(b->vel_std0))
+      return QMB_ERR_MODEL;
+  }
+  for (int j = 0; j < m->njoint; j++) {
+    const qmb_joint *jt = &m->joint[j];
+    if (jt->child != j + 1 || jt->parent < 0 || jt->parent >= jt->child) return QMB_ERR_MODEL;
+    if (jt->nhinge < 0 || jt->nhinge > QMB_MAX_HINGES) return QMB_ERR_MODEL;
+    if (!qmb_la_finite(jt->pos_parent, 3) || !qmb_la_finite(jt->pos_child, 3) ||
+        !unit4(jt->quat_parent) || !unit4(jt->quat_child))
+      return QMB_ERR_MODEL;
+    int unmeasured = 0;
+    for (int k = 0; k < jt->nhinge; k++) {
+      if (!hinge_ok(m, &jt->hinge[k])) return QMB_ERR_MODEL;
+      if (jt->hinge[k].encoder < 0) unmeasured++;
+    }
+    if (unmeasured > 1) return QMB_ERR_MODEL;
+  }
+  for (int k = 0; k < m->nkin; k++) {
+    const qmb_kin *l = &m->kin[k];
+    if (l->body < 0 || l->body >= m->nbody || l->parent < -1 || l->parent >= k)
+      return QMB_ERR_MODEL;
+    if (l->parent >= 0 && m->kin[l->parent].body != l->body) return QMB_ERR_MODEL;
+    if (!qmb_la_finite(l->pos, 3) || !unit4(l->quat) || !qmb_la_finite(l->ipos, 3))
+      return QMB_ERR_MODEL;
+    if (!(l->mass >= 0) || !qmb_finite(l->mass)) return QMB_ERR_MODEL;
+    qmb_real an = qmb_v3_norm(l->hinge.axis);
+    if (an != 0 && !hinge_ok(m, &l->hinge)) return QMB_ERR_MODEL;
+    if (an == 0 && (l->hinge.encoder < -1 || l->hinge.encoder >= m->nenc)) return QMB_ERR_MODEL;
+  }
+  for (int i = 0; i < m->nimu; i++) {
+    const qmb_imu *u = &m->imu[i];
+    if (u->body < 0 || u->body >= m->nbody || u->gyro_axes > 7u) return QMB_ERR_MODEL;
+    if (!qmb_la_finite(u->pos, 3) || !unit4(u->quat)) return QMB_ERR_MODEL;
+    if (!(u->acc_noise > 0) || !(u->gyro_noise > 0) || !(u->acc_range >= 0) ||
+        !(u->gyro_range >= 0) || !qmb_finite(u->acc_noise) || !qmb_finite(u->gyro_noise))
+      return QMB_ERR_MODEL;
+  }
+  for (int i = 0; i < m->nposfix; i++) {
+    const qmb_posfix *p = &m->posfix[i];
+    if (p->body < 0 || p->body >= m->nbody || p->axes > 7u || !(p->noise > 0) ||
+        !qmb_la_finite(p->pos, 3))
+      return QMB_ERR_MODEL;
+  }
+  for (int c = 0; c < m->ncontact; c++) {
+    const qmb_contact *ct = &m->contact[c];
+    if (ct->body < 0 || ct->body >= m->nbody) return QMB_ERR_MODEL;
+    if (ct->nfsr < 0 || ct->nfsr > QMB_MAX_FSR_PER_CONTACT) return QMB_ERR_CAPACITY;
+    for (int k = 0; k < ct->nfsr; k++) {
+      if (ct->fsr[k] < 0 || ct->fsr[k] >= m->nfsr) return QMB_ERR_MODEL;
+    }
+    if (!qmb_la_finite(ct->pos, 3) || !unit4(ct->quat)) return QMB_ERR_MODEL;
+    if (!(ct->on_force > ct->off_force) || !(ct->off_force >= 0) || !qmb_finite(ct->on_force))
+      return QMB_ERR_MODEL;
+    if (!qmb_finite(ct->floor_z)) return QMB_ERR_MODEL;
+  }
+  /* options */
+  const qmb_options *o = &m->opt;
+  if (!(o->dt_max > 0) || !(o->tol > 0) || o->max_iter < 1 || o->max_iter > QMB_MAX_ITER)
+    return QMB_ERR_MODEL;
+  const qmb_real nonneg[] = {o->comp_joint_pos, o->comp_joint_rot, o->comp_contact_pos,
+                             o->comp_contact_rot, o->comp_joint_vel, o->comp_joint_angvel,
+                             o->comp_contact_vel, o->comp_contact_angvel, o->pivot_warn,
+                             o->var_min, o->ukf_kappa};
+  for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
+    if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
+  }
+  if (!(o->var_max_pos > o->var_min) || !(o->var_max_vel > o->var_min) || !(o->enc_max > 0) ||
+      !(o->enc_rate_max > 0) || !(o->fsr_max > 0))
+    return QMB_ERR_MODEL;
+  return QMB_OK;
+}

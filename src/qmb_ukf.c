@@ -1,0 +1,337 @@
+/* qmb_ukf.c - one quaternion unscented Kalman filter per rigid body.
+ *
+ * State (p, q, v, w) in world coordinates; sigma points live on the 12-D
+ * error state (dp, dtheta, dv, dw) with q = exp(dtheta) * q_hat. The process
+ * model is the paper's eq. 2 with the input u = (f, tau):
+ *  - a body carrying an accelerometer uses it as the force input,
+ *    a = R(q) R_mount acc + g - w x (w x r_imu) (r_imu: sensor offset from the
+ *    centre of mass; the unknown angular acceleration term is left to noise);
+ *  - every other input is a zero-mean Gaussian (eq. 9-11) of std acc_std
+ *    and angacc_std.
+ * The input noise enters as additive process noise (Q below). Weights:
+ * symmetric set with spread n + kappa; kappa = 0 gives the centre no weight,
+ * which keeps every weight positive. */
+#include "qmb_internal.h"
+#include "qmb_la.h"
+#include "qmb_quat.h"
+
+#define NX QMB_NX
+#define NS QMB_NSIGMA
+
+/* sigma point layout in scratch.sig: p 0..2, q 3..6, v 7..9, w 10..12 */
+static void state_to_sig(qmb_real *s, const qmb_state *x) {
+  qmb_la_copy(s, x->p, 3);
+  qmb_la_copy(s + 3, x->q, 4);
+  qmb_la_copy(s + 7, x->v, 3);
+  qmb_la_copy(s + 10, x->w, 3);
+}
+
+static void sig_boxplus(qmb_real *s, const qmb_real *dx) {
+  for (int i = 0; i < 3; i++) {
+    s[i] += dx[i];
+    s[7 + i] += dx[6 + i];
+    s[10 + i] += dx[9 + i];
+  }
+  qmb_quat_boxplus(s + 3, dx + 3);
+}
+
+static void weights(const qmb_options *o, qmb_real *w0, qmb_real *wi) {
+  qmb_real lam = (qmb_real)NX + o->ukf_kappa;
+  *w0 = o->ukf_kappa / lam;
+  *wi = QMB_R(0.5) / lam;
+}
+
+/* sigma points of (x, P): scratch.sig and the deviations scratch.dev */
+static int sigma_points(const qmb_options *o, const qmb_state *x, const qmb_real *P,
+                        qmb_scratch *s) {
+  qmb_real lam = (qmb_real)NX + o->ukf_kappa;
+  for (int i = 0; i < NX * NX; i++) s->L[i] = lam * P[i];
+  if (qmb_la_chol(s->L, NX, NX, NULL) != 0) return 0;
+  state_to_sig(s->sig[0], x);
+  qmb_la_zero(s->dev[0], NX);
+  for (int i = 0; i < NX; i++) {
+    for (int r = 0; r < NX; r++) {
+      qmb_real l = s->L[r * NX + i];
+      s->dev[1 + i][r] = l;
+      s->dev[1 + NX + i][r] = -l;
+    }
+    state_to_sig(s->sig[1 + i], x);
+    sig_boxplus(s->sig[1 + i], s->dev[1 + i]);
+    state_to_sig(s->sig[1 + NX + i], x);
+    sig_boxplus(s->sig[1 + NX + i], s->dev[1 + NX + i]);
+  }
+  return 1;
+}
+
+int qmb_cov_hygiene(const qmb_options *o, qmb_real P[NX * NX]) {
+  int clamped = 0;
+  qmb_la_symmetrize(P, NX);
+  for (int i = 0; i < NX; i++) {
+    qmb_real vmax = (i < 6) ? o->var_max_pos : o->var_max_vel;
+    qmb_real v = P[i * NX + i];
+    if (v < o->var_min) {
+      P[i * NX + i] = o->var_min;
+      clamped = 1;
+    } else if (v > vmax) {
+      /* scale row and column i: D P D stays positive semi-definite */
+      qmb_real f = QMB_SQRT(vmax / v);
+      for (int k = 0; k < NX; k++) {
+        P[i * NX + k] *= f;
+        P[k * NX + i] *= f;
+      }
+      clamped = 1;
+    }
+  }
+  return clamped;
+}
+
+/* sum_k w_k dev_k dev_k^T into C (upper triangle computed, then mirrored) */
+static void sigma_cov(qmb_real *C, qmb_real (*dev)[NX], qmb_real w0, qmb_real wi) {
+  for (int i = 0; i < NX; i++) {
+    for (int j = i; j < NX; j++) {
+      qmb_real s = 0;
+      for (int k = 1; k < NS; k++) s += dev[k][i] * dev[k][j];
+      s = wi * s + w0 * dev[0][i] * dev[0][j];
+      C[i * NX + j] = s;
+      C[j * NX + i] = s;
+    }
+  }
+}
+
+/* accept a new state and covariance for body b if both are sane */
+static qmb_status commit(const qmb_model *m, qmb_data *d, int b, const qmb_state *x,
+                         qmb_real *Pn, unsigned fault) {
+  if (!qmb_la_finite(x->p, 3) || !qmb_la_finite(x->q, 4) || !qmb_la_finite(x->v, 3) ||
+      !qmb_la_finite(x->w, 3) || !qmb_la_finite(Pn, NX * NX)) {
+    d->body_faults[b] |= fault;
+    return QMB_WARN_NUMERIC;
+  }
+  for (int i = 0; i < NX; i++) {
+    if (!(Pn[i * NX + i] > 0)) {
+      d->body_faults[b] |= fault;
+      return QMB_WARN_NUMERIC;
+    }
+  }
+  if (qmb_cov_hygiene(&m->opt, Pn)) d->body_faults[b] |= QMB_FAULT_COV_CLAMP;
+  d->x[b] = *x;
+  qmb_la_copy(d->P[b], Pn, NX * NX);
+  return QMB_OK;
+}
+
+qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
+                           const qmb_imu *imu, const qmb_real *acc) {
+  qmb_scratch *s = &d->scratch;
+  const qmb_body *bd = &m->body[b];
+  qmb_real w0, wi;
+  weights(&m->opt, &w0, &wi);
+  if (!sigma_points(&m->opt, &d->x[b], d->P[b], s)) {
+    d->body_faults[b] |= QMB_FAULT_PREDICT;
+    return QMB_WARN_NUMERIC;
+  }
+
+  /* the accelerometer in body axes and its offset from the centre of mass */
+  qmb_real acc_b[3] = {0, 0, 0}, r_imu[3] = {0, 0, 0};
+  if (acc) {
+    qmb_quat_rotate(acc_b, imu->quat, acc);
+    for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - bd->ipos[i];
+  }
+
+  /* propagate every sigma point through eq. 2 (mean input) */
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
+  for (int k = 0; k < NS; k++) {
+    qmb_real *x = s->sig[k];
+    qmb_real a[3] = {0, 0, 0};
+    if (acc) {
+      qmb_real rw[3], wr[3], wwr[3];
+      qmb_quat_rotate(a, x + 3, acc_b);
+      qmb_quat_rotate(rw, x + 3, r_imu);
+      qmb_v3_cross(wr, x + 10, rw);
+      qmb_v3_cross(wwr, x + 10, wr);
+      for (int i = 0; i < 3; i++) a[i] += m->gravity[i] - wwr[i];
+    }
+    qmb_real dth[3];
+    for (int i = 0; i < 3; i++) {
+      x[i] += dt * x[7 + i] + h2 * a[i];
+      x[7 + i] += dt * a[i];
+      dth[i] = dt * x[10 + i];
+    }
+    qmb_quat_boxplus(x + 3, dth);
+  }
+
+  /* mean: linear parts weighted, rotation as a mean error about the centre */
+  qmb_state xn;
+  qmb_real e[NS][3], em[3] = {0, 0, 0};
+  qmb_la_zero(xn.p, 3);
+  qmb_la_zero(xn.v, 3);
+  qmb_la_zero(xn.w, 3);
+  for (int k = 0; k < NS; k++) {
+    qmb_real w = (k == 0) ? w0 : wi;
+    qmb_real dq[4];
+    qmb_quat_mul_conj(dq, s->sig[k] + 3, s->sig[0] + 3);
+    qmb_quat_log(e[k], dq);
+    for (int i = 0; i < 3; i++) {
+      xn.p[i] += w * s->sig[k][i];
+      xn.v[i] += w * s->sig[k][7 + i];
+      xn.w[i] += w * s->sig[k][10 + i];
+      em[i] += w * e[k][i];
+    }
+  }
+  qmb_la_copy(xn.q, s->sig[0] + 3, 4);
+  qmb_quat_boxplus(xn.q, em);
+
+  /* deviations and covariance */
+  for (int k = 0; k < NS; k++) {
+    for (int i = 0; i < 3; i++) {
+      s->dev[k][i] = s->sig[k][i] - xn.p[i];
+      s->dev[k][3 + i] = e[k][i] - em[i];
+      s->dev[k][6 + i] = s->sig[k][7 + i] - xn.v[i];
+      s->dev[k][9 + i] = s->sig[k][10 + i] - xn.w[i];
+    }
+  }
+  qmb_real *Pn = s->L; /* the square root is no longer needed */
+  sigma_cov(Pn, s->dev, w0, wi);
+
+  /* process noise of the inputs: [dt^2/2; dt] * input noise */
+  qmb_real va = bd->acc_std * bd->acc_std;
+  if (acc) va += imu->acc_noise * imu->acc_noise / dt;
+  qmb_real vw = bd->angacc_std * bd->angacc_std;
+  const qmb_real q11 = h2 * h2, q12 = h2 * dt, q22 = dt * dt;
+  for (int i = 0; i < 3; i++) {
+    Pn[i * NX + i] += q11 * va;
+    Pn[i * NX + 6 + i] += q12 * va;
+    Pn[(6 + i) * NX + i] += q12 * va;
+    Pn[(6 + i) * NX + 6 + i] += q22 * va;
+    Pn[(3 + i) * NX + 3 + i] += q11 * vw;
+    Pn[(3 + i) * NX + 9 + i] += q12 * vw;
+    Pn[(9 + i) * NX + 3 + i] += q12 * vw;
+    Pn[(9 + i) * NX + 9 + i] += q22 * vw;
+  }
+  qmb_quat_normalize(xn.q);
+  return commit(m, d, b, &xn, Pn, QMB_FAULT_PREDICT);
+}
+
+/* --- measurement updates ---------------------------------------------------- */
+
+typedef void (*meas_fn)(const qmb_real *sig, const void *ctx, qmb_real *z);
+
+typedef struct {
+  const qmb_imu *imu;
+  unsigned mask;
+} gyro_ctx;
+
+/* gyro: selected axes of R_mount^T R(q)^T w */
+static void meas_gyro(const qmb_real *sig, const void *ctx, qmb_real *z) {
+  const gyro_ctx *g = (const gyro_ctx *)ctx;
+  qmb_real wb[3], ws[3];
+  qmb_quat_rotate_inv(wb, sig + 3, sig + 10);
+  qmb_quat_rotate_inv(ws, g->imu->quat, wb);
+  int n = 0;
+  for (int a = 0; a < 3; a++) {
+    if (g->mask & (1u << a)) z[n++] = ws[a];
+  }
+}
+
+typedef struct {
+  const qmb_real *r; /* point offset from the centre of mass, body axes */
+  unsigned mask;
+} posfix_ctx;
+
+static void meas_posfix(const qmb_real *sig, const void *ctx, qmb_real *z) {
+  const posfix_ctx *c = (const posfix_ctx *)ctx;
+  qmb_real rw[3];
+  qmb_quat_rotate(rw, sig + 3, c->r);
+  int n = 0;
+  for (int a = 0; a < 3; a++) {
+    if (c->mask & (1u << a)) z[n++] = sig[a] + rw[a];
+  }
+}
+
+/* unscented update of body b with an nz-dimensional measurement z (<= 3)
+ * of independent noise variance rvar */
+static qmb_status ukf_update(const qmb_model *m, qmb_data *d, int b, meas_fn h,
+                             const void *ctx, const qmb_real *z, int nz, qmb_real rvar) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real w0, wi;
+  weights(&m->opt, &w0, &wi);
+  if (nz < 1 || nz > 3) return QMB_OK;
+  if (!sigma_points(&m->opt, &d->x[b], d->P[b], s)) {
+    d->body_faults[b] |= QMB_FAULT_UPDATE;
+    return QMB_WARN_NUMERIC;
+  }
+  qmb_real zs[NS][3], zm[3] = {0, 0, 0};
+  for (int k = 0; k < NS; k++) {
+    h(s->sig[k], ctx, zs[k]);
+    qmb_real w = (k == 0) ? w0 : wi;
+    for (int i = 0; i < nz; i++) zm[i] += w * zs[k][i];
+  }
+  /* innovation covariance S and cross covariance Pxz */
+  qmb_real S[9] = {0}, *Pxz = s->Pxz;
+  qmb_la_zero(Pxz, NX * 3);
+  for (int k = 0; k < NS; k++) {
+    qmb_real w = (k == 0) ? w0 : wi;
+    qmb_real dz[3];
+    for (int i = 0; i < nz; i++) dz[i] = zs[k][i] - zm[i];
+    for (int i = 0; i < nz; i++) {
+      for (int j = 0; j < nz; j++) S[i * 3 + j] += w * dz[i] * dz[j];
+    }
+    for (int r = 0; r < NX; r++) {
+      for (int j = 0; j < nz; j++) Pxz[r * 3 + j] += w * s->dev[k][r] * dz[j];
+    }
+  }
+  for (int i = 0; i < nz; i++) S[i * 3 + i] += rvar;
+  if (qmb_la_chol(S, nz, 3, NULL) != 0) {
+    d->body_faults[b] |= QMB_FAULT_UPDATE;
+    return QMB_WARN_NUMERIC;
+  }
+  /* K = Pxz S^-1 (row by row), dx = K (z - zm), P -= K Pxz^T */
+  qmb_real K[NX][3], dx[NX], nu[3];
+  for (int i = 0; i < nz; i++) nu[i] = z[i] - zm[i];
+  for (int r = 0; r < NX; r++) {
+    for (int j = 0; j < nz; j++) K[r][j] = Pxz[r * 3 + j];
+    qmb_la_chol_solve(S, nz, 3, K[r]);
+    dx[r] = 0;
+    for (int j = 0; j < nz; j++) dx[r] += K[r][j] * nu[j];
+  }
+  qmb_real *Pn = s->L;
+  for (int r = 0; r < NX; r++) {
+    for (int c = 0; c < NX; c++) {
+      qmb_real t = 0;
+      for (int j = 0; j < nz; j++) t += K[r][j] * Pxz[c * 3 + j];
+      Pn[r * NX + c] = d->P[b][r * NX + c] - t;
+    }
+  }
+  qmb_state xn = d->x[b];
+  for (int i = 0; i < 3; i++) {
+    xn.p[i] += dx[i];
+    xn.v[i] += dx[6 + i];
+    xn.w[i] += dx[9 + i];
+  }
+  qmb_quat_boxplus(xn.q, dx + 3);
+  return commit(m, d, b, &xn, Pn, QMB_FAULT_UPDATE);
+}
+
+qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
+                               const qmb_real gyro[3], unsigned mask, qmb_real dt) {
+  gyro_ctx c = {imu, mask & imu->gyro_axes};
+  qmb_real z[3];
+  int n = 0;
+  for (int a = 0; a < 3; a++) {
+    if (c.mask & (1u << a)) z[n++] = gyro[a];
+  }
+  if (n == 0) return QMB_OK;
+  qmb_real var = imu->gyro_noise * imu->gyro_noise / dt;
+  return ukf_update(m, d, b, meas_gyro, &c, z, n, var);
+}
+
+qmb_status qmb_ukf_update_posfix(const qmb_model *m, qmb_data *d, const qmb_posfix *pf,
+                                 const qmb_real zw[3]) {
+  qmb_real r[3], z[3];
+  for (int i = 0; i < 3; i++) r[i] = pf->pos[i] - m->body[pf->body].ipos[i];
+  posfix_ctx c = {r, pf->axes};
+  int n = 0;
+  for (int a = 0; a < 3; a++) {
+    if (pf->axes & (1u << a)) z[n++] = zw[a];
+  }
+  if (n == 0) return QMB_OK;
+  return ukf_update(m, d, pf->body, meas_posfix, &c, z, n, pf->noise * pf->noise);
+}
