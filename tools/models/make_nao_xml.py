@@ -74,7 +74,7 @@ limits = {
     'LAnkleRoll': (-0.397761, 0.768992), 'RAnkleRoll': (-0.768992, 0.397761),
 }
 # servo gains (N m / rad) and armature / damping class per joint
-KP_LEG, KP_ARM, KP_HEAD = 60.0, 10.0, 10.0
+KP_LEG, KP_ARM, KP_HEAD = 400.0, 10.0, 10.0
 
 def joint(name, axis, ind, cls):
     lo, hi = limits[name]

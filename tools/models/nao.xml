@@ -178,17 +178,17 @@
     <position name="RShoulderRoll" joint="RShoulderRoll" kp="10" ctrlrange="-1.32645 0.314159"/>
     <position name="RElbowYaw" joint="RElbowYaw" kp="10" ctrlrange="-2.08567 2.08567"/>
     <position name="RElbowRoll" joint="RElbowRoll" kp="10" ctrlrange="0.0349066 1.54462"/>
-    <position name="LHipYawPitch" joint="LHipYawPitch" kp="60" ctrlrange="-1.14529 0.740718"/>
-    <position name="LHipRoll" joint="LHipRoll" kp="60" ctrlrange="-0.379435 0.79046"/>
-    <position name="LHipPitch" joint="LHipPitch" kp="60" ctrlrange="-1.53589 0.48398"/>
-    <position name="LKneePitch" joint="LKneePitch" kp="60" ctrlrange="-0.0923279 2.11255"/>
-    <position name="LAnklePitch" joint="LAnklePitch" kp="60" ctrlrange="-1.18944 0.922581"/>
-    <position name="LAnkleRoll" joint="LAnkleRoll" kp="60" ctrlrange="-0.397761 0.768992"/>
-    <position name="RHipRoll" joint="RHipRoll" kp="60" ctrlrange="-0.79046 0.379435"/>
-    <position name="RHipPitch" joint="RHipPitch" kp="60" ctrlrange="-1.53589 0.48398"/>
-    <position name="RKneePitch" joint="RKneePitch" kp="60" ctrlrange="-0.0923279 2.11255"/>
-    <position name="RAnklePitch" joint="RAnklePitch" kp="60" ctrlrange="-1.1863 0.932006"/>
-    <position name="RAnkleRoll" joint="RAnkleRoll" kp="60" ctrlrange="-0.768992 0.397761"/>
+    <position name="LHipYawPitch" joint="LHipYawPitch" kp="400" ctrlrange="-1.14529 0.740718"/>
+    <position name="LHipRoll" joint="LHipRoll" kp="400" ctrlrange="-0.379435 0.79046"/>
+    <position name="LHipPitch" joint="LHipPitch" kp="400" ctrlrange="-1.53589 0.48398"/>
+    <position name="LKneePitch" joint="LKneePitch" kp="400" ctrlrange="-0.0923279 2.11255"/>
+    <position name="LAnklePitch" joint="LAnklePitch" kp="400" ctrlrange="-1.18944 0.922581"/>
+    <position name="LAnkleRoll" joint="LAnkleRoll" kp="400" ctrlrange="-0.397761 0.768992"/>
+    <position name="RHipRoll" joint="RHipRoll" kp="400" ctrlrange="-0.79046 0.379435"/>
+    <position name="RHipPitch" joint="RHipPitch" kp="400" ctrlrange="-1.53589 0.48398"/>
+    <position name="RKneePitch" joint="RKneePitch" kp="400" ctrlrange="-0.0923279 2.11255"/>
+    <position name="RAnklePitch" joint="RAnklePitch" kp="400" ctrlrange="-1.1863 0.932006"/>
+    <position name="RAnkleRoll" joint="RAnkleRoll" kp="400" ctrlrange="-0.768992 0.397761"/>
   </actuator>
   <sensor>
     <jointpos name="enc_HeadYaw" joint="HeadYaw"/>

@@ -54,10 +54,12 @@ typedef struct options {
     const char *log;
     const char *dump;
     const char *summary;
+    const char *trace;
     int quiet;
     double impact_time, impact_duration, impact_force, impact_dir, impact_height, impact_torque;
     double mismatch_mass, mismatch_length;
     double torso_pitch;
+    double leg_kp;
     double fall_height;
     int fail_on_fall;
 } options;
@@ -118,6 +120,7 @@ static void usage(FILE *f)
 "                          event timestamps = simulated time, so logs are reproducible)\n"
 "  --dump-sensors FILE     binary sensor dump, format in tools/sim/qmb_sensor_dump.h\n"
 "  --summary FILE          key=value summary of the run (also printed on stderr)\n"
+"  --trace FILE            CSV trace of the walk (plan vs. truth, contacts) per step\n"
 "  --quiet                 no progress on stderr\n"
 "  --fall-height M         torso below this height = fallen (default 0.2)\n"
 "  --fail-on-fall          exit code 4 when the robot fell\n"
@@ -130,6 +133,7 @@ static void usage(FILE *f)
 "  --com-height M          CoM height of the gait (default 0.26)\n"
 "  --ds-ratio F            double-support fraction (default 0.2)\n"
 "  --torso-pitch RAD       forward lean of the torso (default 0)\n"
+"  --leg-kp KP             leg servo gain (N m/rad; default: the model's)\n"
 "collision (scenario collision):\n"
 "  --impact-time S         start of the impact (default 8.0)\n"
 "  --impact-duration S     length (default 0.1)\n"
@@ -185,8 +189,8 @@ static void parse(options *o, int argc, char **argv)
     sim_sensor_default_cfg(&o->sens);
     enum {
         O_MODEL = 256, O_SCEN, O_DUR, O_SEED, O_DT, O_PDT, O_URL, O_LOCK, O_LOCKTO, O_LOCKST,
-        O_RT, O_RTF, O_LOG, O_DUMP, O_SUM, O_QUIET, O_FALLH, O_FAILFALL,
-        O_SPEED, O_SDUR, O_SLEN, O_SHGT, O_MAXS, O_COMH, O_DSR, O_TPITCH,
+        O_RT, O_RTF, O_LOG, O_DUMP, O_SUM, O_TRACE, O_QUIET, O_FALLH, O_FAILFALL,
+        O_SPEED, O_SDUR, O_SLEN, O_SHGT, O_MAXS, O_COMH, O_DSR, O_TPITCH, O_LEGKP,
         O_IT, O_ID, O_IF, O_IDIR, O_IH, O_ITQ,
         O_AN, O_AB, O_AQ, O_AR, O_GN, O_GB, O_GBW, O_GQ, O_GR, O_GA,
         O_EN, O_EQ, O_EO, O_FN, O_FQ, O_FM, O_IDEAL, O_MM, O_ML, O_HELP
@@ -196,11 +200,11 @@ static void parse(options *o, int argc, char **argv)
         {"seed", 1, 0, O_SEED}, {"dt", 1, 0, O_DT}, {"physics-dt", 1, 0, O_PDT},
         {"lcm-url", 1, 0, O_URL}, {"lockstep", 1, 0, O_LOCK}, {"lockstep-timeout", 1, 0, O_LOCKTO},
         {"lockstep-start", 1, 0, O_LOCKST}, {"realtime", 0, 0, O_RT}, {"rt-factor", 1, 0, O_RTF},
-        {"log", 1, 0, O_LOG}, {"dump-sensors", 1, 0, O_DUMP}, {"summary", 1, 0, O_SUM},
+        {"log", 1, 0, O_LOG}, {"dump-sensors", 1, 0, O_DUMP}, {"summary", 1, 0, O_SUM}, {"trace", 1, 0, O_TRACE},
         {"quiet", 0, 0, O_QUIET}, {"fall-height", 1, 0, O_FALLH}, {"fail-on-fall", 0, 0, O_FAILFALL},
         {"speed", 1, 0, O_SPEED}, {"step-duration", 1, 0, O_SDUR}, {"step-length", 1, 0, O_SLEN},
         {"step-height", 1, 0, O_SHGT}, {"max-steps", 1, 0, O_MAXS}, {"com-height", 1, 0, O_COMH},
-        {"ds-ratio", 1, 0, O_DSR}, {"torso-pitch", 1, 0, O_TPITCH},
+        {"ds-ratio", 1, 0, O_DSR}, {"torso-pitch", 1, 0, O_TPITCH}, {"leg-kp", 1, 0, O_LEGKP},
         {"impact-time", 1, 0, O_IT}, {"impact-duration", 1, 0, O_ID}, {"impact-force", 1, 0, O_IF},
         {"impact-dir", 1, 0, O_IDIR}, {"impact-height", 1, 0, O_IH}, {"impact-torque", 1, 0, O_ITQ},
         {"acc-noise", 1, 0, O_AN}, {"acc-bias", 1, 0, O_AB}, {"acc-quant", 1, 0, O_AQ},
@@ -238,6 +242,7 @@ static void parse(options *o, int argc, char **argv)
         case O_LOG: o->log = optarg; break;
         case O_DUMP: o->dump = optarg; break;
         case O_SUM: o->summary = optarg; break;
+        case O_TRACE: o->trace = optarg; break;
         case O_QUIET: o->quiet = 1; break;
         case O_FALLH: o->fall_height = num(optarg, n); break;
         case O_FAILFALL: o->fail_on_fall = 1; break;
@@ -249,6 +254,7 @@ static void parse(options *o, int argc, char **argv)
         case O_COMH: o->walk.com_height = num(optarg, n); break;
         case O_DSR: o->walk.ds_ratio = num(optarg, n); break;
         case O_TPITCH: o->torso_pitch = num(optarg, n); break;
+        case O_LEGKP: o->leg_kp = num(optarg, n); break;
         case O_IT: o->impact_time = num(optarg, n); break;
         case O_ID: o->impact_duration = num(optarg, n); break;
         case O_IF: o->impact_force = num(optarg, n); break;
@@ -306,6 +312,7 @@ typedef struct sim {
     lcm_t *lcm;
     lcm_eventlog_t *log;
     FILE *dump;
+    FILE *trace;
     uint64_t dump_n;
     int64_t utime;      /* simulated time of the current step (us) */
     int64_t seq;
@@ -557,6 +564,11 @@ int main(int argc, char **argv)
             die("%s", S.r.err);
     }
     S.r.torso_pitch = o->torso_pitch;
+    if (o->leg_kp > 0)
+        for (int i = 10; i < SIM_NJ; i++) {
+            S.m->actuator_gainprm[mjNGAIN * i] = o->leg_kp;
+            S.m->actuator_biasprm[mjNBIAS * i + 1] = -o->leg_kp;
+        }
     double g = -S.m->opt.gravity[2];
     if (sim_walk_init(&S.w, &o->walk, g) != 0)
         die("walking pattern set-up failed (preview gains)");
@@ -625,6 +637,14 @@ int main(int argc, char **argv)
         dump_header(&S);
     }
 
+    if (o->trace) {
+        if (!(S.trace = fopen(o->trace, "w")))
+            die("cannot write %s", o->trace);
+        fprintf(S.trace, "t,com_ref_x,com_ref_y,com_x,com_y,com_z,zmp_ref_x,zmp_ref_y,"
+                         "lank_ref_x,lank_ref_z,rank_ref_x,rank_ref_z,lank_x,lank_y,lank_z,"
+                         "rank_x,rank_y,rank_z,torso_z,torso_roll,torso_pitch,torso_yaw,"
+                         "contact_l,contact_r,force_l,force_r,support,step\n");
+    }
     /* initial state: the walking pattern's first pose, soles on the floor */
     sim_walk_out wo;
     sim_walk_step(&S.w, &wo);
@@ -702,6 +722,18 @@ int main(int argc, char **argv)
             last_stance = stance;
         }
 
+        if (S.trace) {
+            const double *la = S.d->xpos + 3 * S.r.foot_body[0], *ra = S.d->xpos + 3 * S.r.foot_body[1];
+            double roll = atan2(xm[7], xm[8]), pitch = asin(fmax(-1.0, fmin(1.0, -xm[6])));
+            double yaw = atan2(xm[3], xm[0]);
+            fprintf(S.trace, "%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,"
+                             "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%.3f,%.3f,%d,%d\n",
+                    k * o->dt, wo.com[0], wo.com[1], tr.com[0], tr.com[1], tr.com[2],
+                    wo.zmp_ref[0], wo.zmp_ref[1], wo.ankle[0][0], wo.ankle[0][2],
+                    wo.ankle[1][0], wo.ankle[1][2], la[0], la[1], la[2], ra[0], ra[1], ra[2],
+                    tz, roll, pitch, yaw, contact[0], contact[1], cforce[0], cforce[1],
+                    wo.support, wo.step);
+        }
         if (o->lockstep > 0)
             lockstep_wait(&S);
         drain(&S);
@@ -778,6 +810,8 @@ int main(int argc, char **argv)
         if (fclose(S.dump) != 0)
             die("closing the dump failed");
     }
+    if (S.trace)
+        fclose(S.trace);
     if (S.log)
         lcm_eventlog_destroy(S.log);
     lcm_destroy(S.lcm);
