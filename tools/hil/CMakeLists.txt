@@ -30,8 +30,6 @@ endif()
 
 # the runner: tool paths baked in at generate time
 set(QMB_HIL_EVAL $<TARGET_FILE:qmb-eval>)
-set(QMB_HIL_SIM_LOCKSTEP_OPT "--lockstep 2")
-set(QMB_HIL_SIM_IMPACT_OPT "--collision-time")
 set(QMB_HIL_PLOT ${CMAKE_CURRENT_SOURCE_DIR}/qmb_plot.py CACHE INTERNAL "plot script")
 configure_file(qmb-hil.in ${CMAKE_CURRENT_BINARY_DIR}/qmb-hil.gen @ONLY)
 file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/qmb-hil
