@@ -113,8 +113,9 @@ w('''<!-- NAO H21-like model for MuJoCo 2.2.2, written from public NAO facts
          the ankle roll axis), axes = foot frame (z up into the foot)
        * sites fsr_l_fl fsr_l_fr fsr_l_rl fsr_l_rr fsr_r_fl fsr_r_fr fsr_r_rl fsr_r_rr at the real
          FSR positions on the sole plane; the FSR order in messages is this order
-       * only the sole boxes (geoms foot_l / foot_r) collide, with the floor; all other geoms are
-         visual only; body inertias come from <inertial>, never from geoms
+       * robot geoms collide with the floor only, never with each other; while walking only the
+         sole boxes (geoms foot_l / foot_r) touch it; body inertias come from <inertial>, never
+         from geoms
      Total mass 5.1954 kg. Zero pose: torso origin 0.3330 m above the soles.
 -->
 <mujoco model="nao_h21">
@@ -122,7 +123,7 @@ w('''<!-- NAO H21-like model for MuJoCo 2.2.2, written from public NAO facts
   <option timestep="0.001" integrator="Euler" cone="pyramidal" solver="Newton" iterations="100"/>
   <size njmax="500" nconmax="100"/>
   <default>
-    <geom contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1"/>
+    <geom contype="1" conaffinity="0" rgba="0.8 0.8 0.85 1"/>
     <joint type="hinge" limited="true" armature="0.01" damping="0.5" pos="0 0 0"/>
     <position ctrllimited="true"/>
     <default class="leg"><joint/></default>
@@ -203,7 +204,7 @@ for s, sg in (('L', 1), ('R', -1)):
     w(inertial(side('ankle', s), i + '  '))
     sl = s.lower()
     # sole box 160 x 88.8 mm, centre (+30, +-5.62) mm from the ankle, bottom face on the sole plane
-    w(i + '  <geom name="foot_%s" type="box" size="0.08 0.0444 0.005" pos="0.03 %g -0.04011" contype="1" conaffinity="0" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>\n' % (sl, sg * 0.00562))
+    w(i + '  <geom name="foot_%s" type="box" size="0.08 0.0444 0.005" pos="0.03 %g -0.04011" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>\n' % (sl, sg * 0.00562))
     w(i + '  <site name="sole_%s" pos="0.03 %g -0.04511" size="0.004"/>\n' % (sl, sg * 0.00562))
     for n, x, y in fsr[s]:
         w(i + '  <site name="fsr_%s_%s" pos="%g %g -0.04511" size="0.003"/>\n' % (sl, n, x, y))

@@ -29,8 +29,9 @@
          the ankle roll axis), axes = foot frame (z up into the foot)
        * sites fsr_l_fl fsr_l_fr fsr_l_rl fsr_l_rr fsr_r_fl fsr_r_fr fsr_r_rl fsr_r_rr at the real
          FSR positions on the sole plane; the FSR order in messages is this order
-       * only the sole boxes (geoms foot_l / foot_r) collide, with the floor; all other geoms are
-         visual only; body inertias come from <inertial>, never from geoms
+       * robot geoms collide with the floor only, never with each other; while walking only the
+         sole boxes (geoms foot_l / foot_r) touch it; body inertias come from <inertial>, never
+         from geoms
      Total mass 5.1954 kg. Zero pose: torso origin 0.3330 m above the soles.
 -->
 <mujoco model="nao_h21">
@@ -38,7 +39,7 @@
   <option timestep="0.001" integrator="Euler" cone="pyramidal" solver="Newton" iterations="100"/>
   <size njmax="500" nconmax="100"/>
   <default>
-    <geom contype="0" conaffinity="0" rgba="0.8 0.8 0.85 1"/>
+    <geom contype="1" conaffinity="0" rgba="0.8 0.8 0.85 1"/>
     <joint type="hinge" limited="true" armature="0.01" damping="0.5" pos="0 0 0"/>
     <position ctrllimited="true"/>
     <default class="leg"><joint/></default>
@@ -118,7 +119,7 @@
                 <body name="l_ankle" pos="0 0 0">
                   <joint name="LAnkleRoll" class="leg" axis="1 0 0" range="-0.397761 0.768992"/>
                   <inertial pos="0.02542 0.0033 -0.03239" mass="0.16184" fullinertia="9.78911e-05 0.000369977 0.000419417 7.88039e-06 6.1279e-06 1.44233e-06"/>
-                  <geom name="foot_l" type="box" size="0.08 0.0444 0.005" pos="0.03 0.00562 -0.04011" contype="1" conaffinity="0" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
+                  <geom name="foot_l" type="box" size="0.08 0.0444 0.005" pos="0.03 0.00562 -0.04011" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
                   <site name="sole_l" pos="0.03 0.00562 -0.04511" size="0.004"/>
                   <site name="fsr_l_fl" pos="0.07025 0.0299 -0.04511" size="0.003"/>
                   <site name="fsr_l_fr" pos="0.07025 -0.0231 -0.04511" size="0.003"/>
@@ -150,7 +151,7 @@
                 <body name="r_ankle" pos="0 0 0">
                   <joint name="RAnkleRoll" class="leg" axis="1 0 0" range="-0.768992 0.397761"/>
                   <inertial pos="0.02542 -0.0033 -0.03239" mass="0.16184" fullinertia="9.78911e-05 0.000369977 0.000419417 -7.88039e-06 6.1279e-06 -1.44233e-06"/>
-                  <geom name="foot_r" type="box" size="0.08 0.0444 0.005" pos="0.03 -0.00562 -0.04011" contype="1" conaffinity="0" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
+                  <geom name="foot_r" type="box" size="0.08 0.0444 0.005" pos="0.03 -0.00562 -0.04011" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
                   <site name="sole_r" pos="0.03 -0.00562 -0.04511" size="0.004"/>
                   <site name="fsr_r_fl" pos="0.07025 0.0231 -0.04511" size="0.003"/>
                   <site name="fsr_r_fr" pos="0.07025 -0.0299 -0.04511" size="0.003"/>
