@@ -1,0 +1,116 @@
+/* test_la.c - dense linear algebra against analytic results. */
+#include "test_util.h"
+
+START_TEST(test_mul) {
+  const qmb_real A[6] = {1, 2, 3, 4, 5, 6};     /* 2 x 3 */
+  const qmb_real B[6] = {7, 8, 9, 10, 11, 12};  /* 3 x 2 */
+  qmb_real C[4];
+  qmb_la_mul(C, A, B, 2, 3, 2);
+  ck_assert(C[0] == 58 && C[1] == 64 && C[2] == 139 && C[3] == 154);
+  const qmb_real Bt[6] = {7, 9, 11, 8, 10, 12}; /* B^T, 2 x 3 */
+  qmb_la_mul_bt(C, A, Bt, 2, 3, 2);
+  ck_assert(C[0] == 58 && C[1] == 64 && C[2] == 139 && C[3] == 154);
+}
+END_TEST
+
+START_TEST(test_vec3) {
+  const qmb_real a[3] = {1, 0, 0}, b[3] = {0, 1, 0};
+  qmb_real c[3], S[9], r[3];
+  qmb_v3_cross(c, a, b);
+  ck_assert(c[0] == 0 && c[1] == 0 && c[2] == 1);
+  qmb_v3_skew(S, a);
+  qmb_m3_mulv(r, S, b); /* a x b */
+  ck_assert(r[0] == 0 && r[1] == 0 && r[2] == 1);
+  qmb_m3_mulvt(r, S, b); /* -a x b */
+  ck_assert(r[2] == -1);
+  ck_assert(qmb_v3_norm((qmb_real[3]){3, 4, 0}) == 5);
+}
+END_TEST
+
+/* Cholesky of random SPD matrices: L L^T = A to 1e-12 relative (double) */
+START_TEST(test_chol_spd) {
+  rng_t r = {12345u + (uint64_t)_i};
+  static qmb_real A[48 * 48], L[48 * 48];
+  for (int trial = 0; trial < 20; trial++) {
+    int n = 1 + (int)(rng_u(&r) * 48);
+    double B[48 * 48];
+    for (int i = 0; i < n * n; i++) B[i] = rng_s(&r);
+    for (int i = 0; i < n; i++) {
+      for (int j = 0; j < n; j++) {
+        double s = 0;
+        for (int k = 0; k < n; k++) s += B[i * n + k] * B[j * n + k];
+        A[i * n + j] = (qmb_real)(s + (i == j ? 0.1 : 0.0));
+      }
+    }
+    qmb_la_copy(L, A, n * n);
+    qmb_real mr;
+    ck_assert_int_eq(qmb_la_chol(L, n, n, &mr), 0);
+    ck_assert(mr > 0 && mr <= 1);
+    double amax = 0, emax = 0;
+    for (int i = 0; i < n; i++) {
+      for (int j = 0; j < n; j++) {
+        double s = 0;
+        for (int k = 0; k < n; k++) s += (double)L[i * n + k] * L[j * n + k];
+        double e = fabs(s - A[i * n + j]);
+        if (e > emax) emax = e;
+        if (fabs(A[i * n + j]) > amax) amax = fabs(A[i * n + j]);
+        if (j > i) ck_assert(L[i * n + j] == 0);
+      }
+    }
+    ck_assert_msg(emax / amax < TOL(1e-12, 1e-5), "n %d rel err %g", n, emax / amax);
+    /* solve A x = b */
+    qmb_real b[48], x[48];
+    for (int i = 0; i < n; i++) x[i] = b[i] = (qmb_real)rng_s(&r);
+    qmb_la_chol_solve(L, n, n, x);
+    double rmax = 0, bmax = 0;
+    for (int i = 0; i < n; i++) {
+      double s = 0;
+      for (int k = 0; k < n; k++) s += (double)A[i * n + k] * x[k];
+      if (fabs(s - b[i]) > rmax) rmax = fabs(s - b[i]);
+      if (fabs(b[i]) > bmax) bmax = fabs(b[i]);
+    }
+    ck_assert_msg(rmax / (amax * bmax) < TOL(1e-10, 1e-2), "solve residual %g", rmax);
+  }
+}
+END_TEST
+
+/* indefinite and semi-definite matrices: failure with the pivot index */
+START_TEST(test_chol_indefinite) {
+  qmb_real A[9] = {4, 2, 0, 2, 1, 0, 0, 0, 1}; /* rank-deficient leading 2x2 */
+  ck_assert_int_eq(qmb_la_chol(A, 3, 3, NULL), 2);
+  qmb_real B[4] = {1, 2, 2, 1}; /* eigenvalues 3, -1 */
+  qmb_real mr = 1;
+  ck_assert_int_eq(qmb_la_chol(B, 2, 2, &mr), 2);
+  ck_assert(mr == 0);
+  qmb_real C[1] = {-1};
+  ck_assert_int_eq(qmb_la_chol(C, 1, 1, NULL), 1);
+  qmb_real D[1] = {NAN};
+  ck_assert_int_eq(qmb_la_chol(D, 1, 1, NULL), 1);
+}
+END_TEST
+
+START_TEST(test_finite_maxabs) {
+  qmb_real a[3] = {1, -3, 2};
+  ck_assert(qmb_la_finite(a, 3));
+  ck_assert(qmb_la_maxabs(a, 3) == 3);
+  a[1] = INFINITY;
+  ck_assert(!qmb_la_finite(a, 3));
+  a[1] = NAN;
+  ck_assert(!qmb_la_finite(a, 3));
+  ck_assert(!qmb_finite(qmb_la_maxabs(a, 3)));
+}
+END_TEST
+
+static Suite *suite(void) {
+  Suite *s = suite_create("la");
+  TCase *tc = tcase_create("core");
+  tcase_add_test(tc, test_mul);
+  tcase_add_test(tc, test_vec3);
+  tcase_add_loop_test(tc, test_chol_spd, 0, 3);
+  tcase_add_test(tc, test_chol_indefinite);
+  tcase_add_test(tc, test_finite_maxabs);
+  suite_add_tcase(s, tc);
+  return s;
+}
+
+RUN_SUITE(suite)

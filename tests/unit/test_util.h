@@ -1,0 +1,141 @@
+/* test_util.h - shared helpers of the unit suites: a seeded generator and
+ * small random models (test code only). */
+#ifndef QMB_TEST_UTIL_H
+#define QMB_TEST_UTIL_H
+
+#include <check.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "qmb/qmb.h"
+#include "qmb_internal.h"
+#include "qmb_la.h"
+#include "qmb_quat.h"
+
+#ifdef QMB_USE_FLOAT
+#define TOL(d, f) (f)
+#else
+#define TOL(d, f) (d)
+#endif
+
+typedef struct { uint64_t s; } rng_t;
+
+static inline double rng_u(rng_t *r) { /* uniform [0, 1) */
+  r->s ^= r->s << 13;
+  r->s ^= r->s >> 7;
+  r->s ^= r->s << 17;
+  return (double)(r->s >> 11) * (1.0 / 9007199254740992.0);
+}
+static inline double rng_s(rng_t *r) { return 2.0 * rng_u(r) - 1.0; } /* [-1, 1) */
+static inline double rng_n(rng_t *r) { /* standard normal */
+  double u = rng_u(r) + 1e-300, v = rng_u(r);
+  return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
+}
+static inline void rng_unit3(rng_t *r, qmb_real v[3]) {
+  double a[3] = {rng_n(r), rng_n(r), rng_n(r)};
+  double n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  for (int i = 0; i < 3; i++) v[i] = (qmb_real)(a[i] / n);
+}
+static inline void rng_quat(rng_t *r, qmb_real q[4], double max_angle) {
+  qmb_real ax[3], w[3];
+  rng_unit3(r, ax);
+  double ang = max_angle * rng_u(r);
+  for (int i = 0; i < 3; i++) w[i] = (qmb_real)(ang * ax[i]);
+  qmb_quat_exp(q, w);
+}
+
+/* random SPD n x n: A = B B^T + eps I */
+static inline void rng_spd(rng_t *r, qmb_real *A, int n, double scale, double eps) {
+  double B[QMB_NX * QMB_NX];
+  for (int i = 0; i < n * n; i++) B[i] = scale * rng_s(r);
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++) {
+      double s = 0;
+      for (int k = 0; k < n; k++) s += B[i * n + k] * B[j * n + k];
+      A[i * n + j] = (qmb_real)(s + (i == j ? eps : 0));
+    }
+  }
+}
+
+static inline void tm_body(rng_t *r, qmb_body *b) {
+  b->mass = (qmb_real)(0.2 + rng_u(r));
+  for (int i = 0; i < 3; i++) b->ipos[i] = (qmb_real)(0.03 * rng_s(r));
+  for (int i = 0; i < 9; i++) b->inertia[i] = 0;
+  b->inertia[0] = b->inertia[4] = b->inertia[8] = (qmb_real)1e-3;
+  b->acc_std = 5;
+  b->angacc_std = 50;
+  b->pos_std0 = (qmb_real)0.01;
+  b->vel_std0 = (qmb_real)0.1;
+}
+
+/* a tree model: parent[i] for bodies 1..n-1 (parent[i] < i), random joint
+ * frames, 1..max_hinge hinges with random axes, each measured */
+static inline void tm_tree(rng_t *r, qmb_model *m, int n, const int *parent, int max_hinge) {
+  memset(m, 0, sizeof *m);
+  m->name = "test";
+  m->nbody = n;
+  m->njoint = n - 1;
+  m->gravity[2] = (qmb_real)-9.81;
+  qmb_default_options(&m->opt);
+  for (int i = 0; i < n; i++) tm_body(r, &m->body[i]);
+  int ne = 0;
+  for (int j = 0; j < n - 1; j++) {
+    qmb_joint *jt = &m->joint[j];
+    jt->parent = parent[j + 1];
+    jt->child = j + 1;
+    for (int i = 0; i < 3; i++) {
+      jt->pos_parent[i] = (qmb_real)(0.1 * rng_s(r));
+      jt->pos_child[i] = (qmb_real)(0.1 * rng_s(r));
+    }
+    rng_quat(r, jt->quat_parent, 1.0);
+    rng_quat(r, jt->quat_child, 1.0);
+    jt->nhinge = 1 + (int)(rng_u(r) * max_hinge);
+    if (jt->nhinge > max_hinge) jt->nhinge = max_hinge;
+    for (int k = 0; k < jt->nhinge; k++) {
+      rng_unit3(r, jt->hinge[k].axis);
+      jt->hinge[k].encoder = ne++;
+      jt->hinge[k].scale = 1;
+    }
+  }
+  m->nenc = ne;
+}
+
+/* bodies placed by forward kinematics (feasible, at rest) */
+static inline void tm_place(const qmb_model *m, qmb_data *d, const qmb_real *enc,
+                            const qmb_real root_p[3], const qmb_real root_q[4]) {
+  ck_assert_int_eq(qmb_reset(m, d, root_p, root_q, enc), QMB_OK);
+}
+
+/* error-state difference a [-] b of one body */
+static inline void tm_boxminus(qmb_real dx[QMB_NX], const qmb_state *a, const qmb_state *b) {
+  qmb_real dq[4];
+  for (int i = 0; i < 3; i++) {
+    dx[i] = a->p[i] - b->p[i];
+    dx[6 + i] = a->v[i] - b->v[i];
+    dx[9 + i] = a->w[i] - b->w[i];
+  }
+  qmb_quat_mul_conj(dq, a->q, b->q);
+  qmb_quat_log(dx + 3, dq);
+}
+
+static inline void tm_boxplus(qmb_state *x, const qmb_state *x0, const qmb_real dx[QMB_NX]) {
+  *x = *x0;
+  for (int i = 0; i < 3; i++) {
+    x->p[i] += dx[i];
+    x->v[i] += dx[6 + i];
+    x->w[i] += dx[9 + i];
+  }
+  qmb_quat_boxplus(x->q, dx + 3);
+}
+
+#define RUN_SUITE(fn)                                  \
+  int main(void) {                                     \
+    SRunner *sr = srunner_create(fn());                \
+    srunner_run_all(sr, CK_NORMAL);                    \
+    int nf = srunner_ntests_failed(sr);                \
+    srunner_free(sr);                                  \
+    return nf == 0 ? 0 : 1;                            \
+  }
+
+#endif /* QMB_TEST_UTIL_H */
