@@ -288,6 +288,7 @@ START_TEST(test_fk_com) {
   int body_id[QMB_MAX_BODIES], enc_sensor[QMB_MAX_ENCODERS];
   int root, i, k, t, s;
   double max_p = 0, max_q = 0, max_c = 0, ref_p = 0, ref_q = 0, ref_c = 0, max_eq = 0;
+  int nreport = 0, neq_rows = 0;
   ck_assert_msg(mm != NULL, "cannot load %s: %s", c->xml, err);
   md = mj_makeData(mm);
   ck_assert_ptr_nonnull(md);
@@ -321,6 +322,7 @@ START_TEST(test_fk_com) {
     {
       double e = equality_residual(mm, md);
       if (e > max_eq) max_eq = e;
+      for (i = 0; i < md->nefc; i++) neq_rows += md->efc_type[i] == mjCNSTR_EQUALITY;
     }
     for (i = 0; i < m->nenc; i++) {
       enc_d[i] = md->sensordata[mm->sensor_adr[enc_sensor[i]]];
@@ -343,7 +345,7 @@ START_TEST(test_fk_com) {
       if (dq > max_q) max_q = dq;
       if (dist3(fp[i], xp) > ref_p) ref_p = dist3(fp[i], xp);
       if (qangle(fq[i], xq) > ref_q) ref_q = qangle(fq[i], xq);
-      if (dp > TOL_POS || dq > TOL_ROT) {
+      if ((dp > TOL_POS || dq > TOL_ROT) && nreport++ < 8) {
         fprintf(stderr, "%s trial %d body %d (%s): qmb_forward_kinematics pos err %.3g m, rot err %.3g rad; "
                 "reference pos err %.3g, rot err %.3g\n", c->label, t, i, c->body_name[i], dp, dq,
                 dist3(fp[i], xp), qangle(fq[i], xq));
@@ -362,6 +364,7 @@ START_TEST(test_fk_com) {
   fflush(stdout);
   /* the table first (reference implementation vs MuJoCo), then the library */
   ck_assert_msg(max_eq < 1e-12, "%s: the test's equality handling is wrong (%g)", c->label, max_eq);
+  ck_assert_msg(mm->neq == 0 || neq_rows > 0, "%s: MuJoCo made no equality rows", c->label);
   ck_assert_msg(ref_p <= TOL_POS && ref_q <= TOL_ROT && ref_c <= TOL_POS,
                 "%s: the generated table disagrees with MuJoCo: %g m, %g rad, CoM %g m", c->label,
                 ref_p, ref_q, ref_c);

@@ -65,6 +65,10 @@ if(EXISTS ${QMB_NAO_XML})
       CACHE INTERNAL "generated full-body NAO model table (qmb_full capacities)")
   add_custom_target(qmb_models_generated DEPENDS
     ${qmb_model_nao_SOURCES} ${qmb_model_nao_baseline_SOURCES} ${qmb_model_nao_full_SOURCES})
+  # one owner of the custom commands: the libraries wait for it, so a
+  # parallel build never runs the same generation twice at once
+  add_dependencies(qmb_model_nao qmb_models_generated)
+  add_dependencies(qmb_model_nao_full qmb_models_generated)
 else()
   message(STATUS "qmb-gen: ${QMB_NAO_XML} not found: no NAO model tables")
 endif()

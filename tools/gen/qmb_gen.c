@@ -199,10 +199,10 @@ static void usage(FILE *f) {
     "IMU:\n"
     "  --imu-site NAME        site of the IMU (default imu; 'none' = no IMU)\n"
     "  --gyro-axes AXES       gyro axes present, subset of xyz (default xy: NAO V3/V4)\n"
-    "  --acc-noise D          accelerometer noise density m/s^2/sqrt(Hz) (default 0.01)\n"
-    "  --gyro-noise D         gyro noise density rad/s/sqrt(Hz) (default 0.002)\n"
-    "  --acc-range R          accelerometer saturation m/s^2 (default 19.6 = 2 g; 0 none)\n"
-    "  --gyro-range R         gyro saturation rad/s (default 8.7 = 500 deg/s; 0 none)\n"
+    "  --acc-noise D          accelerometer noise density m/s^2/sqrt(Hz) (default 0.012)\n"
+    "  --gyro-noise D         gyro noise density rad/s/sqrt(Hz) (default 0.001)\n"
+    "  --acc-range R          accelerometer saturation m/s^2 (default 19.6133 = 2 g; 0 none)\n"
+    "  --gyro-range R         gyro saturation rad/s (default 8.72665 = 500 deg/s; 0 none)\n"
     "contacts:\n"
     "  --contact SITE:PREFIX  a foot contact at site SITE whose force sensors are the\n"
     "                         sites named PREFIX* (repeatable; default sole_l:fsr_l_ and\n"
@@ -234,10 +234,14 @@ static void args_default(gen_args *a) {
   a->out_dir = ".";
   a->imu_site = "imu";
   a->gyro_axes = 3u;
-  a->acc_noise = 0.01;
-  a->gyro_noise = 0.002;
-  a->acc_range = 19.6;
-  a->gyro_range = 8.7;
+  /* the default NAO sensor model of tools/sim at dt = 5 ms (the library
+   * uses sigma_sample = density / sqrt(dt)): acc sigma 0.15 m/s^2 + LSB
+   * 0.17 m/s^2 + bias 0.05 -> 0.165 m/s^2 -> 0.012; gyro sigma 0.0087 rad/s
+   * + LSB + bias 0.01 -> 0.013 rad/s -> 0.001 */
+  a->acc_noise = 0.012;
+  a->gyro_noise = 0.001;
+  a->acc_range = 2.0 * 9.80665;            /* 2 g */
+  a->gyro_range = 500.0 * 3.14159265358979323846 / 180.0; /* 500 deg/s */
   a->fsr_prefix = "fsr_";
   a->on_force = 8.0;
   a->off_force = 4.0;
@@ -1176,6 +1180,8 @@ static void write_header(FILE *f, const gen *g, const gen_args *a, const char *f
   CAP("QMB_MAX_FSR", g->nfsr);
   CAP("QMB_MAX_FSR_PER_CONTACT", maxfsr);
   CAP("QMB_MAX_ITER", g->opt.max_iter);
+  /* at most 6 constraint rows per joint and per contact (qmb_model_check) */
+  CAP("QMB_MAX_ROWS", 6 * (g->njoint + g->ncontact));
 #undef CAP
   fprintf(f, "\n#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n");
   fprintf(f, "/* the model; check it once with qmb_model_check() */\n");
