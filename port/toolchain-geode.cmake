@@ -16,9 +16,10 @@ if(NOT CMAKE_C_COMPILER)
   set(CMAKE_C_COMPILER gcc)
 endif()
 
-set(QMB_GEODE_FLAGS "-m32 -march=geode -mtune=geode -mfpmath=387 -mno-sse -mno-sse2")
+# non-PIE: position-independent i386 code would spend %ebx on the GOT
+set(QMB_GEODE_FLAGS "-m32 -march=geode -mtune=geode -mfpmath=387 -mno-sse -mno-sse2 -fno-pie")
 set(CMAKE_C_FLAGS_INIT "${QMB_GEODE_FLAGS}")
-set(CMAKE_EXE_LINKER_FLAGS_INIT "-m32")
+set(CMAKE_EXE_LINKER_FLAGS_INIT "-m32 -no-pie")
 set(CMAKE_SHARED_LINKER_FLAGS_INIT "-m32")
 set(CMAKE_MODULE_LINKER_FLAGS_INIT "-m32")
 

@@ -30,6 +30,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 PREFIXES = {"rep", "repz", "repe", "repnz", "repne", "lock", "data16", "data32", "addr16",
             "addr32", "cs", "ds", "es", "ss", "fs", "gs", "notrack", "bnd", "xacquire",
             "xrelease"}
+WAIT_FORMS = {"fstcw", "fstsw", "fstenv", "fsave", "fclex", "finit"}
 
 
 def load_cost_table(path):
@@ -92,7 +93,12 @@ def disassemble(binary):
             mn = "(bad)"
         else:
             mn = toks[0]
-        insns[addr] = (mn, func)
+        if mn in WAIT_FORMS:
+            # "fstcw" is fwait + fnstcw: QEMU counts them as two instructions
+            insns[addr] = ("fwait", func)
+            insns[addr + 1] = ("fn" + mn[1:], func)
+        else:
+            insns[addr] = (mn, func)
     return insns
 
 

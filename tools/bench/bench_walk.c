@@ -1,0 +1,194 @@
+/* bench_walk.c - walk files and the synthetic walk of the benchmark.
+ *
+ * Walk file (little-endian, as written by tools/bench/walk_from_dump.py):
+ *   char     magic[8] = "QMBWALK1"
+ *   uint32   n, nenc, nfsr, reserved
+ *   float64  dt
+ *   n records of: float64 t, acc[3], gyro[3]; uint32 gyro_valid, pad;
+ *                 float64 enc[nenc], fsr[nfsr], root_pos[3], root_quat[4]
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "bench_walk.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int rd(FILE *f, void *p, size_t n) { return fread(p, 1, n, f) == n ? 0 : -1; }
+
+static void classify(bench_walk *w) {
+  w->single_support = w->double_support = 0;
+  for (int k = 0; k < w->n; k++) {
+    const bench_sample *s = &w->s[k];
+    double l = 0, r = 0;
+    for (int i = 0; i < s->nfsr && i < 4; i++) l += s->fsr[i];
+    for (int i = 4; i < s->nfsr && i < 8; i++) r += s->fsr[i];
+    int nl = l > 5.0, nr = r > 5.0;
+    if (nl && nr) w->double_support++;
+    else if (nl || nr) w->single_support++;
+  }
+}
+
+int bench_walk_read(const char *path, bench_walk *w) {
+  memset(w, 0, sizeof *w);
+  FILE *f = fopen(path, "rb");
+  if (!f) return -1;
+  char magic[8];
+  uint32_t hdr[4];
+  double dt;
+  if (rd(f, magic, 8) || memcmp(magic, "QMBWALK1", 8) || rd(f, hdr, sizeof hdr) ||
+      rd(f, &dt, sizeof dt) || hdr[0] == 0 || hdr[0] > 1000000 || hdr[1] > BENCH_NENC ||
+      hdr[2] > BENCH_NFSR || !(dt > 0)) {
+    fclose(f);
+    return -1;
+  }
+  w->n = (int)hdr[0];
+  w->dt = dt;
+  w->s = calloc((size_t)w->n, sizeof *w->s);
+  if (!w->s) {
+    fclose(f);
+    return -1;
+  }
+  for (int k = 0; k < w->n; k++) {
+    bench_sample *s = &w->s[k];
+    uint32_t gv[2];
+    s->nenc = (int)hdr[1];
+    s->nfsr = (int)hdr[2];
+    if (rd(f, &s->t, 8) || rd(f, s->acc, 24) || rd(f, s->gyro, 24) || rd(f, gv, 8) ||
+        rd(f, s->enc, 8 * (size_t)s->nenc) || rd(f, s->fsr, 8 * (size_t)s->nfsr) ||
+        rd(f, s->root_pos, 24) || rd(f, s->root_quat, 32)) {
+      bench_walk_free(w);
+      fclose(f);
+      return -1;
+    }
+    s->gyro_valid = gv[0];
+  }
+  fclose(f);
+  classify(w);
+  return 0;
+}
+
+void bench_walk_free(bench_walk *w) {
+  free(w->s);
+  memset(w, 0, sizeof *w);
+}
+
+/* Synthetic walk: a 1 s gait cycle (two steps), 20 % double support per
+ * step; sagittal leg angles follow smooth periodic curves, the torso sways,
+ * the IMU sees gravity plus the sway. Not kinematically exact (the feet
+ * slide a little against their anchors), which only makes the projections
+ * work harder. Encoder order: L HipYawPitch, HipRoll, HipPitch, KneePitch,
+ * AnklePitch, AnkleRoll, the same for R (6..11), HeadYaw, HeadPitch (12, 13),
+ * L ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll (14..17), R (18..21).
+ * Force sensors 0..3 left sole, 4..7 right sole. */
+void bench_walk_synthetic(bench_walk *w, double seconds) {
+  const double dt = 0.005, T = 1.0, pi = 3.14159265358979323846;
+  memset(w, 0, sizeof *w);
+  w->dt = dt;
+  w->n = (int)(seconds / dt + 0.5);
+  if (w->n < 1) w->n = 1;
+  w->s = calloc((size_t)w->n, sizeof *w->s);
+  if (!w->s) {
+    w->n = 0;
+    return;
+  }
+  unsigned rng = 12345u;
+  for (int k = 0; k < w->n; k++) {
+    bench_sample *s = &w->s[k];
+    double t = k * dt;
+    double ph = fmod(t, T) / T; /* 0..1 */
+    s->t = t;
+    s->nenc = 22;
+    s->nfsr = 8;
+    /* support: [0, .1) double, [.1, .4) left single, [.4, .6) double,
+     * [.6, .9) right single, [.9, 1) double */
+    int l_on = !(ph >= 0.6 && ph < 0.9);
+    int r_on = !(ph >= 0.1 && ph < 0.4);
+    double wl = 0, wr = 0;
+    if (l_on && r_on) {
+      double a = (ph < 0.1) ? 0.5 + 5 * ph : (ph < 0.6) ? 0.5 - 2.5 * (ph - 0.4) : 0.5 - 5 * (ph - 0.9);
+      if (a < 0) a = 0;
+      if (a > 1) a = 1;
+      wl = a;
+      wr = 1 - a;
+    } else if (l_on) {
+      wl = 1;
+    } else {
+      wr = 1;
+    }
+    const double weight = 5.2 * 9.81;
+    for (int i = 0; i < 4; i++) {
+      rng = rng * 1103515245u + 12345u;
+      double n1 = ((rng >> 8) & 0xffff) / 65536.0 - 0.5;
+      s->fsr[i] = wl * weight / 4 * (1 + 0.2 * n1);
+      s->fsr[4 + i] = wr * weight / 4 * (1 - 0.2 * n1);
+    }
+    for (int leg = 0; leg < 2; leg++) {
+      double lp = ph + (leg ? 0.5 : 0.0);
+      double sw = sin(2 * pi * lp);
+      double lift = 0.5 * (1 - cos(2 * pi * lp));
+      double *e = &s->enc[6 * leg];
+      e[0] = 0;
+      e[1] = (leg ? -1 : 1) * 0.05 * sin(2 * pi * ph);
+      e[2] = -0.45 + 0.25 * sw;
+      e[3] = 0.9 + 0.35 * lift;
+      e[4] = -0.45 - 0.25 * sw - 0.1 * lift;
+      e[5] = -e[1];
+    }
+    s->enc[12] = 0.05 * sin(2 * pi * t / 3);
+    s->enc[13] = 0.1;
+    for (int arm = 0; arm < 2; arm++) {
+      double *e = &s->enc[14 + 4 * arm];
+      e[0] = 1.4 + 0.2 * sin(2 * pi * (ph + (arm ? 0.0 : 0.5)));
+      e[1] = arm ? -0.2 : 0.2;
+      e[2] = arm ? 1.4 : -1.4;
+      e[3] = arm ? 0.5 : -0.5;
+    }
+    double sway = 0.03 * sin(2 * pi * ph);
+    s->acc[0] = 0.3 * sin(4 * pi * ph);
+    s->acc[1] = -9.81 * sin(sway) + 0.2 * cos(2 * pi * ph);
+    s->acc[2] = 9.81 * cos(sway) + 0.4 * cos(4 * pi * ph);
+    s->gyro[0] = 0.03 * 2 * pi / T * cos(2 * pi * ph);
+    s->gyro[1] = 0.02 * sin(4 * pi * ph);
+    s->gyro[2] = 0;
+    s->gyro_valid = 3;
+    s->root_pos[0] = 0.07 * t;
+    s->root_pos[1] = 0.02 * sin(2 * pi * ph);
+    s->root_pos[2] = 0.31;
+    s->root_quat[0] = cos(sway / 2);
+    s->root_quat[1] = sin(sway / 2);
+  }
+  classify(w);
+}
+
+void bench_walk_input(const bench_walk *w, int k, const qmb_model *m, qmb_input *in) {
+  const bench_sample *s = &w->s[k];
+  double dt = k > 0 ? s->t - w->s[k - 1].t : w->dt;
+  if (!(dt > 0)) dt = w->dt;
+  qmb_input_clear(in, (qmb_real)dt);
+  if (m->nimu > 0) {
+    in->imu[0].acc_valid = 1;
+    in->imu[0].gyro_valid = s->gyro_valid;
+    for (int i = 0; i < 3; i++) {
+      in->imu[0].acc[i] = (qmb_real)s->acc[i];
+      in->imu[0].gyro[i] = (qmb_real)s->gyro[i];
+    }
+  }
+  int ne = m->nenc < s->nenc ? s->nenc : m->nenc;
+  if (ne > QMB_MAX_ENCODERS) ne = QMB_MAX_ENCODERS;
+  in->enc_n = ne;
+  for (int i = 0; i < ne; i++) {
+    in->enc[i] = (qmb_real)(i < s->nenc ? s->enc[i] : 0.0);
+    in->enc_valid[i] = 1;
+  }
+  in->has_enc_rate = 0;
+  int nf = m->nfsr < s->nfsr ? s->nfsr : m->nfsr;
+  if (nf > QMB_MAX_FSR) nf = QMB_MAX_FSR;
+  in->fsr_n = nf;
+  for (int i = 0; i < nf; i++) {
+    in->fsr[i] = (qmb_real)(i < s->nfsr ? s->fsr[i] : 0.0);
+    in->fsr_valid[i] = 1;
+  }
+}

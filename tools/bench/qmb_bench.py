@@ -1,0 +1,207 @@
+#!/usr/bin/python3
+"""qmb-bench - replay a recorded walk through qmb_step for the NAO models.
+
+For each model (nao: torso + legs, the default; nao_full: torso, head, arms,
+legs; baseline: the torso-only "classic UKF") it reports
+  - host wall-clock ns per step: median, p99, max (each the best over --reps
+    repetitions of the whole walk; host build, native),
+  - the Geode LX 800 estimate per step: median and worst (ms at 500 MHz) and
+    the executed instructions (i586/x87 static build under qemu-i386 with the
+    qmb_icount plugin, weighted by tools/geode/geode_cost.tsv: an estimate,
+    QEMU is the counter),
+  - sizeof(qmb_data) and the deepest stack use of qmb_step, both of the Geode
+    (32-bit) build when it is there (else of the host build); the stack is
+    measured by running the replay on a painted stack.
+
+  qmb-bench [--models nao,nao_full,baseline] [--walk FILE | --synthetic SECONDS]
+            [--reps N] [--no-host] [--no-geode] [--json FILE] [--details FILE]
+            [--check-geode-worst-ms MS] [--check-host-median-ns NS]
+            [--check-data-bytes B] [--check-stack-bytes B] [--check-models LIST]
+
+--json writes {"models": {NAME: {geode_ms_median, geode_ms_worst, instr_median,
+instr_worst, host_ns_median, host_ns_p99, host_ns_max, data_bytes,
+stack_bytes}}}; a figure that was not measured is null. The --check-* options
+turn the run into a test: exit status 1 if a figure of a model in
+--check-models (default: nao) is above its limit.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+MODELS = ("nao", "nao_full", "baseline")
+KEYS = ("geode_ms_median", "geode_ms_worst", "instr_median", "instr_worst", "host_ns_median",
+        "host_ns_p99", "host_ns_max", "data_bytes", "stack_bytes")
+
+
+def kv(text):
+    out = {}
+    for line in text.splitlines():
+        p = line.split()
+        if len(p) != 2:
+            continue
+        try:
+            out[p[0]] = int(p[1])
+        except ValueError:
+            try:
+                out[p[0]] = float(p[1])
+            except ValueError:
+                out[p[0]] = p[1]
+    return out
+
+
+def runner_for(cfg, model, geode):
+    key = ("geode_" if geode else "host_") + ("run_full" if model == "nao_full" else "run")
+    return cfg.get(key) or None
+
+
+def walk_args(a):
+    if a.synthetic:
+        return ["--synthetic", str(a.synthetic)]
+    return ["--walk", a.walk]
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="qmb-bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", required=True, help=argparse.SUPPRESS)
+    ap.add_argument("--models", default=",".join(MODELS))
+    ap.add_argument("--walk", help="walk file (default: the recorded walk of tests/data)")
+    ap.add_argument("--synthetic", type=float, help="use a synthetic walk of this many seconds")
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--no-host", action="store_true")
+    ap.add_argument("--no-geode", action="store_true")
+    ap.add_argument("--json")
+    ap.add_argument("--details", help="write everything measured (incl. per-function cycles)")
+    ap.add_argument("--top", type=int, default=12)
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--check-models", default="nao")
+    ap.add_argument("--check-geode-worst-ms", type=float)
+    ap.add_argument("--check-host-median-ns", type=float)
+    ap.add_argument("--check-data-bytes", type=int)
+    ap.add_argument("--check-stack-bytes", type=int)
+    a = ap.parse_args(argv)
+    with open(a.config) as f:
+        cfg = json.load(f)
+    if not a.walk and not a.synthetic:
+        a.walk = cfg.get("walk")
+        if not a.walk or not os.path.exists(a.walk):
+            a.synthetic = 4.0
+    models = [m for m in a.models.split(",") if m]
+    for m in models:
+        if m not in MODELS:
+            raise SystemExit("qmb-bench: unknown model %s" % m)
+
+    results, details = {}, {}
+    for m in models:
+        r = {k: None for k in KEYS}
+        d = {}
+        host = runner_for(cfg, m, False)
+        if not a.no_host:
+            if not host or not os.path.exists(host):
+                raise SystemExit("qmb-bench: no host replay program for %s" % m)
+            p = subprocess.run([host, m] + walk_args(a) + ["--reps", str(a.reps)],
+                               capture_output=True, text=True)
+            if p.returncode != 0:
+                sys.stderr.write(p.stdout + p.stderr)
+                raise SystemExit("qmb-bench: host replay of %s failed" % m)
+            h = kv(p.stdout)
+            d["host"] = h
+            for k in ("host_ns_median", "host_ns_p99", "host_ns_max", "data_bytes",
+                      "stack_bytes"):
+                r[k] = h.get(k)
+        geode = runner_for(cfg, m, True)
+        if not a.no_geode:
+            if not geode or not os.path.exists(geode):
+                raise SystemExit("qmb-bench: no Geode replay program for %s "
+                                 "(configure with the Geode sub-build)" % m)
+            with tempfile.TemporaryDirectory(prefix="qmb-bench-") as tmp:
+                js = os.path.join(tmp, "est.json")
+                cmd = [sys.executable, cfg["geode_estimate"], "--plugin", cfg["plugin"],
+                       "--cost-table", cfg["cost_table"], "--json", js, "--quiet",
+                       "--top", str(a.top), geode, m] + walk_args(a) + ["--no-timing"]
+                p = subprocess.run(cmd, capture_output=True, text=True)
+                if p.returncode != 0:
+                    sys.stderr.write(p.stdout + p.stderr)
+                    raise SystemExit("qmb-bench: Geode estimate of %s failed" % m)
+                with open(js) as f:
+                    g = json.load(f)
+            g.pop("per_step_cycles", None)
+            g.pop("per_step_instr", None)
+            d["geode"] = g
+            for k in ("geode_ms_median", "geode_ms_worst", "instr_median", "instr_worst"):
+                r[k] = g[k]
+            w = g.get("workload_out", {})
+            r["data_bytes"] = w.get("data_bytes", r["data_bytes"])
+            r["stack_bytes"] = w.get("stack_bytes", r["stack_bytes"])
+        results[m] = r
+        details[m] = d
+
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"models": results}, f, indent=1)
+            f.write("\n")
+    if a.details:
+        with open(a.details, "w") as f:
+            json.dump({"models": results, "details": details,
+                       "walk": a.walk if not a.synthetic else "synthetic %gs" % a.synthetic},
+                      f, indent=1)
+            f.write("\n")
+
+    def fmt(v, scale=1.0, spec="%.0f"):
+        return "-" if v is None else spec % (v * scale)
+
+    if not a.quiet:
+        src = a.walk if not a.synthetic else "synthetic walk, %g s" % a.synthetic
+        anyd = next(iter(details.values()), {})
+        w = anyd.get("geode", {}).get("workload_out") or anyd.get("host", {})
+        print("qmb-bench: %s; %s steps (%s single / %s double support samples); models: %s"
+              % (src, w.get("steps", "?"), w.get("walk_single_support", "?"),
+                 w.get("walk_double_support", "?"), w.get("model_source", "?")))
+        print("%-9s %9s %9s %10s %10s %9s %9s %9s %10s %8s" % (
+            "model", "geode_ms", "geode_ms", "instr", "instr", "host_us", "host_us", "host_us",
+            "qmb_data", "stack"))
+        print("%-9s %9s %9s %10s %10s %9s %9s %9s %10s %8s" % (
+            "", "median", "worst", "median", "worst", "median", "p99", "max", "bytes", "bytes"))
+        for m, r in results.items():
+            print("%-9s %9s %9s %10s %10s %9s %9s %9s %10s %8s" % (
+                m, fmt(r["geode_ms_median"], spec="%.3f"), fmt(r["geode_ms_worst"], spec="%.3f"),
+                fmt(r["instr_median"]), fmt(r["instr_worst"]),
+                fmt(r["host_ns_median"], 1e-3, "%.1f"), fmt(r["host_ns_p99"], 1e-3, "%.1f"),
+                fmt(r["host_ns_max"], 1e-3, "%.1f"), fmt(r["data_bytes"]),
+                fmt(r["stack_bytes"])))
+        for m, d in details.items():
+            g = d.get("geode")
+            if not g:
+                continue
+            print("\n%s: where the Geode cycles go (mean step | worst step %d)" % (
+                m, g["worst_step"]))
+            for b in g["functions"][:a.top]:
+                print("  %-36s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
+                    b["function"][:36], 100 * b["share"], b["cycles_mean"],
+                    100 * b["share_worst"], b["cycles_worst"]))
+
+    fails = []
+    checks = [("geode_ms_worst", a.check_geode_worst_ms), ("host_ns_median", a.check_host_median_ns),
+              ("data_bytes", a.check_data_bytes), ("stack_bytes", a.check_stack_bytes)]
+    for m in [x for x in a.check_models.split(",") if x]:
+        if m not in results:
+            continue
+        for k, lim in checks:
+            if lim is None:
+                continue
+            v = results[m][k]
+            if v is None:
+                fails.append("%s %s not measured" % (m, k))
+            elif v > lim:
+                fails.append("%s %s = %g > %g" % (m, k, v, lim))
+            elif not a.quiet:
+                print("check %s %s = %g <= %g: ok" % (m, k, v, lim))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
