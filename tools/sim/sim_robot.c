@@ -152,7 +152,10 @@ int sim_robot_pose(sim_robot *r, const sim_walk_out *out, double q[SIM_NJ], doub
         mju_copy3(p, r->torso_cmd);
     else
         p[0] = out->com[0] - 0.01, p[1] = out->com[1], p[2] = out->com[2] + 0.03;
-    for (int it = 0; it < 4; it++) {
+    /* fixed point: legs for the torso guess, CoM of that pose, move the torso;
+     * the last pass only solves the legs for the final torso position */
+    int done = 0;
+    for (int it = 0; it < 16; it++) {
         clamped = 0;
         for (int s = 0; s < 2; s++) {
             double d[3] = {out->ankle[s][0] - p[0], out->ankle[s][1] - p[1], out->ankle[s][2] - p[2]};
@@ -166,12 +169,20 @@ int sim_robot_pose(sim_robot *r, const sim_walk_out *out, double q[SIM_NJ], doub
             for (int k = (s == 0 ? 0 : 1); k < 6; k++)
                 q[r->leg_act[s][k]] = ql[k];
         }
+        if (done)
+            break;
         sim_robot_set_state(r, dk, q, p);
         mj_kinematics(m, dk);
         mj_comPos(m, dk);
+        /* moving the torso moves the CoM by ~0.8 of it (the feet stay) */
         const double *com = dk->subtree_com + 3 * r->torso;
-        for (int i = 0; i < 3; i++)
-            p[i] += out->com[i] - com[i];
+        double e2 = 0;
+        for (int i = 0; i < 3; i++) {
+            double e = out->com[i] - com[i];
+            p[i] += 1.2 * e;
+            e2 += e * e;
+        }
+        done = e2 < 1e-16 || it == 14;
     }
     mju_copy3(torso, p);
     mju_copy3(r->torso_cmd, p);
