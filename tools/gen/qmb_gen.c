@@ -172,6 +172,7 @@ typedef struct gen_args_ {
   int ncontact_opt;
   gen_contact_opt contact_opt[GEN_MAX_LIST];
   int no_contacts;
+  int no_check;
   double on_force, off_force, floor_z;
   int snap_floor;
   double acc_std, angacc_std, pos_std0, vel_std0;
@@ -226,6 +227,9 @@ static void usage(FILE *f) {
     "solver (qmb_options; defaults from qmb_default_options()):\n"
     "  --opt FIELD=V          any qmb_options field, e.g. cov_project=1, max_iter=4,\n"
     "                         tol=1e-6, comp_joint_pos=1e-8\n"
+    "checks:\n"
+    "  --no-check             skip the self-check (the table's forward kinematics and CoM\n"
+    "                         against MuJoCo at 200 random configurations, <= 1e-9)\n"
     "  -h, --help\n");
 }
 
@@ -323,6 +327,7 @@ static void args_parse(gen_args *a, int argc, char **argv) {
     /* flags without a value */
     if (strcmp(key, "--no-contacts") == 0) { a->no_contacts = 1; continue; }
     if (strcmp(key, "--no-snap") == 0) { a->snap_floor = 0; continue; }
+    if (strcmp(key, "--no-check") == 0) { a->no_check = 1; continue; }
     if (!v) {
       if (i + 1 >= argc) die("option %s needs a value", key);
       v = argv[++i];
@@ -1000,6 +1005,164 @@ static void build(gen *g, const gen_args *a) {
 }
 
 /* ------------------------------------------------------------------------- */
+/* self-check: the table's kinematics (as qmb_model.h defines them) against   */
+/* MuJoCo's at random configurations, before anything is written             */
+
+static unsigned long long chk_rng = 0x2545f4914f6cdd1dULL;
+
+static double chk_urand(void) {
+  chk_rng ^= chk_rng >> 12;
+  chk_rng ^= chk_rng << 25;
+  chk_rng ^= chk_rng >> 27;
+  return (double)((chk_rng * 2685821657736338717ULL) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static void chk_hinge(double q[4], const g_hinge *h, const double *enc) {
+  double ang, s, hq[4];
+  if (h->jid < 0 || h->encoder < 0) return; /* fixed, or unmeasured: angle 0 */
+  ang = h->scale * (enc[h->encoder] + h->offset);
+  s = sin(0.5 * ang);
+  hq[0] = cos(0.5 * ang);
+  hq[1] = s * h->axis[0];
+  hq[2] = s * h->axis[1];
+  hq[3] = s * h->axis[2];
+  q_mul(q, q, hq);
+}
+
+static double chk_qangle(const double a[4], const double b[4]) {
+  double ac[4], d[4];
+  q_conj(ac, a);
+  q_mul(d, ac, b);
+  return 2.0 * atan2(sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3]), fabs(d[0]));
+}
+
+static void self_check(const gen *g, int ntrial) {
+  const mjModel *m = g->m;
+  mjData *d = mj_makeData(m);
+  double (*bp)[3] = malloc(sizeof(double[3]) * (size_t)g->nbody);
+  double (*bq)[4] = malloc(sizeof(double[4]) * (size_t)g->nbody);
+  double (*kp)[3] = malloc(sizeof(double[3]) * (size_t)(g->nkin + 1));
+  double (*kq)[4] = malloc(sizeof(double[4]) * (size_t)(g->nkin + 1));
+  double *enc = malloc(sizeof(double) * (size_t)(g->nenc + 1));
+  double worst_p = 0, worst_q = 0, worst_c = 0;
+  int t, i, j, k, e;
+  if (!d || !bp || !bq || !kp || !kq || !enc) die("out of memory");
+  for (t = 0; t < ntrial; t++) {
+    double com[3] = { 0, 0, 0 }, mass = 0;
+    /* random configuration: hinges in their range, unmeasured ones at ref */
+    mju_copy(d->qpos, m->qpos0, m->nq);
+    for (j = 0; j < m->njnt; j++) {
+      int adr = m->jnt_qposadr[j];
+      if (m->jnt_type[j] == mjJNT_FREE) {
+        double q[4];
+        for (k = 0; k < 3; k++) d->qpos[adr + k] = chk_urand() - 0.5;
+        for (k = 0; k < 4; k++) q[k] = chk_urand() - 0.5;
+        q_normalize(q);
+        for (k = 0; k < 4; k++) d->qpos[adr + 3 + k] = q[k];
+      } else if (m->jnt_type[j] == mjJNT_HINGE) {
+        double lo = -3.0, hi = 3.0;
+        if (m->jnt_limited[j]) { lo = (double)m->jnt_range[2 * j]; hi = (double)m->jnt_range[2 * j + 1]; }
+        d->qpos[adr] = lo + (hi - lo) * chk_urand();
+      }
+    }
+    for (j = 0; j < m->njnt; j++) {
+      g_hinge h;
+      if (m->jnt_type[j] != mjJNT_HINGE) continue;
+      hinge_encoder(g, j, &h);
+      if (h.encoder < 0) d->qpos[m->jnt_qposadr[j]] = m->qpos0[m->jnt_qposadr[j]];
+    }
+    for (e = 0; e < m->neq; e++) {
+      const mjtNum *c = m->eq_data + (size_t)e * mjNEQDATA;
+      int j1 = m->eq_obj1id[e], j2 = m->eq_obj2id[e];
+      double x;
+      if (m->eq_type[e] != mjEQ_JOINT || !m->eq_active[e] || j2 < 0) continue;
+      x = (double)(d->qpos[m->jnt_qposadr[j2]] - m->qpos0[m->jnt_qposadr[j2]]);
+      if (c[2] != 0 || c[3] != 0 || c[4] != 0) continue;
+      d->qpos[m->jnt_qposadr[j1]] = m->qpos0[m->jnt_qposadr[j1]] + c[0] + c[1] * x;
+    }
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    for (i = 0; i < g->nenc; i++) enc[i] = (double)d->qpos[m->jnt_qposadr[g->enc_jid[i]]];
+    /* the table's forward kinematics */
+    for (k = 0; k < 3; k++) bp[0][k] = (double)d->xpos[3 * g->root + k];
+    for (k = 0; k < 4; k++) bq[0][k] = (double)d->xquat[4 * g->root + k];
+    for (j = 0; j < g->njoint; j++) {
+      const g_joint *J = &g->joint[j];
+      double q[4], qc[4], v[3];
+      int a = J->parent, b = J->child, h;
+      q_mul(q, bq[a], J->quat_parent);
+      for (h = 0; h < J->nhinge; h++) chk_hinge(q, &J->hinge[h], enc);
+      q_conj(qc, J->quat_child);
+      q_mul(bq[b], q, qc);
+      q_rot(v, bq[a], J->pos_parent);
+      for (k = 0; k < 3; k++) bp[b][k] = bp[a][k] + v[k];
+      q_rot(v, bq[b], J->pos_child);
+      for (k = 0; k < 3; k++) bp[b][k] -= v[k];
+    }
+    for (i = 0; i < g->nbody; i++) {
+      const g_body *B = &g->body[i];
+      double v[3], dp[3];
+      for (k = 0; k < 3; k++) dp[k] = bp[i][k] - (double)d->xpos[3 * B->bid + k];
+      if (v_norm(dp) > worst_p) worst_p = v_norm(dp);
+      {
+        double xq[4];
+        for (k = 0; k < 4; k++) xq[k] = (double)d->xquat[4 * B->bid + k];
+        if (chk_qangle(bq[i], xq) > worst_q) worst_q = chk_qangle(bq[i], xq);
+      }
+      q_rot(v, bq[i], B->ipos);
+      for (k = 0; k < 3; k++) com[k] += B->mass * (bp[i][k] + v[k]);
+      mass += B->mass;
+    }
+    for (i = 0; i < g->nkin; i++) {
+      const g_kin *K = &g->kin[i];
+      const double *pp = K->parent < 0 ? bp[K->body] : kp[K->parent];
+      const double *pq = K->parent < 0 ? bq[K->body] : kq[K->parent];
+      double v[3];
+      q_rot(v, pq, K->pos);
+      for (k = 0; k < 3; k++) kp[i][k] = pp[k] + v[k];
+      q_mul(kq[i], pq, K->quat);
+      chk_hinge(kq[i], &K->hinge, enc);
+      q_rot(v, kq[i], K->ipos);
+      for (k = 0; k < 3; k++) com[k] += K->mass * (kp[i][k] + v[k]);
+      mass += K->mass;
+    }
+    /* IMU and contact sites */
+    for (i = 0; i < g->nimu + g->ncontact; i++) {
+      const char *site = i < g->nimu ? g->imu.site : g->contact[i - g->nimu].site;
+      int b = i < g->nimu ? g->imu.body : g->contact[i - g->nimu].body;
+      const double *sp = i < g->nimu ? g->imu.pos : g->contact[i - g->nimu].pos;
+      const double *sq = i < g->nimu ? g->imu.quat : g->contact[i - g->nimu].quat;
+      int sid = mj_name2id(m, mjOBJ_SITE, site);
+      double v[3], q[4];
+      mjtNum xq[4];
+      q_rot(v, bq[b], sp);
+      for (k = 0; k < 3; k++) v[k] += bp[b][k] - (double)d->site_xpos[3 * sid + k];
+      if (v_norm(v) > worst_p) worst_p = v_norm(v);
+      q_mul(q, bq[b], sq);
+      mju_mat2Quat(xq, d->site_xmat + 9 * sid);
+      {
+        double x4[4];
+        for (k = 0; k < 4; k++) x4[k] = (double)xq[k];
+        /* site_xmat -> quat loses a little: 1e-9 is still far above it */
+        if (chk_qangle(q, x4) > worst_q) worst_q = chk_qangle(q, x4);
+      }
+    }
+    for (k = 0; k < 3; k++) com[k] = com[k] / mass - (double)d->subtree_com[3 * g->root + k];
+    if (v_norm(com) > worst_c) worst_c = v_norm(com);
+  }
+  if (worst_p > 1e-9 || worst_q > 1e-9 || worst_c > 1e-9)
+    die("self-check failed: the generated table's kinematics differ from MuJoCo's by up to "
+        "%g m, %g rad, CoM %g m; this MJCF uses something qmb-gen does not map correctly "
+        "(please report it with the MJCF)", worst_p, worst_q, worst_c);
+  free(bp);
+  free(bq);
+  free(kp);
+  free(kq);
+  free(enc);
+  mj_deleteData(d);
+}
+
+/* ------------------------------------------------------------------------- */
 /* writing                                                                    */
 
 /* a number that reads back exactly; integers without exponent noise */
@@ -1360,6 +1523,7 @@ int main(int argc, char **argv) {
   memset(&g, 0, sizeof g);
   g.m = m;
   build(&g, &a);
+  if (!a.no_check) self_check(&g, 200);
   if (a.out_c) snprintf(cpath, sizeof cpath, "%s", a.out_c);
   else snprintf(cpath, sizeof cpath, "%s/qmb_model_%s.c", a.out_dir, a.name);
   if (a.out_h) snprintf(hpath, sizeof hpath, "%s", a.out_h);
