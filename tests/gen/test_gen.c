@@ -387,7 +387,7 @@ START_TEST(test_table) {
   ck_assert_int_eq(qmb_model_check(m), QMB_OK);
   for (k = 0; k < 3; k++) ck_assert_double_eq((double)m->gravity[k], mm->opt.gravity[k]);
   ck_assert_int_le(m->nimu, 1);
-  if (m->nimu) ck_assert_int_eq(m->imu[0].body, 0);
+  if (m->nimu) ck_assert_int_lt(m->imu[0].body, m->nbody);
   for (k = 0; k < m->ncontact; k++) {
     ck_assert_int_gt(m->contact[k].nfsr, 0);
     ck_assert_int_eq(m->contact[k].snap_floor, 1);
@@ -449,6 +449,13 @@ START_TEST(test_options) {
   ck_assert_double_eq((double)m->body[2].angacc_std, 50.0);
   ck_assert_int_eq(m->imu[0].gyro_axes, 7u);
   ck_assert_int_eq(m->imu[0].has_acc, 1);
+  /* gen_test_b: imu_mount is welded (no hinge), u1's joint has one unmeasured hinge */
+  ck_assert_int_eq(qmb_model_gen_test_b.nbody, 6);
+  ck_assert_int_eq(qmb_model_gen_test_b.joint[0].nhinge, 0);
+  ck_assert_int_eq(qmb_model_gen_test_b.imu[0].body, 1);
+  ck_assert_int_eq(qmb_model_gen_test_b.joint[3].nhinge, 2);
+  ck_assert_int_eq(qmb_model_gen_test_b.joint[3].hinge[0].encoder, -1);
+  ck_assert_int_eq(qmb_model_gen_test_b.joint[4].hinge[0].encoder, -1);
   /* baseline-like: no contacts without estimated feet */
   ck_assert_int_eq(qmb_model_gen_test_root.ncontact, 0);
   ck_assert_int_eq(qmb_model_gen_test_root.nbody, 1);
@@ -502,6 +509,10 @@ START_TEST(test_errors) {
   rc = run_gen("--name bad --opt no_such_field=1 " QMB_GEN_TEST_MODEL_XML, out, sizeof out);
   ck_assert_int_ne(rc, 0);
   ck_assert_msg(strstr(out, "no_such_field") != NULL, "message: %s", out);
+  /* u1 and u2 merged: ju1 and ju3 are both unmeasured in one joint */
+  rc = run_gen("--name bad --bodies base,u2 " QMB_GEN_TEST_MODEL_XML, out, sizeof out);
+  ck_assert_int_ne(rc, 0);
+  ck_assert_msg(strstr(out, "unmeasured") && strstr(out, "'u2'"), "message: %s", out);
   rc = run_gen("--name 1bad " QMB_GEN_TEST_MODEL_XML, out, sizeof out);
   ck_assert_int_ne(rc, 0);
 }

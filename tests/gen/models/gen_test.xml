@@ -2,7 +2,8 @@
      non-identity body quats everywhere, a joint whose two hinges sit in two
      bodies with a rotated frame between them, an offset after the last hinge,
      two hinges in one body, joint refs, a linear equality with a scale and an
-     offset, an unmeasured hinge, and an IMU site on a rigidly attached child. -->
+     offset, unmeasured hinges (ju1, ju3, j8), and an IMU site on a rigidly
+     attached child. -->
 <mujoco model="gen_test">
   <compiler angle="radian" inertiafromgeom="false"/>
   <worldbody>
@@ -34,6 +35,15 @@
           </body>
         </body>
       </body>
+      <body name="u1" pos="0 -0.15 -0.1" quat="0.9 -0.3 0.2 0.1">
+        <joint name="ju1" axis="0 0 1"/>
+        <joint name="ju2" axis="0.6 0 0.8"/>
+        <inertial pos="0 0 -0.05" mass="0.2" diaginertia="1e-4 2e-4 1e-4"/>
+        <body name="u2" pos="0 0 0" quat="0.8 0 0.6 0">
+          <joint name="ju3" axis="0 1 0"/>
+          <inertial pos="0.01 0 -0.04" mass="0.15" diaginertia="1e-4 1e-4 1e-4"/>
+        </body>
+      </body>
       <body name="k1" pos="-0.1 0 0.2" quat="0.7 0.7 0 0">
         <joint name="j5" axis="0 0 1" ref="-0.3"/>
         <joint name="j6" axis="0 1 0"/>
@@ -62,6 +72,7 @@
     <jointpos joint="j2"/>
     <jointpos joint="j5"/>
     <jointpos joint="j3"/>
+    <jointpos joint="ju2"/>
     <accelerometer site="imu"/>
     <gyro site="imu"/>
   </sensor>
