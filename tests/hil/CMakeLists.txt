@@ -16,3 +16,35 @@ add_test(NAME hil_eval_synth
 '${QMB_TEST_PYTHON}' '${QMB_HIL_PLOT}' '${_synth}' && \
 '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_eval_synth.py' '${_synth}' --plots")
 set_tests_properties(hil_eval_synth PROPERTIES LABELS integration TIMEOUT 60)
+
+# ---- host-in-the-loop runs (need the simulator and the estimator node) ------
+if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
+  set(_hil ${CMAKE_CURRENT_BINARY_DIR})
+  set(QMB_HIL_TEST_SEED 1 CACHE STRING "seed of the host-in-the-loop integration tests")
+  set(QMB_HIL_TEST_IMPACT 8 CACHE STRING "impact time (s) of the collision integration test")
+  # experiment 1: walk 20 s at 0.07 m/s
+  add_test(NAME hil_walk
+    COMMAND sh -c "rm -rf '${_hil}/walk' && '${QMB_HIL_RUNNER}' --experiment walk --out '${_hil}/walk' \
+--seed ${QMB_HIL_TEST_SEED} --duration 20 && \
+'${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_hil.py' walk '${_hil}/walk'")
+  set_tests_properties(hil_walk PROPERTIES LABELS integration TIMEOUT 240
+    FIXTURES_SETUP hil_walk_run RUN_SERIAL TRUE)
+  # experiment 2: the same walk with the collision; recovery judged against the walk run
+  add_test(NAME hil_collision
+    COMMAND sh -c "rm -rf '${_hil}/collision' && '${QMB_HIL_RUNNER}' --experiment collision \
+--out '${_hil}/collision' --seed ${QMB_HIL_TEST_SEED} --duration 20 --impact-time ${QMB_HIL_TEST_IMPACT} && \
+'${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_hil.py' collision '${_hil}/collision' \
+--walk '${_hil}/walk' --impact ${QMB_HIL_TEST_IMPACT}")
+  set_tests_properties(hil_collision PROPERTIES LABELS integration TIMEOUT 240
+    FIXTURES_REQUIRED hil_walk_run RUN_SERIAL TRUE)
+  # the fallback without network namespaces: replay of the simulator's own log
+  add_test(NAME hil_replay_fallback
+    COMMAND sh -c "rm -rf '${_hil}/replay' && '${QMB_HIL_RUNNER}' --experiment walk --mode replay \
+--out '${_hil}/replay' --seed ${QMB_HIL_TEST_SEED} --duration 5 --no-plots >'${_hil}/replay.out' 2>&1; \
+rc=$?; cat '${_hil}/replay.out'; test $rc -eq 0 && grep -q 'REPLAY MODE' '${_hil}/replay.out' && \
+'${QMB_TEST_PYTHON}' -c \"import json,sys; r=json.load(open('${_hil}/replay/report.json')); \
+f=r['filters']; sys.exit(0 if f['qmb']['steps']==1000 and f['qmb']['nan_steps']==0 and f['baseline']['steps']==1000 else 1)\"")
+  set_tests_properties(hil_replay_fallback PROPERTIES LABELS integration TIMEOUT 120)
+else()
+  message(STATUS "hil: qmb-sim or qmb-estimator not built; no host-in-the-loop tests")
+endif()

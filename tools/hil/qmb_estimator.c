@@ -74,6 +74,9 @@ typedef struct filt_ {
   int fsr_map[QMB_MAX_FSR];
   int body_map[QMB_MAX_BODIES];   /* model body -> truth body index, -1 */
   long steps, errors, warnings;
+  long body_fault_steps[QMB_MAX_BODIES]; /* steps with some fault bit on the body */
+  unsigned body_fault_bits[QMB_MAX_BODIES];
+  long fault_steps[16];                   /* steps with QMB_FAULT_* bit k */
   uint64_t ns_max;
   double ns_sum;
 } filt;
@@ -128,6 +131,10 @@ typedef struct node_ {
   int64_t last_seq, last_utime, first_utime;
   int ended;            /* a sample at the planned end was processed */
   double next_progress; /* s */
+  int64_t progress_seq;  /* a progress line waits for the truth of this seq, -1 none */
+  double progress_t;
+  double est_com[TRUTH_RING][NFILT][3]; /* estimated CoM by seq % TRUTH_RING */
+  int64_t est_seq[TRUTH_RING];
 
   /* counters */
   long received, processed, lost, gap_events, late, dropped_before_start, queue_overflow;
@@ -443,25 +450,44 @@ static void publish(node *n, filt *f, const sample *s, qmb_status st, int64_t ns
 }
 
 /* the CoM error of a filter against the truth of the same seq (progress) */
-static double com_err(const node *n, const filt *f, int64_t seq) {
+static double com_err(const node *n, int k, int64_t seq) {
   const truth *t = &n->tr[seq % TRUTH_RING];
-  if (!t->valid || t->seq != seq) return NAN;
-  qmb_real com[3], cv[3];
-  qmb_get_com(f->d, com, cv);
+  if (!t->valid || t->seq != seq || n->est_seq[seq % TRUTH_RING] != seq) return NAN;
+  const double *c = n->est_com[seq % TRUTH_RING][k];
   double e = 0;
-  for (int k = 0; k < 3; k++) e += ((double)com[k] - t->com[k]) * ((double)com[k] - t->com[k]);
+  for (int i = 0; i < 3; i++) e += (c[i] - t->com[i]) * (c[i] - t->com[i]);
   return sqrt(e);
 }
 
-static void show_progress(node *n, const sample *s) {
+static void note_estimates(node *n, const sample *s) {
+  int i = (int)(s->seq % TRUTH_RING);
+  for (int k = 0; k < NFILT; k++) {
+    qmb_real com[3], cv[3];
+    qmb_get_com(n->f[k].d, com, cv);
+    for (int j = 0; j < 3; j++) n->est_com[i][k][j] = (double)com[j];
+  }
+  n->est_seq[i] = s->seq;
   double t = (double)(s->utime - n->first_utime) * 1e-6;
-  if (!n->progress || t + 1e-9 < n->next_progress) return;
-  n->next_progress = floor(t) + 1.0;
+  if (n->progress && t + 1e-9 >= n->next_progress) {
+    n->next_progress = floor(t + 1e-9) + 1.0;
+    n->progress_seq = s->seq;
+    n->progress_t = t;
+  }
+}
+
+/* the pending progress line, once the truth of its sample is in (or force) */
+static void show_progress(node *n, int force) {
+  if (n->progress_seq < 0) return;
+  const truth *t = &n->tr[n->progress_seq % TRUTH_RING];
+  if (!force && !(t->valid && t->seq == n->progress_seq) &&
+      n->last_seq < n->progress_seq + TRUTH_RING / 2)
+    return;
   fprintf(stderr,
           "qmb-estimator: t=%6.2f/%.2f s  samples %ld  lost %ld  late %ld  CoM error qmb %.3f m, "
           "baseline %.3f m\n",
-          t, n->duration, n->processed, n->lost, n->late, com_err(n, &n->f[0], s->seq),
-          com_err(n, &n->f[1], s->seq));
+          n->progress_t, n->duration, n->processed, n->lost, n->late,
+          com_err(n, 0, n->progress_seq), com_err(n, 1, n->progress_seq));
+  n->progress_seq = -1;
 }
 
 /* one sample through both filters */
@@ -504,6 +530,15 @@ static void process_sample(node *n, const sample *s) {
       } else if (st > 0) {
         f->warnings++;
       }
+      if (st >= 0) {
+        for (int b = 0; b < f->m->nbody; b++)
+          if (f->d->body_faults[b]) {
+            f->body_fault_steps[b]++;
+            f->body_fault_bits[b] |= f->d->body_faults[b];
+          }
+        for (int bit = 0; bit < 16; bit++)
+          if (f->d->faults & (1u << bit)) f->fault_steps[bit]++;
+      }
       if (ns > f->ns_max) f->ns_max = ns;
       f->ns_sum += (double)ns;
       publish(n, f, s, st, (int64_t)ns);
@@ -516,7 +551,7 @@ static void process_sample(node *n, const sample *s) {
     double t = (double)s->utime * 1e-6;
     if (t + 1.5 * n->dt >= n->duration) n->ended = 1; /* qmb-sim: last seq = duration/dt - 1 */
   }
-  show_progress(n, s);
+  note_estimates(n, s);
 }
 
 static void process_queue(node *n) {
@@ -569,6 +604,8 @@ int main(int argc, char **argv) {
   static node n;
   memset(&n, 0, sizeof n);
   n.publish = 1;
+  n.progress_seq = -1;
+  for (int i = 0; i < TRUTH_RING; i++) n.est_seq[i] = -1;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--lcm-url") == 0 && i + 1 < argc)
       url = argv[++i];
@@ -648,6 +685,7 @@ int main(int argc, char **argv) {
       break;
     }
     process_queue(&n);
+    show_progress(&n, 0);
     uint64_t now = qmb_port_now_ns();
     if (n.msgs == 0) {
       if (startup > 0 && (double)(now - start_ns) * 1e-9 > startup) {
@@ -667,6 +705,7 @@ int main(int argc, char **argv) {
     }
   }
   process_queue(&n);
+  show_progress(&n, 1);
 
   fprintf(stderr,
           "qmb-estimator: %ld samples received, %ld processed, %ld lost (%ld gaps), %ld late, "
@@ -682,6 +721,25 @@ int main(int argc, char **argv) {
             f->name, f->steps, f->errors, f->warnings,
             f->steps ? f->ns_sum / (double)f->steps * 1e-3 : 0.0, (double)f->ns_max * 1e-3,
             c->touchdowns, c->liftoffs, c->proj_fail, c->not_converged);
+  }
+  /* diagnostics: which faults, on which bodies */
+  static const char *const fault_name[14] = {
+      "ACC", "GYRO", "ENC", "ENC_RATE", "FSR", "POSFIX", "PREDICT",
+      "UPDATE", "POS_PROJ", "VEL_PROJ", "NOT_CONV", "SMALL_PIVOT", "COV_CLAMP", "ROWS"};
+  for (int k = 0; k < NFILT; k++) {
+    const filt *f = &n.f[k];
+    for (int bit = 0; bit < 14; bit++)
+      if (f->fault_steps[bit])
+        fprintf(stderr, "qmb-estimator: %s: fault %s in %ld of %ld steps\n", f->name,
+                fault_name[bit], f->fault_steps[bit], f->steps);
+    for (int b = 0; b < f->m->nbody; b++)
+      if (f->body_fault_steps[b]) {
+        fprintf(stderr, "qmb-estimator: %s: body %s: faults in %ld steps:", f->name,
+                f->body_name[b], f->body_fault_steps[b]);
+        for (int bit = 0; bit < 14; bit++)
+          if (f->body_fault_bits[b] & (1u << bit)) fprintf(stderr, " %s", fault_name[bit]);
+        fputc('\n', stderr);
+      }
   }
   if (n.log) lcm_eventlog_destroy(n.log);
   lcm_destroy(n.lcm);

@@ -55,6 +55,7 @@ typedef struct est_ {
   double com[3], com_vel[3], quat[4], angvel[3];
   int64_t compute_ns;
   int status;
+  int faults;
 } est;
 
 /* one step: truth and both estimates */
@@ -191,6 +192,7 @@ static void on_estimate(log_data *L, const qmb_estimate_t *m) {
   memcpy(e->com_vel, m->com_vel, sizeof e->com_vel);
   e->compute_ns = m->compute_ns;
   e->status = m->status;
+  e->faults = m->faults;
   int nan = !finite_n(m->com, 3) || !finite_n(m->com_vel, 3);
   for (int i = 0; i < m->nbody; i++)
     nan |= !finite_n(m->pos[i], 3) || !finite_n(m->quat[i], 4) || !finite_n(m->vel[i], 3) ||
@@ -445,7 +447,7 @@ int main(int argc, char **argv) {
       "pos_err_y",    "pos_err_z",      "pos_err",        "rot_err_roll", "rot_err_pitch",
       "rot_err_yaw",  "rot_err",        "tilt_err",       "vel_err_x",    "vel_err_y",
       "vel_err_z",    "vel_err",        "angvel_err_x",   "angvel_err_y", "angvel_err_z",
-      "angvel_err",   "compute_ns",     "status"};
+      "angvel_err",   "compute_ns",     "status",         "faults"};
   for (int f = 0; f < NFILT; f++)
     for (size_t k = 0; k < sizeof cols / sizeof cols[0]; k++)
       fprintf(csv, ",%s_%s", filt_name[f], cols[k]);
@@ -467,7 +469,7 @@ int main(int argc, char **argv) {
       stats *s = &S[f];
       if (!e->have || torso[f] >= r->ntb) {
         fputs(",0", csv);
-        for (int k = 0; k < 22; k++) fputs(",", csv);
+        for (size_t k = 1; k < sizeof cols / sizeof cols[0]; k++) fputs(",", csv);
         continue;
       }
       s->steps++;
@@ -482,7 +484,7 @@ int main(int argc, char **argv) {
       fprintf(csv, ",%.9g,%.9g,%.9g,%.9g,%.9g", o.rpy[0], o.rpy[1], o.rpy[2], o.rot, o.tilt);
       fprintf(csv, ",%.9g,%.9g,%.9g,%.9g", o.vel[0], o.vel[1], o.vel[2], o.vel_n);
       fprintf(csv, ",%.9g,%.9g,%.9g,%.9g", o.w[0], o.w[1], o.w[2], o.w_n);
-      fprintf(csv, ",%lld,%d", (long long)e->compute_ns, e->status);
+      fprintf(csv, ",%lld,%d,%d", (long long)e->compute_ns, e->status, e->faults);
       if (bad) {
         /* a non-finite step poisons the statistics; it makes the final
          * values non-finite (reported as null) but stays out of RMS/max */

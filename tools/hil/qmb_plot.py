@@ -12,7 +12,8 @@ Writes into DIR, for QMB-UKF beside the one-body UKF (baseline):
   overview.png       the four quantities in one figure (rows), filters in columns
 As in the paper the per-axis errors are "displayed additively": the stacked
 areas add up to the sum of the absolute axis errors; the black line is the
-Euclidean norm (total angle for the rotation). Uses only the standard library
+Euclidean norm (total angle for the rotation). Each panel has its own scale
+(the baseline's errors are often orders of magnitude larger); read the axis. Uses only the standard library
 and matplotlib (Debian's python3-matplotlib).
 """
 import csv
@@ -106,7 +107,7 @@ def main(argv):
     rows = load(os.path.join(d, "errors.csv"))
 
     for q in QUANTITIES:
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
         for ax, (filt, label) in zip(axes, FILTERS):
             panel(ax, rows, filt, label, q, impact)
             ax.set_xlabel("time (s)")
@@ -121,11 +122,6 @@ def main(argv):
     for r, q in enumerate(QUANTITIES):
         for c, (filt, label) in enumerate(FILTERS):
             panel(axes[r][c], rows, filt, label, q, impact)
-        # same scale for both filters of one quantity
-        lo = 0
-        hi = max(axes[r][0].get_ylim()[1], axes[r][1].get_ylim()[1])
-        axes[r][0].set_ylim(lo, hi)
-        axes[r][1].set_ylim(lo, hi)
         axes[r][1].legend(loc="upper left", fontsize=7)
     for c in range(2):
         axes[3][c].set_xlabel("time (s)")
