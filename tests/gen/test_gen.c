@@ -43,9 +43,11 @@
 #ifdef QMB_USE_FLOAT
 #define TOL_POS 1e-4
 #define TOL_ROT 1e-4
+#define TOL_SITE_ROT 1e-4
 #else
 #define TOL_POS 1e-9
 #define TOL_ROT 1e-9
+#define TOL_SITE_ROT 1e-8 /* site_xmat -> quaternion costs a little */
 #endif
 #define NTRIAL 300
 
@@ -385,7 +387,7 @@ START_TEST(test_table) {
   int k;
   ck_assert_ptr_nonnull(mm);
   ck_assert_int_eq(qmb_model_check(m), QMB_OK);
-  for (k = 0; k < 3; k++) ck_assert_double_eq((double)m->gravity[k], mm->opt.gravity[k]);
+  for (k = 0; k < 3; k++) ck_assert(m->gravity[k] == (qmb_real)mm->opt.gravity[k]);
   ck_assert_int_le(m->nimu, 1);
   if (m->nimu) ck_assert_int_lt(m->imu[0].body, m->nbody);
   for (k = 0; k < m->ncontact; k++) {
@@ -426,7 +428,7 @@ START_TEST(test_table) {
       }
       ck_assert_int_ge(best, 0);
       mju_mat2Quat(xq, md->site_xmat + 9 * best);
-      ck_assert_msg(bestd < TOL_POS && qangle(q, xq) < 1e-8, "%s: site %s placed %g m / %g rad off",
+      ck_assert_msg(bestd < TOL_POS && qangle(q, xq) < TOL_SITE_ROT, "%s: site %s placed %g m / %g rad off",
                     c->label, mj_id2name(mm, mjOBJ_SITE, best), bestd, qangle(q, xq));
     }
     mj_deleteData(md);
@@ -443,7 +445,7 @@ START_TEST(test_options) {
   qmb_default_options(&def);
   ck_assert_int_eq(m->opt.max_iter, 3);
   ck_assert_int_eq(m->opt.cov_project, 1);
-  ck_assert_double_eq((double)m->opt.comp_joint_pos, 2.5e-9);
+  ck_assert(m->opt.comp_joint_pos == (qmb_real)2.5e-9);
   ck_assert_double_eq((double)m->opt.tol, (double)def.tol);
   ck_assert_double_eq((double)m->body[1].angacc_std, 33.0);
   ck_assert_double_eq((double)m->body[2].angacc_std, 50.0);
