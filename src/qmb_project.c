@@ -77,11 +77,12 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
 }
 
 /* factor A and solve for lambda from the blocks' rhs; then delta = G lambda
- * (rows r0..11) for every body. Returns 0 on success. */
-static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int r0,
+ * (rows r0..11) for every body; G is computed for rows g0..11 (g0 <= r0).
+ * Returns 0 on success. */
+static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int g0, int r0,
                  qmb_real (*delta)[NX]) {
   qmb_scratch *s = &d->scratch;
-  compute_G(d, nblk, sub, r0);
+  compute_G(d, nblk, sub, g0);
   assemble(d, nblk, n, sub);
   qmb_real mr = 1;
   if (qmb_la_chol(s->A, n, n, &mr) != 0) {
@@ -112,9 +113,13 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int 
   return 0;
 }
 
-/* Simon & Chia: Sigma_b -= G_b A^-1 G_b^T (rows r0..11), A factored in s->A */
-static void cov_project(const qmb_model *m, qmb_data *d, int nblk, int n, int r0) {
+/* Simon & Chia: Sigma_b -= G_b A^-1 G_b^T with the full 12 rows of G (so the
+ * pose-velocity cross covariance shrinks with its blocks and the result stays
+ * positive semi-definite), A factored in s->A. A body whose result does not
+ * factor keeps its covariance (flagged). */
+static void cov_project(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
+  const int r0 = 0;
   for (int b = 0; b < m->nbody; b++) {
     int first = n;
     for (int r = r0; r < NX; r++) {
@@ -132,20 +137,26 @@ static void cov_project(const qmb_model *m, qmb_data *d, int nblk, int n, int r0
     }
     if (first == n) continue; /* body not constrained */
     for (int r = r0; r < NX; r++) qmb_la_fwd_subst(s->A, n, n, s->Y[r], first);
-    qmb_real *P = d->P[b];
-    for (int r = r0; r < NX; r++) {
+    qmb_real *Pn = s->Pn;
+    for (int r = 0; r < NX; r++) {
       for (int c = r; c < NX; c++) {
         qmb_real t = 0;
         for (int i = first; i < n; i++) t += s->Y[r][i] * s->Y[c][i];
-        P[r * NX + c] -= t;
-        if (c != r) P[c * NX + r] -= t;
+        Pn[r * NX + c] = Pn[c * NX + r] = d->P[b][r * NX + c] - t;
       }
     }
-    /* a projected variance must stay positive: fall back to the floor */
-    for (int r = r0; r < NX; r++) {
-      if (!(P[r * NX + r] > m->opt.var_min)) P[r * NX + r] = m->opt.var_min;
+    /* variances near zero (hard constraints) get the floor, then the result
+     * must factor to be accepted */
+    for (int r = 0; r < NX; r++) {
+      if (!(Pn[r * NX + r] > m->opt.var_min)) Pn[r * NX + r] = m->opt.var_min;
     }
-    if (qmb_cov_hygiene(&m->opt, P)) d->body_faults[b] |= QMB_FAULT_COV_CLAMP;
+    if (qmb_cov_hygiene(&m->opt, Pn)) d->body_faults[b] |= QMB_FAULT_COV_CLAMP;
+    qmb_la_copy(s->L, Pn, NX * NX);
+    if (qmb_la_chol(s->L, NX, NX, NULL) != 0 || !qmb_la_finite(Pn, NX * NX)) {
+      d->body_faults[b] |= QMB_FAULT_UPDATE;
+      continue;
+    }
+    qmb_la_copy(d->P[b], Pn, NX * NX);
   }
 }
 
@@ -187,7 +198,9 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
     if (it == 0) d->res_pos_before = res;
     d->res_pos_after = res;
     d->nrow_pos = nrow;
-    if (nblk == 0 || done || res <= tol) {
+    /* with cov_project, one factorisation is always done: the constraints
+     * carry information even when they already hold */
+    if (nblk == 0 || done || (res <= tol && (factored || !m->opt.cov_project))) {
       done = 1;
       break;
     }
@@ -212,7 +225,7 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
         }
       }
     }
-    if (solve(m, d, nblk, nrow, 0, 0, s->delta) != 0) {
+    if (solve(m, d, nblk, nrow, 0, 0, 0, s->delta) != 0) {
       /* keep the unconstrained estimate */
       for (int b = 0; b < m->nbody; b++) d->x[b] = s->x0[b];
       d->res_pos_after = d->res_pos_before;
@@ -235,7 +248,7 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   if (factored && m->opt.cov_project) {
     /* the factor of the last solve is still in s->A, its blocks were
      * overwritten by the final residual evaluation only in c */
-    cov_project(m, d, nblk, nrow, 0);
+    cov_project(m, d, nblk, nrow);
   }
   if (!done) {
     d->faults |= QMB_FAULT_NOT_CONV;
@@ -254,7 +267,9 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
   for (int k = 0; k < nblk; k++) {
     for (int i = 0; i < s->blk[k].nrow; i++) s->blk[k].rhs[i] = -s->blk[k].c[i];
   }
-  if (solve(m, d, nblk, nrow, 6, 6, s->delta) != 0) {
+  /* the mean moves only in (v, w) (eq. 33); the covariance projection needs
+   * the pose rows of G too */
+  if (solve(m, d, nblk, nrow, 6, m->opt.cov_project ? 0 : 6, 6, s->delta) != 0) {
     d->faults |= QMB_FAULT_VEL_PROJ;
     return QMB_WARN_PROJECTION;
   }
@@ -264,7 +279,7 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
       d->x[b].w[i] += s->delta[b][9 + i];
     }
   }
-  if (m->opt.cov_project) cov_project(m, d, nblk, nrow, 6);
+  if (m->opt.cov_project) cov_project(m, d, nblk, nrow);
   /* residual after the solve (the blocks are linear: evaluate again) */
   nblk = qmb_constraint_vel(m, d, &nrow);
   d->res_vel_after = max_residual(d, nblk);

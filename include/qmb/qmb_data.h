@@ -52,6 +52,7 @@ typedef struct qmb_scratch_ {
   qmb_real delta[QMB_MAX_BODIES][QMB_NX];   /* displacement from x0 */
   qmb_real delta_prev[QMB_MAX_BODIES][QMB_NX];
   qmb_real Y[QMB_NX][QMB_MAX_ROWS];         /* L^-1 G^T of one body (covariance projection) */
+  qmb_real Pn[QMB_NX * QMB_NX];             /* a body's projected covariance before acceptance */
 } qmb_scratch;
 
 /* counters since qmb_reset (saturate at their maximum) */

@@ -129,6 +129,112 @@ static inline void tm_boxplus(qmb_state *x, const qmb_state *x0, const qmb_real 
   qmb_quat_boxplus(x->q, dx + 3);
 }
 
+/* a small biped like the NAO's default model: torso 0; per leg thigh,
+ * shank, foot; hip 3 hinges (z, x, y), knee y, ankle y then x; a contact
+ * under each foot with four force sensors; an IMU (3-axis acc, x-y gyro) */
+static inline void tm_biped(qmb_model *m) {
+  rng_t r = {7};
+  memset(m, 0, sizeof *m);
+  m->name = "biped";
+  m->nbody = 7;
+  m->njoint = 6;
+  m->gravity[2] = (qmb_real)-9.81;
+  qmb_default_options(&m->opt);
+  for (int i = 0; i < 7; i++) tm_body(&r, &m->body[i]);
+  const qmb_real ex[3] = {1, 0, 0}, ey[3] = {0, 1, 0}, ez[3] = {0, 0, 1};
+  int e = 0;
+  for (int leg = 0; leg < 2; leg++) {
+    qmb_real side = leg == 0 ? (qmb_real)0.05 : (qmb_real)-0.05;
+    int t = 1 + 3 * leg;
+    qmb_joint *hip = &m->joint[t - 1], *knee = &m->joint[t], *ank = &m->joint[t + 1];
+    hip->parent = 0; hip->child = t;
+    knee->parent = t; knee->child = t + 1;
+    ank->parent = t + 1; ank->child = t + 2;
+    qmb_joint *js[3] = {hip, knee, ank};
+    for (int k = 0; k < 3; k++) {
+      js[k]->quat_parent[0] = js[k]->quat_child[0] = 1;
+    }
+    hip->pos_parent[1] = side; hip->pos_parent[2] = (qmb_real)-0.085;
+    knee->pos_parent[2] = (qmb_real)-0.1;
+    ank->pos_parent[2] = (qmb_real)-0.1029;
+    hip->nhinge = 3;
+    qmb_la_copy(hip->hinge[0].axis, ez, 3);
+    qmb_la_copy(hip->hinge[1].axis, ex, 3);
+    qmb_la_copy(hip->hinge[2].axis, ey, 3);
+    knee->nhinge = 1;
+    qmb_la_copy(knee->hinge[0].axis, ey, 3);
+    ank->nhinge = 2;
+    qmb_la_copy(ank->hinge[0].axis, ey, 3);
+    qmb_la_copy(ank->hinge[1].axis, ex, 3);
+    for (int k = 0; k < 3; k++) {
+      for (int h = 0; h < js[k]->nhinge; h++) {
+        js[k]->hinge[h].encoder = e++;
+        js[k]->hinge[h].scale = 1;
+      }
+    }
+    qmb_contact *c = &m->contact[leg];
+    c->body = t + 2;
+    c->pos[0] = (qmb_real)0.02;
+    c->pos[2] = (qmb_real)-0.045;
+    c->quat[0] = 1;
+    c->nfsr = 4;
+    for (int k = 0; k < 4; k++) c->fsr[k] = 4 * leg + k;
+    c->on_force = 10;
+    c->off_force = 5;
+    c->snap_floor = 1;
+  }
+  m->nenc = e;
+  m->ncontact = 2;
+  m->nfsr = 8;
+  m->nimu = 1;
+  m->imu[0].body = 0;
+  m->imu[0].quat[0] = 1;
+  m->imu[0].pos[2] = (qmb_real)0.03;
+  m->imu[0].has_acc = 1;
+  m->imu[0].gyro_axes = 3;
+  m->imu[0].acc_noise = (qmb_real)0.01;
+  m->imu[0].gyro_noise = (qmb_real)0.001;
+  m->imu[0].acc_range = (qmb_real)19.6;
+  m->imu[0].gyro_range = (qmb_real)8.7;
+  m->body[0].acc_std = (qmb_real)0.1;
+}
+
+/* standing biped: bent knees, both soles on the floor at z = 0 */
+static inline void tm_biped_stand(const qmb_model *m, qmb_data *d, qmb_real enc[12]) {
+  const qmb_real a = (qmb_real)0.3;
+  for (int leg = 0; leg < 2; leg++) {
+    qmb_real *j = enc + 6 * leg;
+    j[0] = 0; j[1] = 0; j[2] = -a; j[3] = 2 * a; j[4] = -a; j[5] = 0;
+  }
+  const qmb_real q[4] = {1, 0, 0, 0}, p0[3] = {0, 0, 0};
+  qmb_real pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4];
+  qmb_forward_kinematics(m, p0, q, enc, pos, quat);
+  /* sole height below the torso origin */
+  qmb_real s[3];
+  qmb_quat_rotate(s, quat[3], m->contact[0].pos);
+  qmb_real root[3] = {0, 0, -(pos[3][2] + s[2])};
+  ck_assert_int_eq(qmb_reset(m, d, root, q, enc), QMB_OK);
+}
+
+/* an input sample of the standing biped: gravity on the accelerometer,
+ * encoders, each foot loaded with force f[leg] */
+static inline void tm_biped_input(qmb_input *in, const qmb_real enc[12], qmb_real fl, qmb_real fr) {
+  qmb_input_clear(in, (qmb_real)0.005);
+  in->imu[0].acc_valid = 1;
+  in->imu[0].acc[2] = (qmb_real)9.81;
+  in->imu[0].gyro_valid = 3;
+  in->enc_n = 12;
+  for (int i = 0; i < 12; i++) {
+    in->enc[i] = enc[i];
+    in->enc_valid[i] = 1;
+  }
+  in->fsr_n = 8;
+  for (int k = 0; k < 8; k++) {
+    in->fsr[k] = (k < 4 ? fl : fr) / 4;
+    in->fsr_valid[k] = 1;
+  }
+}
+
 #define RUN_SUITE(fn)                                  \
   int main(void) {                                     \
     SRunner *sr = srunner_create(fn());                \
