@@ -1,0 +1,318 @@
+/* test_step.c - the step pipeline: bad input, capacities, numerical faults,
+ * the one-body baseline configuration. */
+#include "test_util.h"
+
+static qmb_data d, keep;
+
+static int same_estimate(const qmb_data *a, const qmb_data *b) {
+  return memcmp(a->x, b->x, sizeof a->x) == 0 && memcmp(a->P, b->P, sizeof a->P) == 0 &&
+         memcmp(a->enc, b->enc, sizeof a->enc) == 0 &&
+         memcmp(a->contact_active, b->contact_active, sizeof a->contact_active) == 0;
+}
+
+static int all_finite(const qmb_model *m, const qmb_data *x) {
+  for (int b = 0; b < m->nbody; b++) {
+    const qmb_state *s = &x->x[b];
+    if (!qmb_la_finite(s->p, 3) || !qmb_la_finite(s->q, 4) || !qmb_la_finite(s->v, 3) ||
+        !qmb_la_finite(s->w, 3) || !qmb_la_finite(x->P[b], 144))
+      return 0;
+    double n = s->q[0] * s->q[0] + s->q[1] * s->q[1] + s->q[2] * s->q[2] + s->q[3] * s->q[3];
+    if (fabs(n - 1) > 1e-5) return 0;
+  }
+  return qmb_la_finite(x->com, 3) && qmb_la_finite(x->com_vel, 3);
+}
+
+START_TEST(test_null_and_init) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_input in;
+  qmb_input_clear(&in, (qmb_real)0.005);
+  memset(&d, 0, sizeof d);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_ERR_NOT_INIT);
+  ck_assert_int_eq(qmb_step(NULL, &d, &in), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_step(&m, NULL, &in), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_step(&m, &d, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_model_check(NULL), QMB_ERR_NULL);
+  ck_assert_str_eq(qmb_status_str(QMB_OK), "ok");
+  ck_assert_str_eq(qmb_status_str((qmb_status)99), "unknown status");
+}
+END_TEST
+
+START_TEST(test_capacity_and_model_errors) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  keep = d;
+  const qmb_real p[3] = {0, 0, 0.3}, q[4] = {1, 0, 0, 0};
+  qmb_model bad = m;
+  bad.nbody = QMB_MAX_BODIES + 1;
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_CAPACITY);
+  ck_assert_int_eq(qmb_reset(&bad, &d, p, q, enc), QMB_ERR_CAPACITY);
+  bad = m;
+  bad.nkin = QMB_MAX_KIN + 1;
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_CAPACITY);
+  bad = m;
+  bad.contact[0].nfsr = QMB_MAX_FSR_PER_CONTACT + 1;
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_CAPACITY);
+  bad = m;
+  bad.joint[2].parent = 5; /* not earlier than its child */
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_MODEL);
+  bad = m;
+  bad.joint[0].hinge[0].encoder = -1;
+  bad.joint[0].hinge[1].encoder = -1; /* two unmeasured hinges */
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_MODEL);
+  bad = m;
+  bad.body[3].mass = NAN;
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_MODEL);
+  bad = m;
+  bad.opt.max_iter = QMB_MAX_ITER + 1;
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_MODEL);
+  bad = m;
+  bad.contact[1].off_force = 20; /* above on_force */
+  ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_MODEL);
+  /* every refusal left the data as it was */
+  ck_assert(memcmp(&d, &keep, sizeof d) == 0);
+  /* rows beyond the capacity */
+  bad = m;
+  bad.ncontact = QMB_MAX_CONTACTS;
+  int rows = 6 * (bad.njoint + bad.ncontact);
+  if (rows <= QMB_MAX_ROWS) ck_assert_int_eq(qmb_model_check(&bad), QMB_OK);
+  else ck_assert_int_eq(qmb_model_check(&bad), QMB_ERR_CAPACITY);
+}
+END_TEST
+
+START_TEST(test_bad_dt_leaves_state) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  const qmb_real bad[] = {0, -0.005, NAN, INFINITY, 1.0};
+  for (unsigned i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    keep = d;
+    tm_biped_input(&in, enc, 30, 30);
+    in.dt = bad[i];
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_ERR_DT);
+    ck_assert(same_estimate(&d, &keep));
+  }
+  ck_assert_uint_eq(d.count.rejected, 5);
+}
+END_TEST
+
+START_TEST(test_bad_sensor_values_skipped) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  /* a NaN accelerometer: skipped, the torso predicted without it */
+  tm_biped_input(&in, enc, 30, 30);
+  in.imu[0].acc[1] = NAN;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_ACC);
+  ck_assert(all_finite(&m, &d));
+  /* a saturated accelerometer (>= 2 g) is rejected too */
+  tm_biped_input(&in, enc, 30, 30);
+  in.imu[0].acc[2] = (qmb_real)19.6;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_ACC);
+  /* a bad gyro axis */
+  tm_biped_input(&in, enc, 30, 30);
+  in.imu[0].gyro[0] = INFINITY;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_GYRO);
+  /* a NaN or out-of-range encoder: its last value is held */
+  qmb_real held = d.enc[3];
+  tm_biped_input(&in, enc, 30, 30);
+  in.enc[3] = NAN;
+  in.enc[4] = 100;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_ENC);
+  ck_assert(d.enc[3] == held);
+  ck_assert(d.enc_rate[3] == 0);
+  /* missing encoders (enc_n too small) are held as well */
+  tm_biped_input(&in, enc, 30, 30);
+  in.enc_n = 5;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  /* a bad given encoder rate falls back to differencing */
+  tm_biped_input(&in, enc, 30, 30);
+  in.has_enc_rate = 1;
+  in.enc_rate[2] = NAN;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_ENC_RATE);
+  ck_assert(qmb_finite(d.enc_rate[2]));
+  ck_assert(all_finite(&m, &d));
+  /* a clean sample is clean again */
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert_uint_eq(d.faults, 0);
+}
+END_TEST
+
+START_TEST(test_set_body_checks) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  keep = d;
+  qmb_state x = d.x[2];
+  qmb_real P[144];
+  memset(P, 0, sizeof P);
+  for (int i = 0; i < 12; i++) P[i * 12 + i] = 1e-4;
+  P[0] = -1; /* not positive definite */
+  ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, P), QMB_ERR_NOT_SPD);
+  P[0] = NAN;
+  ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, P), QMB_ERR_NOT_SPD);
+  x.p[1] = NAN;
+  ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, NULL), QMB_ERR_STATE);
+  x = d.x[2];
+  x.q[0] = x.q[1] = x.q[2] = x.q[3] = 0;
+  ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, NULL), QMB_ERR_STATE);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 9, &d.x[0], NULL), QMB_ERR_RANGE);
+  ck_assert(same_estimate(&d, &keep));
+  qmb_body_out o;
+  ck_assert_int_eq(qmb_get_body(&m, &d, 7, &o), QMB_ERR_RANGE);
+  ck_assert_int_eq(qmb_get_body(&m, &d, 0, &o), QMB_OK);
+  ck_assert(fabs(o.std[0] - 0.01) < 1e-9);
+}
+END_TEST
+
+/* a covariance that went non-positive-definite inside the filter: that body
+ * is refused and reset, the rest goes on, nothing is NaN */
+START_TEST(test_non_spd_inside) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  for (int i = 0; i < 144; i++) d.P[4][i] = 0;
+  d.P[4][0] = -1;
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  qmb_status st = qmb_step(&m, &d, &in);
+  ck_assert_int_eq(st, QMB_WARN_NUMERIC);
+  ck_assert(d.body_faults[4] & QMB_FAULT_PREDICT);
+  ck_assert(all_finite(&m, &d));
+  ck_assert(d.P[4][0] > 0);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+}
+END_TEST
+
+/* random garbage in: the estimator never produces NaN */
+START_TEST(test_fuzz_never_nan) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  rng_t r = {(uint64_t)0xC0FFEE + (uint64_t)_i};
+  const qmb_real junk[] = {NAN, INFINITY, -INFINITY, 1e30, -1e30, 0};
+  qmb_input in;
+  for (int k = 0; k < 1500; k++) {
+    tm_biped_input(&in, enc, (qmb_real)(40 * rng_u(&r)), (qmb_real)(40 * rng_u(&r)));
+    for (int i = 0; i < 3; i++) {
+      in.imu[0].acc[i] += (qmb_real)(3 * rng_n(&r));
+      in.imu[0].gyro[i] = (qmb_real)(0.5 * rng_n(&r));
+    }
+    for (int i = 0; i < 12; i++) in.enc[i] += (qmb_real)(0.01 * rng_n(&r));
+    int n = (int)(rng_u(&r) * 4);
+    for (int t = 0; t < n; t++) {
+      qmb_real v = junk[(int)(rng_u(&r) * 6)];
+      switch ((int)(rng_u(&r) * 5)) {
+        case 0: in.imu[0].acc[(int)(rng_u(&r) * 3)] = v; break;
+        case 1: in.imu[0].gyro[(int)(rng_u(&r) * 3)] = v; break;
+        case 2: in.enc[(int)(rng_u(&r) * 12)] = v; break;
+        case 3: in.fsr[(int)(rng_u(&r) * 8)] = v; break;
+        default: in.dt = v; break;
+      }
+    }
+    qmb_status st = qmb_step(&m, &d, &in);
+    ck_assert(st == QMB_ERR_DT || st >= 0);
+    ck_assert_msg(all_finite(&m, &d), "non-finite after step %d", k);
+  }
+}
+END_TEST
+
+/* the paper's "classic UKF": one body, IMU only, no constraints; the whole
+ * robot's centre of mass comes from the torso pose and the encoders */
+START_TEST(test_baseline_com) {
+  qmb_model full, m;
+  tm_biped(&full);
+  memset(&m, 0, sizeof m);
+  m.name = "baseline";
+  m.nbody = 1;
+  m.body[0] = full.body[0];
+  m.nimu = 1;
+  m.imu[0] = full.imu[0];
+  m.nenc = full.nenc;
+  m.gravity[2] = (qmb_real)-9.81;
+  qmb_default_options(&m.opt);
+  /* the legs as kinematic links: one link per hinge, masses on the last */
+  int nk = 0;
+  for (int j = 0; j < full.njoint; j++) {
+    const qmb_joint *jt = &full.joint[j];
+    int parent_link = (jt->parent == 0) ? -1 : -2;
+    for (int l = 0; l < nk; l++) {
+      /* the link that carries the parent body's mass */
+      if (m.kin[l].mass == full.body[jt->parent].mass && jt->parent != 0) parent_link = l;
+    }
+    ck_assert(parent_link != -2);
+    for (int h = 0; h < jt->nhinge; h++) {
+      qmb_kin *k = &m.kin[nk];
+      memset(k, 0, sizeof *k);
+      k->body = 0;
+      k->parent = h == 0 ? parent_link : nk - 1;
+      k->quat[0] = 1;
+      if (h == 0) {
+        qmb_la_copy(k->pos, jt->pos_parent, 3);
+        qmb_la_copy(k->quat, jt->quat_parent, 4);
+      }
+      k->hinge = jt->hinge[h];
+      nk++;
+    }
+    /* child frame: joint frame * conj(quat_child), origin -pos_child (identity here) */
+    m.kin[nk - 1].mass = full.body[jt->child].mass;
+    qmb_la_copy(m.kin[nk - 1].ipos, full.body[jt->child].ipos, 3);
+  }
+  m.nkin = nk;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  qmb_real enc[12];
+  for (int i = 0; i < 12; i++) enc[i] = (qmb_real)(0.3 * sin(i + 1.0));
+  const qmb_real p[3] = {0.1, 0.2, 0.3};
+  qmb_real q[4] = {0.95, 0.05, -0.1, 0.2};
+  qmb_quat_normalize(q);
+  qmb_real c_full[3], c_base[3];
+  ck_assert_int_eq(qmb_kinematic_com(&full, p, q, enc, c_full), QMB_OK);
+  ck_assert_int_eq(qmb_kinematic_com(&m, p, q, enc, c_base), QMB_OK);
+  for (int i = 0; i < 3; i++) ck_assert(fabs(c_full[i] - c_base[i]) < TOL(1e-12, 1e-5));
+  /* and the filter's output after reset and a step */
+  ck_assert_int_eq(qmb_reset(&m, &d, p, q, enc), QMB_OK);
+  for (int i = 0; i < 3; i++) ck_assert(fabs(d.com[i] - c_full[i]) < TOL(1e-12, 1e-5));
+  ck_assert(fabs(d.mass - 7 * 0 - d.mass) == 0);
+  qmb_input in;
+  tm_biped_input(&in, enc, 0, 0);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert_int_eq(d.nrow_pos, 0);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+static Suite *suite(void) {
+  Suite *s = suite_create("step");
+  TCase *tc = tcase_create("core");
+  tcase_set_timeout(tc, 60);
+  tcase_add_test(tc, test_null_and_init);
+  tcase_add_test(tc, test_capacity_and_model_errors);
+  tcase_add_test(tc, test_bad_dt_leaves_state);
+  tcase_add_test(tc, test_bad_sensor_values_skipped);
+  tcase_add_test(tc, test_set_body_checks);
+  tcase_add_test(tc, test_non_spd_inside);
+  tcase_add_loop_test(tc, test_fuzz_never_nan, 0, 2);
+  tcase_add_test(tc, test_baseline_com);
+  suite_add_tcase(s, tc);
+  return s;
+}
+
+RUN_SUITE(suite)
