@@ -22,6 +22,12 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   set(_hil ${CMAKE_CURRENT_BINARY_DIR})
   set(QMB_HIL_TEST_SEED 1 CACHE STRING "seed of the host-in-the-loop integration tests")
   set(QMB_HIL_TEST_IMPACT 8 CACHE STRING "impact time (s) of the collision integration test")
+  # further qmb-sim options for the collision run (a list, e.g. --impact-torque;0)
+  set(QMB_HIL_COLLISION_ARGS "" CACHE STRING "extra qmb-sim options of the collision test")
+  set(_cargs "")
+  foreach(a ${QMB_HIL_COLLISION_ARGS})
+    string(APPEND _cargs " --sim-arg '${a}'")
+  endforeach()
   # experiment 1: walk 20 s at 0.07 m/s
   add_test(NAME hil_walk
     COMMAND sh -c "rm -rf '${_hil}/walk' && '${QMB_HIL_RUNNER}' --experiment walk --out '${_hil}/walk' \
@@ -32,7 +38,7 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   # experiment 2: the same walk with the collision; recovery judged against the walk run
   add_test(NAME hil_collision
     COMMAND sh -c "rm -rf '${_hil}/collision' && '${QMB_HIL_RUNNER}' --experiment collision \
---out '${_hil}/collision' --seed ${QMB_HIL_TEST_SEED} --duration 20 --impact-time ${QMB_HIL_TEST_IMPACT} && \
+--out '${_hil}/collision' --seed ${QMB_HIL_TEST_SEED} --duration 20 --impact-time ${QMB_HIL_TEST_IMPACT}${_cargs} && \
 '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_hil.py' collision '${_hil}/collision' \
 --walk '${_hil}/walk' --impact ${QMB_HIL_TEST_IMPACT}")
   set_tests_properties(hil_collision PROPERTIES LABELS integration TIMEOUT 240

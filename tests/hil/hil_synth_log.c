@@ -72,6 +72,7 @@ int main(int argc, char **argv) {
   meta.utime = 0;
   meta.model = "synthetic.xml";
   meta.scenario = "walk";
+  meta.options = "synthetic=1";
   meta.seed = 42;
   meta.dt = 0.005;
   meta.duration = 5.0;

@@ -2,7 +2,7 @@
 """qmb_plot.py - the paper's error plots (sec. 7, Figures 2 and 3) from the
 errors.csv that qmb-eval writes.
 
-    /usr/bin/python3 qmb_plot.py DIR [--title TEXT] [--impact S]
+    /usr/bin/python3 qmb_plot.py DIR [--title TEXT] [--impact S] [--experiment walk|collision]
 
 Writes into DIR, for QMB-UKF beside the one-body UKF (baseline):
   position.png       CoM position error |x|, |y|, |z| stacked (m)
@@ -10,6 +10,8 @@ Writes into DIR, for QMB-UKF beside the one-body UKF (baseline):
   speed.png          CoM velocity error |vx|, |vy|, |vz| stacked (m/s)
   angular_speed.png  torso angular-velocity error |wx|, |wy|, |wz| stacked (rad/s)
   overview.png       the four quantities in one figure (rows), filters in columns
+  figure.png         the paper's figure for the experiment: walk = Fig. 2
+                     (position, rotation), collision = Fig. 3 (all four)
 As in the paper the per-axis errors are "displayed additively": the stacked
 areas add up to the sum of the absolute axis errors; the black line is the
 Euclidean norm (total angle for the rotation). Each panel has its own scale
@@ -93,10 +95,14 @@ def main(argv):
     d = argv[1]
     title = ""
     impact = None
+    experiment = None
     i = 2
     while i < len(argv):
         if argv[i] == "--title" and i + 1 < len(argv):
             title = argv[i + 1]
+            i += 2
+        elif argv[i] == "--experiment" and i + 1 < len(argv):
+            experiment = argv[i + 1]
             i += 2
         elif argv[i] == "--impact" and i + 1 < len(argv):
             impact = float(argv[i + 1])
@@ -118,20 +124,30 @@ def main(argv):
         fig.savefig(os.path.join(d, q[0] + ".png"), dpi=110)
         plt.close(fig)
 
-    fig, axes = plt.subplots(4, 2, figsize=(10, 11), sharex=True)
-    for r, q in enumerate(QUANTITIES):
+    overview(rows, QUANTITIES, impact, title, os.path.join(d, "overview.png"))
+    if experiment == "walk":
+        overview(rows, QUANTITIES[:2], impact, title, os.path.join(d, "figure.png"))
+    elif experiment == "collision":
+        overview(rows, QUANTITIES, impact, title, os.path.join(d, "figure.png"))
+    print("qmb_plot.py: wrote %s/{position,rotation,speed,angular_speed,overview%s}.png" %
+          (d, ",figure" if experiment else ""))
+    return 0
+
+
+def overview(rows, quantities, impact, title, path):
+    n = len(quantities)
+    fig, axes = plt.subplots(n, 2, figsize=(10, 2.75 * n + 0.4), sharex=True, squeeze=False)
+    for r, q in enumerate(quantities):
         for c, (filt, label) in enumerate(FILTERS):
             panel(axes[r][c], rows, filt, label, q, impact)
         axes[r][1].legend(loc="upper left", fontsize=7)
     for c in range(2):
-        axes[3][c].set_xlabel("time (s)")
+        axes[n - 1][c].set_xlabel("time (s)")
     if title:
         fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    fig.savefig(os.path.join(d, "overview.png"), dpi=100)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
-    print("qmb_plot.py: wrote %s/{position,rotation,speed,angular_speed,overview}.png" % d)
-    return 0
 
 
 if __name__ == "__main__":
