@@ -4,8 +4,11 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/bench_targets.cmake)
 qmb_bench_add_runners()
 
 find_program(QMB_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-set(QMB_BENCH_WALK ${PROJECT_SOURCE_DIR}/tests/data/nao_walk.qmbwalk CACHE FILEPATH
-    "recorded walk replayed by qmb-bench")
+# the recorded walk replayed by default: 3 s of qmb-sim's walk (seed 1),
+# single and double support (override with -DQMB_BENCH_WALK=FILE)
+if(NOT QMB_BENCH_WALK)
+  set(QMB_BENCH_WALK ${PROJECT_SOURCE_DIR}/tests/data/nao_walk.qmbsdmp)
+endif()
 set(cfg ${CMAKE_CURRENT_BINARY_DIR}/qmb-bench.json)
 file(GENERATE OUTPUT ${cfg} CONTENT "{
  \"host_run\": \"$<TARGET_FILE:qmb-bench-run>\",

@@ -48,7 +48,7 @@ static void build(qmb_model *m, int kind) {
   m->name = kind == 0 ? "baseline" : kind == 1 ? "nao" : "nao_full";
   m->gravity[2] = (qmb_real)-9.81;
   qmb_default_options(&m->opt);
-  m->nenc = 22;
+  m->nenc = 21; /* the simulator's order, see bench_walk.c */
   m->nfsr = 8;
   body(m, 0, 1.05, 0.04, 0.005);
   m->nimu = 1;
@@ -67,14 +67,14 @@ static void build(qmb_model *m, int kind) {
   if (kind == 0) return;
   for (int leg = 0; leg < 2; leg++) {
     double sy = leg ? -1 : 1;
-    int e = 6 * leg;
+    int e = leg ? 15 : 10; /* e + 0 (R HipYawPitch) is coupled to 10 */
     int th = m->nbody, ti = th + 1, ft = th + 2;
     body(m, th, 0.39, -0.05, 0.0016);
     body(m, ti, 0.30, -0.05, 0.0012);
     body(m, ft, 0.17, -0.03, 0.0003);
     qmb_joint *j = joint(m, th, 0, 0, 0.05 * sy, -0.085);
     j->nhinge = 3;
-    hinge(&j->hinge[0], 0, 0.70710678118654752, -0.70710678118654752 * sy, e + 0);
+    hinge(&j->hinge[0], 0, 0.70710678118654752, -0.70710678118654752 * sy, 10);
     hinge(&j->hinge[1], 1, 0, 0, e + 1);
     hinge(&j->hinge[2], 0, 1, 0, e + 2);
     j = joint(m, ti, th, 0, 0, -0.1);
@@ -105,13 +105,13 @@ static void build(qmb_model *m, int kind) {
   body(m, hd, 0.60, 0.05, 0.002);
   qmb_joint *j = joint(m, hd, 0, 0, 0, 0.1265);
   j->nhinge = 2;
-  hinge(&j->hinge[0], 0, 0, 1, 12);
-  hinge(&j->hinge[1], 0, 1, 0, 13);
+  hinge(&j->hinge[0], 0, 0, 1, 0);
+  hinge(&j->hinge[1], 0, 1, 0, 1);
   m->nbody++;
   m->njoint++;
   for (int arm = 0; arm < 2; arm++) {
     double sy = arm ? -1 : 1;
-    int e = 14 + 4 * arm;
+    int e = 2 + 4 * arm;
     int ua = m->nbody, fa = ua + 1;
     body(m, ua, 0.16, 0.0, 0.0002);
     m->body[ua].ipos[0] = (qmb_real)0.02;

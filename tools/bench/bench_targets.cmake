@@ -34,6 +34,8 @@ function(qmb_bench_add_runners)
     endif()
     add_executable(${exe} ${QMB_BENCH_DIR}/qmb_bench_run.c ${QMB_BENCH_DIR}/bench_walk.c ${models})
     target_compile_definitions(${exe} PRIVATE ${def})
+    # the walk file format: the simulator's sensor dump
+    target_include_directories(${exe} PRIVATE ${QMB_BENCH_DIR}/../sim)
     target_compile_options(${exe} PRIVATE ${warn})
     if(gen AND NOT QMB_BENCH_SYNTHETIC_MODELS)
       list(GET gen 0 g0)

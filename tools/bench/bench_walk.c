@@ -1,11 +1,9 @@
 /* bench_walk.c - walk files and the synthetic walk of the benchmark.
  *
- * Walk file (little-endian, as written by tools/bench/walk_from_dump.py):
- *   char     magic[8] = "QMBWALK1"
- *   uint32   n, nenc, nfsr, reserved
- *   float64  dt
- *   n records of: float64 t, acc[3], gyro[3]; uint32 gyro_valid, pad;
- *                 float64 enc[nenc], fsr[nfsr], root_pos[3], root_quat[4]
+ * A walk file is the simulator's sensor dump (qmb-sim --dump-sensors FILE;
+ * format in tools/sim/qmb_sensor_dump.h): IMU, encoders in the model's
+ * encoder order, force sensors, every 5 ms. It holds no ground truth, so the
+ * replay starts the filter from forward kinematics (see qmb_bench_run.c).
  */
 #define _POSIX_C_SOURCE 200809L
 #include "bench_walk.h"
@@ -15,6 +13,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "qmb_sensor_dump.h"
 
 static int rd(FILE *f, void *p, size_t n) { return fread(p, 1, n, f) == n ? 0 : -1; }
 
@@ -35,35 +35,43 @@ int bench_walk_read(const char *path, bench_walk *w) {
   memset(w, 0, sizeof *w);
   FILE *f = fopen(path, "rb");
   if (!f) return -1;
-  char magic[8];
-  uint32_t hdr[4];
-  double dt;
-  if (rd(f, magic, 8) || memcmp(magic, "QMBWALK1", 8) || rd(f, hdr, sizeof hdr) ||
-      rd(f, &dt, sizeof dt) || hdr[0] == 0 || hdr[0] > 1000000 || hdr[1] > BENCH_NENC ||
-      hdr[2] > BENCH_NFSR || !(dt > 0)) {
+  qmb_sensor_dump_header h;
+  if (rd(f, &h, sizeof h) || memcmp(h.magic, QMB_SENSOR_DUMP_MAGIC, 8) ||
+      h.version != QMB_SENSOR_DUMP_VERSION || h.header_size != sizeof h ||
+      h.record_size != sizeof(qmb_sensor_dump_record) || h.nrecords == 0 ||
+      h.nrecords > 1000000 || h.nenc > BENCH_NENC || h.nfsr > BENCH_NFSR || !(h.dt > 0)) {
     fclose(f);
     return -1;
   }
-  w->n = (int)hdr[0];
-  w->dt = dt;
+  w->n = (int)h.nrecords;
+  w->dt = h.dt;
   w->s = calloc((size_t)w->n, sizeof *w->s);
   if (!w->s) {
     fclose(f);
     return -1;
   }
   for (int k = 0; k < w->n; k++) {
+    qmb_sensor_dump_record r;
     bench_sample *s = &w->s[k];
-    uint32_t gv[2];
-    s->nenc = (int)hdr[1];
-    s->nfsr = (int)hdr[2];
-    if (rd(f, &s->t, 8) || rd(f, s->acc, 24) || rd(f, s->gyro, 24) || rd(f, gv, 8) ||
-        rd(f, s->enc, 8 * (size_t)s->nenc) || rd(f, s->fsr, 8 * (size_t)s->nfsr) ||
-        rd(f, s->root_pos, 24) || rd(f, s->root_quat, 32)) {
+    if (rd(f, &r, sizeof r)) {
       bench_walk_free(w);
       fclose(f);
       return -1;
     }
-    s->gyro_valid = gv[0];
+    s->t = r.t;
+    s->acc_valid = (r.valid & QMB_SENSOR_DUMP_ACC) != 0;
+    s->gyro_valid = ((r.valid & QMB_SENSOR_DUMP_GYRO_X) ? 1u : 0u) |
+                    ((r.valid & QMB_SENSOR_DUMP_GYRO_Y) ? 2u : 0u) |
+                    ((r.valid & QMB_SENSOR_DUMP_GYRO_Z) ? 4u : 0u);
+    s->enc_valid = (r.valid & QMB_SENSOR_DUMP_ENC) != 0;
+    for (int i = 0; i < 3; i++) {
+      s->acc[i] = r.acc[i];
+      s->gyro[i] = r.gyro[i];
+    }
+    s->nenc = (int)h.nenc;
+    s->nfsr = (int)h.nfsr;
+    for (int i = 0; i < s->nenc; i++) s->enc[i] = r.enc[i];
+    for (int i = 0; i < s->nfsr; i++) s->fsr[i] = r.fsr[i];
   }
   fclose(f);
   classify(w);
@@ -79,9 +87,10 @@ void bench_walk_free(bench_walk *w) {
  * step; sagittal leg angles follow smooth periodic curves, the torso sways,
  * the IMU sees gravity plus the sway. Not kinematically exact (the feet
  * slide a little against their anchors), which only makes the projections
- * work harder. Encoder order: L HipYawPitch, HipRoll, HipPitch, KneePitch,
- * AnklePitch, AnkleRoll, the same for R (6..11), HeadYaw, HeadPitch (12, 13),
- * L ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll (14..17), R (18..21).
+ * work harder. Encoder order as in the simulator's dump: HeadYaw, HeadPitch,
+ * L ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll (2..5), R (6..9),
+ * L HipYawPitch, HipRoll, HipPitch, KneePitch, AnklePitch, AnkleRoll
+ * (10..15), R HipRoll .. AnkleRoll (16..20; R HipYawPitch is coupled to 10).
  * Force sensors 0..3 left sole, 4..7 right sole. */
 void bench_walk_synthetic(bench_walk *w, double seconds) {
   const double dt = 0.005, T = 1.0, pi = 3.14159265358979323846;
@@ -100,7 +109,10 @@ void bench_walk_synthetic(bench_walk *w, double seconds) {
     double t = k * dt;
     double ph = fmod(t, T) / T; /* 0..1 */
     s->t = t;
-    s->nenc = 22;
+    s->acc_valid = 1;
+    s->enc_valid = 1;
+    s->has_root = 1;
+    s->nenc = 21;
     s->nfsr = 8;
     /* support: [0, .1) double, [.1, .4) left single, [.4, .6) double,
      * [.6, .9) right single, [.9, 1) double */
@@ -129,18 +141,19 @@ void bench_walk_synthetic(bench_walk *w, double seconds) {
       double lp = ph + (leg ? 0.5 : 0.0);
       double sw = sin(2 * pi * lp);
       double lift = 0.5 * (1 - cos(2 * pi * lp));
-      double *e = &s->enc[6 * leg];
-      e[0] = 0;
+      /* L: 10..15 (HipYawPitch first), R: 16..20 (HipYawPitch coupled to 10) */
+      double *e = leg ? &s->enc[15] : &s->enc[10];
+      if (!leg) e[0] = 0;
       e[1] = (leg ? -1 : 1) * 0.05 * sin(2 * pi * ph);
       e[2] = -0.45 + 0.25 * sw;
       e[3] = 0.9 + 0.35 * lift;
       e[4] = -0.45 - 0.25 * sw - 0.1 * lift;
       e[5] = -e[1];
     }
-    s->enc[12] = 0.05 * sin(2 * pi * t / 3);
-    s->enc[13] = 0.1;
+    s->enc[0] = 0.05 * sin(2 * pi * t / 3);
+    s->enc[1] = 0.1;
     for (int arm = 0; arm < 2; arm++) {
-      double *e = &s->enc[14 + 4 * arm];
+      double *e = &s->enc[2 + 4 * arm];
       e[0] = 1.4 + 0.2 * sin(2 * pi * (ph + (arm ? 0.0 : 0.5)));
       e[1] = arm ? -0.2 : 0.2;
       e[2] = arm ? 1.4 : -1.4;
@@ -169,7 +182,7 @@ void bench_walk_input(const bench_walk *w, int k, const qmb_model *m, qmb_input 
   if (!(dt > 0)) dt = w->dt;
   qmb_input_clear(in, (qmb_real)dt);
   if (m->nimu > 0) {
-    in->imu[0].acc_valid = 1;
+    in->imu[0].acc_valid = s->acc_valid;
     in->imu[0].gyro_valid = s->gyro_valid;
     for (int i = 0; i < 3; i++) {
       in->imu[0].acc[i] = (qmb_real)s->acc[i];
@@ -181,7 +194,7 @@ void bench_walk_input(const bench_walk *w, int k, const qmb_model *m, qmb_input 
   in->enc_n = ne;
   for (int i = 0; i < ne; i++) {
     in->enc[i] = (qmb_real)(i < s->nenc ? s->enc[i] : 0.0);
-    in->enc_valid[i] = 1;
+    in->enc_valid[i] = (unsigned char)s->enc_valid;
   }
   in->has_enc_rate = 0;
   int nf = m->nfsr < s->nfsr ? s->nfsr : m->nfsr;

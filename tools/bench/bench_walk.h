@@ -5,12 +5,13 @@
 
 #include <qmb/qmb.h>
 
-/* one recorded control step, in the model-independent NAO layout
- * (encoder and force-sensor indices as in tools/models/nao.xml's order) */
+/* one recorded control step; encoder and force-sensor order as in the
+ * simulator's dump (the model's encoder order of tools/models/nao.xml) */
 #define BENCH_NENC 32
 #define BENCH_NFSR 8
 typedef struct bench_sample_ {
   double t;                /* s */
+  int acc_valid, enc_valid;
   double acc[3];           /* torso accelerometer, sensor axes (m/s^2) */
   double gyro[3];          /* rad/s */
   unsigned gyro_valid;     /* bit mask */
@@ -18,7 +19,8 @@ typedef struct bench_sample_ {
   double enc[BENCH_NENC];  /* rad */
   int nfsr;
   double fsr[BENCH_NFSR];  /* N */
-  double root_pos[3];      /* ground truth of the root frame at this sample */
+  int has_root;            /* root_pos / root_quat hold the pose (synthetic walk) */
+  double root_pos[3];      /* the root frame's pose at this sample */
   double root_quat[4];
 } bench_sample;
 

@@ -14,6 +14,7 @@
 #define _GNU_SOURCE
 #include <qmb/qmb.h>
 #include <qmb_port.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,14 +48,65 @@ static void count_status(qmb_status s) {
   if (i >= 0 && i < 16) g_status_count[i]++;
 }
 
+static void quat_rotate(const qmb_real q[4], const qmb_real v[3], qmb_real out[3]) {
+  /* out = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z) */
+  qmb_real u[3] = {q[1], q[2], q[3]}, t[3], c[3];
+  t[0] = 2 * (u[1] * v[2] - u[2] * v[1]);
+  t[1] = 2 * (u[2] * v[0] - u[0] * v[2]);
+  t[2] = 2 * (u[0] * v[1] - u[1] * v[0]);
+  c[0] = u[1] * t[2] - u[2] * t[1];
+  c[1] = u[2] * t[0] - u[0] * t[2];
+  c[2] = u[0] * t[1] - u[1] * t[0];
+  for (int i = 0; i < 3; i++) out[i] = v[i] + q[0] * t[i] + c[i];
+}
+
+/* The start pose. A synthetic walk carries it; a recorded one does not:
+ * then the root is tilted as the first accelerometer sample says (sensor
+ * axes taken as the root's axes) and lifted so that the lowest sole touches
+ * the floor (z = 0) by forward kinematics of the first encoder sample. */
+static void start_pose(const qmb_model *m, const bench_sample *s, const qmb_real *enc,
+                       qmb_real p[3], qmb_real q[4]) {
+  if (s->has_root) {
+    for (int i = 0; i < 3; i++) p[i] = (qmb_real)s->root_pos[i];
+    for (int i = 0; i < 4; i++) q[i] = (qmb_real)s->root_quat[i];
+    return;
+  }
+  p[0] = p[1] = 0;
+  p[2] = (qmb_real)0.3;
+  q[0] = 1;
+  q[1] = q[2] = q[3] = 0;
+  double an = sqrt(s->acc[0] * s->acc[0] + s->acc[1] * s->acc[1] + s->acc[2] * s->acc[2]);
+  if (s->acc_valid && an > 1) {
+    /* shortest rotation taking the measured "up" onto the world z axis */
+    double ux = s->acc[0] / an, uy = s->acc[1] / an, uz = s->acc[2] / an;
+    double w = 1 + uz, x = uy, y = -ux, n = sqrt(w * w + x * x + y * y);
+    if (n > 1e-6) {
+      q[0] = (qmb_real)(w / n);
+      q[1] = (qmb_real)(x / n);
+      q[2] = (qmb_real)(y / n);
+      q[3] = 0;
+    }
+  }
+  if (m->ncontact < 1) return;
+  static qmb_real pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4];
+  qmb_real zero[3] = {0, 0, 0};
+  if (qmb_forward_kinematics(m, zero, q, enc, pos, quat) != QMB_OK) return;
+  qmb_real minz = 0;
+  for (int c = 0; c < m->ncontact; c++) {
+    qmb_real r[3];
+    quat_rotate(quat[m->contact[c].body], m->contact[c].pos, r);
+    qmb_real z = pos[m->contact[c].body][2] + r[2];
+    if (c == 0 || z < minz) minz = z;
+  }
+  p[2] = -minz;
+}
+
 static qmb_status reset(const qmb_model *m, const bench_walk *w) {
   qmb_real p[3], q[4], enc[QMB_MAX_ENCODERS];
   const bench_sample *s = &w->s[0];
-  for (int i = 0; i < 3; i++) p[i] = (qmb_real)s->root_pos[i];
-  for (int i = 0; i < 4; i++) q[i] = (qmb_real)s->root_quat[i];
-  if (q[0] == 0 && q[1] == 0 && q[2] == 0 && q[3] == 0) q[0] = 1;
   memset(enc, 0, sizeof enc);
   for (int i = 0; i < s->nenc && i < QMB_MAX_ENCODERS; i++) enc[i] = (qmb_real)s->enc[i];
+  start_pose(m, s, enc, p, q);
   return qmb_reset(m, &data, p, q, enc);
 }
 

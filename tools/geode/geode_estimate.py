@@ -227,7 +227,7 @@ def main(argv):
                 try:
                     workload[p[0]] = float(p[1])
                 except ValueError:
-                    pass
+                    workload[p[0]] = p[1]
 
     res = {
         "workload": os.path.basename(a.workload), "counter": "qemu-i386 TCG plugin qmb_icount",
