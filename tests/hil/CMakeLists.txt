@@ -54,3 +54,25 @@ f=r['filters']; sys.exit(0 if f['qmb']['steps']==1000 and f['qmb']['nan_steps']=
 else()
   message(STATUS "hil: qmb-sim or qmb-estimator not built; no host-in-the-loop tests")
 endif()
+
+# ---- the estimator node on lost and late samples (replay of a mangled log) ----
+if(TARGET qmb-sim AND TARGET qmb-estimator)
+  add_executable(hil_log_mangle hil_log_mangle.c)
+  target_link_libraries(hil_log_mangle PRIVATE qmb_lcm)
+  target_compile_options(hil_log_mangle PRIVATE ${QMB_WARNINGS})
+  set(_g ${CMAKE_CURRENT_BINARY_DIR}/gaps)
+  # 5 s = 1000 samples; seq 49, 99, .., 999 dropped (20; the last is no visible gap),
+  # seq 18 + 37 k repeated late (27, less seq 499 which is dropped)
+  add_test(NAME hil_estimator_gaps
+    COMMAND sh -c "rm -rf '${_g}' && mkdir -p '${_g}' && \
+'$<TARGET_FILE:qmb-sim>' --scenario walk --duration 5 --seed 3 --lcm-url memq:// --quiet --log '${_g}/sim.lcmlog' && \
+'$<TARGET_FILE:hil_log_mangle>' '${_g}/sim.lcmlog' '${_g}/lossy.lcmlog' 50 37 && \
+'$<TARGET_FILE:qmb-estimator>' --lcm-url 'file://${_g}/lossy.lcmlog?speed=0' --log '${_g}/run.lcmlog' 2>'${_g}/estimator.log' && \
+cat '${_g}/estimator.log' && \
+grep -q '980 processed, 19 lost (19 gaps), 26 late' '${_g}/estimator.log' && \
+'$<TARGET_FILE:qmb-eval>' --quiet --out '${_g}' '${_g}/run.lcmlog' && \
+'${QMB_TEST_PYTHON}' -c \"import json,sys; f=json.load(open('${_g}/report.json'))['filters']; \
+print(f['qmb']['steps'], f['baseline']['steps'], f['qmb']['nan_steps']); \
+sys.exit(0 if f['qmb']['steps']==980 and f['baseline']['steps']==980 and f['qmb']['nan_steps']==0 and f['baseline']['nan_steps']==0 else 1)\"")
+  set_tests_properties(hil_estimator_gaps PROPERTIES LABELS integration TIMEOUT 120)
+endif()
