@@ -61,6 +61,7 @@ typedef struct options {
     double torso_pitch;
     double leg_kp;
     double fall_height;
+    double settle;
     int fail_on_fall;
 } options;
 
@@ -123,6 +124,7 @@ static void usage(FILE *f)
 "  --trace FILE            CSV trace of the walk (plan vs. truth, contacts) per step\n"
 "  --quiet                 no progress on stderr\n"
 "  --fall-height M         torso below this height = fallen (default 0.2)\n"
+"  --settle S              unpublished settling in the first pose before t = 0 (default 0.5)\n"
 "  --fail-on-fall          exit code 4 when the robot fell\n"
 "walking:\n"
 "  --speed V               m/s (default 0.07)\n"
@@ -185,11 +187,12 @@ static void parse(options *o, int argc, char **argv)
     o->impact_height = 0.1;
     o->impact_torque = 1.0;
     o->fall_height = 0.2;
+    o->settle = 0.5;
     sim_walk_default_params(&o->walk);
     sim_sensor_default_cfg(&o->sens);
     enum {
         O_MODEL = 256, O_SCEN, O_DUR, O_SEED, O_DT, O_PDT, O_URL, O_LOCK, O_LOCKTO, O_LOCKST,
-        O_RT, O_RTF, O_LOG, O_DUMP, O_SUM, O_TRACE, O_QUIET, O_FALLH, O_FAILFALL,
+        O_RT, O_RTF, O_LOG, O_DUMP, O_SUM, O_TRACE, O_QUIET, O_FALLH, O_SETTLE, O_FAILFALL,
         O_SPEED, O_SDUR, O_SLEN, O_SHGT, O_MAXS, O_COMH, O_DSR, O_TPITCH, O_LEGKP,
         O_IT, O_ID, O_IF, O_IDIR, O_IH, O_ITQ,
         O_AN, O_AB, O_AQ, O_AR, O_GN, O_GB, O_GBW, O_GQ, O_GR, O_GA,
@@ -201,7 +204,7 @@ static void parse(options *o, int argc, char **argv)
         {"lcm-url", 1, 0, O_URL}, {"lockstep", 1, 0, O_LOCK}, {"lockstep-timeout", 1, 0, O_LOCKTO},
         {"lockstep-start", 1, 0, O_LOCKST}, {"realtime", 0, 0, O_RT}, {"rt-factor", 1, 0, O_RTF},
         {"log", 1, 0, O_LOG}, {"dump-sensors", 1, 0, O_DUMP}, {"summary", 1, 0, O_SUM}, {"trace", 1, 0, O_TRACE},
-        {"quiet", 0, 0, O_QUIET}, {"fall-height", 1, 0, O_FALLH}, {"fail-on-fall", 0, 0, O_FAILFALL},
+        {"quiet", 0, 0, O_QUIET}, {"fall-height", 1, 0, O_FALLH}, {"settle", 1, 0, O_SETTLE}, {"fail-on-fall", 0, 0, O_FAILFALL},
         {"speed", 1, 0, O_SPEED}, {"step-duration", 1, 0, O_SDUR}, {"step-length", 1, 0, O_SLEN},
         {"step-height", 1, 0, O_SHGT}, {"max-steps", 1, 0, O_MAXS}, {"com-height", 1, 0, O_COMH},
         {"ds-ratio", 1, 0, O_DSR}, {"torso-pitch", 1, 0, O_TPITCH}, {"leg-kp", 1, 0, O_LEGKP},
@@ -245,6 +248,7 @@ static void parse(options *o, int argc, char **argv)
         case O_TRACE: o->trace = optarg; break;
         case O_QUIET: o->quiet = 1; break;
         case O_FALLH: o->fall_height = num(optarg, n); break;
+        case O_SETTLE: o->settle = num(optarg, n); break;
         case O_FAILFALL: o->fail_on_fall = 1; break;
         case O_SPEED: o->walk.speed = num(optarg, n); break;
         case O_SDUR: o->walk.step_duration = num(optarg, n); break;
@@ -643,7 +647,8 @@ int main(int argc, char **argv)
         fprintf(S.trace, "t,com_ref_x,com_ref_y,com_x,com_y,com_z,zmp_ref_x,zmp_ref_y,"
                          "lank_ref_x,lank_ref_z,rank_ref_x,rank_ref_z,lank_x,lank_y,lank_z,"
                          "rank_x,rank_y,rank_z,torso_z,torso_roll,torso_pitch,torso_yaw,"
-                         "contact_l,contact_r,force_l,force_r,support,step\n");
+                         "contact_l,contact_r,force_l,force_r,support,step,imu_x,imu_y,imu_z,"
+                         "acc_x,acc_y,acc_z\n");
     }
     /* initial state: the walking pattern's first pose, soles on the floor */
     sim_walk_out wo;
@@ -653,6 +658,15 @@ int main(int argc, char **argv)
     sim_robot_set_state(&S.r, S.d, q, torso);
     for (int i = 0; i < SIM_NJ; i++)
         S.d->ctrl[i] = q[i];
+    /* let the contacts settle in the first pose before t = 0 (not published),
+     * so the run starts at rest and the first samples are not a landing */
+    for (long i = 0; i < lround(o->settle / S.m->opt.timestep); i++)
+        mj_step(S.m, S.d);
+    S.d->time = 0;
+    if (warnings(S.d)) {
+        fprintf(stderr, "qmb-sim: FAILED: unstable in the first pose (MuJoCo warnings while settling)\n");
+        return 3;
+    }
 
     long nsteps = lround(o->duration / o->dt);
     double fsr_true[SIM_NFSR], foot_force[2];
@@ -671,6 +685,33 @@ int main(int argc, char **argv)
         S.seq = k;
         S.utime = (int64_t)llround((double)k * o->dt * 1e6);
         S.est_count = 0;
+        /* command for this interval: the walking pattern's pose for t_k+1; the
+         * servo setpoints ramp to it linearly over the substeps (as the NAO's DCM
+         * interpolates), so the sample at t_k is taken with the first substep's
+         * setpoint, the one the integration really uses (with stiff servos the
+         * previous setpoint would give an accelerometer reading off by ~1 m/s^2) */
+        mj_kinematics(S.m, S.d);
+        mj_comPos(S.m, S.d); /* cdof, subtree_com for mj_applyFT */
+        sim_walk_step(&S.w, &wo);
+        double q_prev[SIM_NJ];
+        for (int i = 0; i < SIM_NJ; i++)
+            q_prev[i] = S.d->ctrl[i];
+        sim_robot_pose(&S.r, &wo, q, torso);
+        mju_zero(S.d->qfrc_applied, S.m->nv);
+        if (o->scenario == SC_COLLISION) {
+            double t = k * o->dt;
+            if (t >= o->impact_time - 1e-9 && t < o->impact_time + o->impact_duration - 1e-9) {
+                double a = o->impact_dir * 3.14159265358979323846 / 180.0;
+                double f[3] = {o->impact_force * cos(a), o->impact_force * sin(a), 0};
+                double tq[3] = {0, 0, o->impact_torque};
+                double pt[3];
+                mju_copy3(pt, S.d->xpos + 3 * impact_body);
+                pt[2] += o->impact_height;
+                mj_applyFT(S.m, S.d, f, tq, pt, impact_body, S.d->qfrc_applied);
+            }
+        }
+        for (int j = 0; j < SIM_NJ; j++)
+            S.d->ctrl[j] = q_prev[j] + (q[j] - q_prev[j]) / nsub;
         mj_forward(S.m, S.d);
         if (warnings(S.d)) {
             failed = 1;
@@ -727,36 +768,25 @@ int main(int argc, char **argv)
             double roll = atan2(xm[7], xm[8]), pitch = asin(fmax(-1.0, fmin(1.0, -xm[6])));
             double yaw = atan2(xm[3], xm[0]);
             fprintf(S.trace, "%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,"
-                             "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%.3f,%.3f,%d,%d\n",
+                             "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%.3f,%.3f,%d,%d,"
+                             "%.9f,%.9f,%.9f,%.5f,%.5f,%.5f\n",
                     k * o->dt, wo.com[0], wo.com[1], tr.com[0], tr.com[1], tr.com[2],
                     wo.zmp_ref[0], wo.zmp_ref[1], wo.ankle[0][0], wo.ankle[0][2],
                     wo.ankle[1][0], wo.ankle[1][2], la[0], la[1], la[2], ra[0], ra[1], ra[2],
                     tz, roll, pitch, yaw, contact[0], contact[1], cforce[0], cforce[1],
-                    wo.support, wo.step);
+                    wo.support, wo.step, S.d->site_xpos[3 * S.r.imu_site],
+                    S.d->site_xpos[3 * S.r.imu_site + 1], S.d->site_xpos[3 * S.r.imu_site + 2],
+                    S.d->sensordata[S.r.acc_adr], S.d->sensordata[S.r.acc_adr + 1],
+                    S.d->sensordata[S.r.acc_adr + 2]);
         }
         if (o->lockstep > 0)
             lockstep_wait(&S);
         drain(&S);
 
-        /* command for the next interval */
-        sim_walk_step(&S.w, &wo);
-        sim_robot_pose(&S.r, &wo, q, torso);
-        for (int i = 0; i < SIM_NJ; i++)
-            S.d->ctrl[i] = q[i];
-        mju_zero(S.d->qfrc_applied, S.m->nv);
-        if (o->scenario == SC_COLLISION) {
-            double t = k * o->dt;
-            if (t >= o->impact_time - 1e-9 && t < o->impact_time + o->impact_duration - 1e-9) {
-                double a = o->impact_dir * 3.14159265358979323846 / 180.0;
-                double f[3] = {o->impact_force * cos(a), o->impact_force * sin(a), 0};
-                double tq[3] = {0, 0, o->impact_torque};
-                double pt[3];
-                mju_copy3(pt, S.d->xpos + 3 * impact_body);
-                pt[2] += o->impact_height;
-                mj_applyFT(S.m, S.d, f, tq, pt, impact_body, S.d->qfrc_applied);
-            }
-        }
         for (int i = 0; i < nsub; i++) {
+            double a = (double)(i + 1) / nsub;
+            for (int j = 0; j < SIM_NJ; j++)
+                S.d->ctrl[j] = q_prev[j] + a * (q[j] - q_prev[j]);
             mj_step(S.m, S.d);
             if (warnings(S.d))
                 break;
