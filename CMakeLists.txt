@@ -35,3 +35,38 @@ endif()
 if(QMB_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+
+# --- installation: headers, static libraries, CMake package, pkg-config -----
+include(CMakePackageConfigHelpers)
+set(QMB_INSTALL_TARGETS qmb qmb_port)
+if(TARGET qmb_model_nao)
+  # the generated NAO tables, for a motion module on the robot
+  set_target_properties(qmb_model_nao PROPERTIES INTERFACE_INCLUDE_DIRECTORIES
+    "$<BUILD_INTERFACE:${QMB_GENERATED_MODEL_DIR}>;$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/qmb/models>")
+  set_target_properties(qmb_model_nao PROPERTIES EXPORT_NAME model_nao)
+  list(APPEND QMB_INSTALL_TARGETS qmb_model_nao)
+  install(FILES ${QMB_GENERATED_MODEL_DIR}/qmb_model_nao.h
+                ${QMB_GENERATED_MODEL_DIR}/qmb_model_nao_baseline.h
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/qmb/models)
+endif()
+set_target_properties(qmb_port PROPERTIES EXPORT_NAME port)
+install(TARGETS ${QMB_INSTALL_TARGETS} EXPORT qmbTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/qmb DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES port/qmb_port.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/qmb)
+install(EXPORT qmbTargets NAMESPACE qmb:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmb)
+configure_package_config_file(src/qmbConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/qmbConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmb)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/qmbConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qmbConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/qmbConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/qmb)
+if(QMB_FLOAT)
+  set(QMB_PC_CFLAGS "-DQMB_USE_FLOAT")
+else()
+  set(QMB_PC_CFLAGS "")
+endif()
+configure_file(src/qmb.pc.in ${CMAKE_CURRENT_BINARY_DIR}/qmb.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/qmb.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
