@@ -495,14 +495,20 @@ static void process_sample(node *n, const sample *s) {
   if (!n->initialised) {
     const truth *t = &n->tr[s->seq % TRUTH_RING];
     int ok = t->valid && t->seq == s->seq && t->nbody > 0;
-    for (int k = 0; ok && k < NFILT; k++) ok = filter_start(n, &n->f[k], s, t) == 0;
+    uint64_t ns[NFILT] = {0};
+    for (int k = 0; ok && k < NFILT; k++) {
+      uint64_t t0 = qmb_port_now_ns();
+      ok = filter_start(n, &n->f[k], s, t) == 0;
+      ns[k] = qmb_port_now_ns() - t0;
+    }
     if (!ok) {
       n->dropped_before_start++;
       return;
     }
     n->initialised = 1;
     n->first_utime = s->utime;
-    for (int k = 0; k < NFILT; k++) publish(n, &n->f[k], s, QMB_OK, 0);
+    /* the first estimate is the start state; its time is that of the start */
+    for (int k = 0; k < NFILT; k++) publish(n, &n->f[k], s, QMB_OK, (int64_t)ns[k]);
   } else {
     if (s->seq <= n->last_seq) {
       n->late++;
