@@ -106,6 +106,8 @@ typedef struct truth_ {
   double pos[MAX_IN_BODY][3], quat[MAX_IN_BODY][4], vel[MAX_IN_BODY][3], angvel[MAX_IN_BODY][3];
   double frame_pos[MAX_IN_BODY][3];
   double com[3];
+  int ncontact;
+  int contact[2];
 } truth;
 
 typedef struct node_ {
@@ -135,6 +137,16 @@ typedef struct node_ {
   double progress_t;
   double est_com[TRUTH_RING][NFILT][3]; /* estimated CoM by seq % TRUTH_RING */
   int64_t est_seq[TRUTH_RING];
+  /* diagnostics against the truth (never fed to the filters): the qmb
+   * filter's body positions and contact states by seq % TRUTH_RING */
+  double est_pos[TRUTH_RING][QMB_MAX_BODIES][3];
+  int est_contact[TRUTH_RING][QMB_MAX_CONTACTS];
+  int compared[TRUTH_RING];
+  int contact_side[QMB_MAX_CONTACTS]; /* truth contact index (0 left, 1 right), -1 */
+  long diag_n;
+  double body_sq[QMB_MAX_BODIES], body_last[QMB_MAX_BODIES], body_max[QMB_MAX_BODIES];
+  long contact_agree[QMB_MAX_CONTACTS], contact_est_only[QMB_MAX_CONTACTS],
+      contact_truth_only[QMB_MAX_CONTACTS];
 
   /* counters */
   long received, processed, lost, gap_events, late, dropped_before_start, queue_overflow;
@@ -276,6 +288,35 @@ static void on_sensor(const lcm_recv_buf_t *rb, const char *ch, const qmb_sensor
   for (int i = 0; i < s->nfsr; i++) s->fsr[i] = m->fsr[i];
 }
 
+/* diagnostics: the qmb filter's body positions and contacts against the
+ * truth of the same seq, once both are in */
+static void compare_truth(node *n, int64_t seq) {
+  int i = (int)(seq % TRUTH_RING);
+  const truth *t = &n->tr[i];
+  if (n->compared[i] || n->est_seq[i] != seq || !t->valid || t->seq != seq) return;
+  n->compared[i] = 1;
+  const filt *f = &n->f[0];
+  n->diag_n++;
+  for (int b = 0; b < f->m->nbody; b++) {
+    int tb = f->body_map[b];
+    if (tb < 0 || tb >= t->nbody) continue;
+    double e = 0;
+    for (int k = 0; k < 3; k++) e += (n->est_pos[i][b][k] - t->pos[tb][k]) * (n->est_pos[i][b][k] - t->pos[tb][k]);
+    e = sqrt(e);
+    n->body_sq[b] += e * e;
+    n->body_last[b] = e;
+    if (e > n->body_max[b]) n->body_max[b] = e;
+  }
+  for (int c = 0; c < f->m->ncontact; c++) {
+    int side = n->contact_side[c];
+    if (side < 0 || side >= t->ncontact) continue;
+    int est = n->est_contact[i][c], tru = t->contact[side] != 0;
+    if (est == tru) n->contact_agree[c]++;
+    else if (est) n->contact_est_only[c]++;
+    else n->contact_truth_only[c]++;
+  }
+}
+
 static void on_truth(const lcm_recv_buf_t *rb, const char *ch, const qmb_truth_t *m, void *user) {
   (void)rb;
   (void)ch;
@@ -288,11 +329,15 @@ static void on_truth(const lcm_recv_buf_t *rb, const char *ch, const qmb_truth_t
   t->utime = m->utime;
   t->seq = m->seq;
   memcpy(t->com, m->com, sizeof t->com);
+  t->ncontact = m->ncontact < 2 ? m->ncontact : 2;
+  for (int c = 0; c < t->ncontact; c++) t->contact[c] = m->contact[c];
+  t->nbody = m->nbody < MAX_IN_BODY ? m->nbody : MAX_IN_BODY;
   if (n->initialised) {
-    t->nbody = 0; /* only the CoM is needed from now on (progress) */
+    /* from now on only for the diagnostics */
+    for (int b = 0; b < t->nbody; b++) memcpy(t->pos[b], m->pos[b], sizeof t->pos[b]);
+    compare_truth(n, m->seq);
     return;
   }
-  t->nbody = m->nbody < MAX_IN_BODY ? m->nbody : MAX_IN_BODY;
   for (int b = 0; b < t->nbody; b++) {
     memcpy(t->pos[b], m->pos[b], sizeof t->pos[b]);
     memcpy(t->quat[b], m->quat[b], sizeof t->quat[b]);
@@ -467,6 +512,12 @@ static void note_estimates(node *n, const sample *s) {
     for (int j = 0; j < 3; j++) n->est_com[i][k][j] = (double)com[j];
   }
   n->est_seq[i] = s->seq;
+  n->compared[i] = 0;
+  const filt *f = &n->f[0];
+  for (int b = 0; b < f->m->nbody; b++)
+    for (int j = 0; j < 3; j++) n->est_pos[i][b][j] = (double)f->d->x[b].p[j];
+  for (int c = 0; c < f->m->ncontact; c++) n->est_contact[i][c] = f->d->contact_active[c] != 0;
+  compare_truth(n, s->seq);
   double t = (double)(s->utime - n->first_utime) * 1e-6;
   if (n->progress && t + 1e-9 >= n->next_progress) {
     n->next_progress = floor(t + 1e-9) + 1.0;
@@ -654,6 +705,13 @@ int main(int argc, char **argv) {
     }
   }
 
+  /* truth_t.contact is (left, right): the side of each model contact from
+   * its body's name (l... / L... is left) */
+  for (int c = 0; c < n.f[0].m->ncontact; c++) {
+    const char *bn = n.f[0].body_name[n.f[0].m->contact[c].body];
+    n.contact_side[c] = bn && (bn[0] == 'l' || bn[0] == 'L') ? 0 : (bn && (bn[0] == 'r' || bn[0] == 'R') ? 1 : -1);
+  }
+
   n.lcm = lcm_create(url);
   if (!n.lcm) {
     fprintf(stderr, "qmb-estimator: cannot create LCM for %s\n", url ? url : "(default)");
@@ -746,6 +804,21 @@ int main(int argc, char **argv) {
           if (f->body_fault_bits[b] & (1u << bit)) fprintf(stderr, " %s", fault_name[bit]);
         fputc('\n', stderr);
       }
+  }
+  if (n.diag_n > 0) {
+    const filt *f = &n.f[0];
+    fprintf(stderr, "qmb-estimator: qmb vs truth over %ld samples (diagnostics):\n", n.diag_n);
+    for (int b = 0; b < f->m->nbody; b++)
+      if (f->body_map[b] >= 0)
+        fprintf(stderr, "qmb-estimator:   body %-10s position error RMS %.4f m, max %.4f m, last %.4f m\n",
+                f->body_name[b], sqrt(n.body_sq[b] / (double)n.diag_n), n.body_max[b], n.body_last[b]);
+    for (int c = 0; c < f->m->ncontact; c++)
+      if (n.contact_side[c] >= 0)
+        fprintf(stderr,
+                "qmb-estimator:   contact on %-8s agrees with the truth in %ld samples; estimated "
+                "only %ld, true only %ld\n",
+                f->body_name[f->m->contact[c].body], n.contact_agree[c], n.contact_est_only[c],
+                n.contact_truth_only[c]);
   }
   if (n.log) lcm_eventlog_destroy(n.log);
   lcm_destroy(n.lcm);
