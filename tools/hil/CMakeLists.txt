@@ -32,8 +32,11 @@ endif()
 set(QMB_HIL_EVAL $<TARGET_FILE:qmb-eval>)
 set(QMB_HIL_PLOT ${CMAKE_CURRENT_SOURCE_DIR}/qmb_plot.py CACHE INTERNAL "plot script")
 configure_file(qmb-hil.in ${CMAKE_CURRENT_BINARY_DIR}/qmb-hil.gen @ONLY)
-file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/qmb-hil
-     INPUT ${CMAKE_CURRENT_BINARY_DIR}/qmb-hil.gen
-     FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
-                      WORLD_READ WORLD_EXECUTE)
+# build/qmb-hil and build/tools/hil/qmb-hil (the same script)
+foreach(_dir ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+  file(GENERATE OUTPUT ${_dir}/qmb-hil
+       INPUT ${CMAKE_CURRENT_BINARY_DIR}/qmb-hil.gen
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+                        WORLD_READ WORLD_EXECUTE)
+endforeach()
 set(QMB_HIL_RUNNER ${PROJECT_BINARY_DIR}/qmb-hil CACHE INTERNAL "host-in-the-loop runner")
