@@ -278,6 +278,29 @@ START_TEST(stand_noise_statistics)
 }
 END_TEST
 
+START_TEST(sensor_delay_shifts_samples)
+{
+    ck_assert_int_eq(run("--duration 1 --ideal-sensors --dump-sensors d0.dump"), 0);
+    ck_assert_int_eq(run("--duration 1 --ideal-sensors --sensor-delay 3 --dump-sensors d3.dump"), 0);
+    qmb_sensor_dump_header ha, hb;
+    qmb_sensor_dump_record *ra, *rb;
+    long n = read_dump("d0.dump", &ha, &ra);
+    ck_assert_int_eq(read_dump("d3.dump", &hb, &rb), n);
+    for (long i = 0; i < n; i++) {
+        long src = i < 3 ? 0 : i - 3;
+        ck_assert_double_eq(rb[i].t, ra[i].t);
+        for (int k = 0; k < 3; k++)
+            ck_assert_double_eq(rb[i].acc[k], ra[src].acc[k]);
+        for (int k = 0; k < 21; k++)
+            ck_assert_double_eq(rb[i].enc[k], ra[src].enc[k]);
+        for (int k = 0; k < 8; k++)
+            ck_assert_double_eq(rb[i].fsr[k], ra[src].fsr[k]);
+    }
+    free(ra);
+    free(rb);
+}
+END_TEST
+
 START_TEST(mujoco_warning_fails_the_run)
 {
     /* absurd servo gains at a 5 ms physics step blow up; MuJoCo resets the
@@ -308,6 +331,7 @@ int main(int argc, char **argv)
     tcase_add_test(tc, walk_20s);
     tcase_add_test(tc, collision_changes_speed_reproducibly);
     tcase_add_test(tc, stand_noise_statistics);
+    tcase_add_test(tc, sensor_delay_shifts_samples);
     tcase_add_test(tc, mujoco_warning_fails_the_run);
     tcase_add_test(tc, help_and_bad_options);
     suite_add_tcase(s, tc);

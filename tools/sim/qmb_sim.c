@@ -34,6 +34,14 @@
 #define QMB_SIM_DEFAULT_MODEL "tools/models/nao.xml"
 #endif
 
+#define SIM_MAX_DELAY 64 /* control steps */
+
+/* one set of sensor readings, for the delay line */
+typedef struct reading {
+    double acc[3], gyro[3], enc[SIM_NJ], fsr[SIM_NFSR];
+    int8_t gyro_valid[3];
+} reading;
+
 enum { SC_WALK = 0, SC_STAND = 1, SC_COLLISION = 2 }; /* values used in the dump header */
 
 typedef struct options {
@@ -62,6 +70,7 @@ typedef struct options {
     double leg_kp;
     double fall_height;
     double settle;
+    int sensor_delay;
     int fail_on_fall;
 } options;
 
@@ -150,6 +159,8 @@ static void usage(FILE *f)
 "  --gyro-axes 2|3         2: x, y only (NAO V3/V4, default); 3: all\n"
 "  --enc-noise S  --enc-quant LSB (default 2pi/4096)  --enc-offset S (std of offsets)\n"
 "  --fsr-noise S  --fsr-quant LSB  --fsr-max N (saturation, 0 = off, default)\n"
+"  --sensor-delay N        deliver readings N control steps late (sample k carries the\n"
+"                          values of t_(k-N); default 0: sensors and truth at the same instant)\n"
 "  --ideal-sensors         no noise, bias, quantisation, saturation; 3-axis gyro\n"
 "                          (give it first: later sensor options still apply)\n"
 "model mismatch (the simulated robot differs from the nominal MJCF the estimator uses):\n"
@@ -196,7 +207,7 @@ static void parse(options *o, int argc, char **argv)
         O_SPEED, O_SDUR, O_SLEN, O_SHGT, O_MAXS, O_COMH, O_DSR, O_TPITCH, O_LEGKP,
         O_IT, O_ID, O_IF, O_IDIR, O_IH, O_ITQ,
         O_AN, O_AB, O_AQ, O_AR, O_GN, O_GB, O_GBW, O_GQ, O_GR, O_GA,
-        O_EN, O_EQ, O_EO, O_FN, O_FQ, O_FM, O_IDEAL, O_MM, O_ML, O_HELP
+        O_EN, O_EQ, O_EO, O_FN, O_FQ, O_FM, O_IDEAL, O_SDELAY, O_MM, O_ML, O_HELP
     };
     static const struct option lo[] = {
         {"model", 1, 0, O_MODEL}, {"scenario", 1, 0, O_SCEN}, {"duration", 1, 0, O_DUR},
@@ -215,7 +226,7 @@ static void parse(options *o, int argc, char **argv)
         {"gyro-bias-walk", 1, 0, O_GBW}, {"gyro-quant", 1, 0, O_GQ}, {"gyro-range", 1, 0, O_GR},
         {"gyro-axes", 1, 0, O_GA}, {"enc-noise", 1, 0, O_EN}, {"enc-quant", 1, 0, O_EQ},
         {"enc-offset", 1, 0, O_EO}, {"fsr-noise", 1, 0, O_FN}, {"fsr-quant", 1, 0, O_FQ},
-        {"fsr-max", 1, 0, O_FM}, {"ideal-sensors", 0, 0, O_IDEAL},
+        {"fsr-max", 1, 0, O_FM}, {"ideal-sensors", 0, 0, O_IDEAL}, {"sensor-delay", 1, 0, O_SDELAY},
         {"mismatch-mass", 1, 0, O_MM}, {"mismatch-length", 1, 0, O_ML},
         {"help", 0, 0, O_HELP}, {0, 0, 0, 0}};
     int c;
@@ -282,6 +293,7 @@ static void parse(options *o, int argc, char **argv)
         case O_FQ: o->sens.fsr_quant = num(optarg, n); break;
         case O_FM: o->sens.fsr_max = num(optarg, n); break;
         case O_IDEAL: sim_sensor_ideal_cfg(&o->sens); break;
+        case O_SDELAY: o->sensor_delay = (int)num(optarg, n); break;
         case O_MM: o->mismatch_mass = num(optarg, n); break;
         case O_ML: o->mismatch_length = num(optarg, n); break;
         case O_HELP: case 'h': usage(stdout); exit(0);
@@ -292,6 +304,8 @@ static void parse(options *o, int argc, char **argv)
         die("unexpected argument '%s' (see --help)", argv[optind]);
     if (o->dt <= 0 || o->duration < 0)
         die("bad --dt or --duration");
+    if (o->sensor_delay < 0 || o->sensor_delay > SIM_MAX_DELAY)
+        die("--sensor-delay must be 0 .. %d", SIM_MAX_DELAY);
     if (o->sens.gyro_axes != 2 && o->sens.gyro_axes != 3)
         die("--gyro-axes must be 2 or 3");
     if (o->walk.step_length > 0)
@@ -323,6 +337,7 @@ typedef struct sim {
     int est_count;      /* estimates for seq received */
     long est_total, lock_timeouts;
     char options_str[2048];
+    reading delay[SIM_MAX_DELAY + 1]; /* ring of the last readings */
     /* message buffers */
     char **enc_name, **fsr_name, **body_name;
     int nbody; /* bodies in truth = m->nbody - 1 */
@@ -442,6 +457,24 @@ static void sample(sim *S, qmb_sensor_t *sm, qmb_truth_t *tr, double fsr_true[SI
     for (int i = 0; i < 3; i++)
         sm->gyro_valid[i] = (int8_t)gv[i];
     sim_sensor_fsr(&S->s, fsr_true, sm->fsr);
+    /* sensor latency: deliver the readings of N steps ago (the first ones
+     * repeated at the start) */
+    if (S->o.sensor_delay > 0) {
+        int nd = S->o.sensor_delay + 1;
+        reading *now = &S->delay[S->seq % nd];
+        memcpy(now->acc, sm->acc, sizeof now->acc);
+        memcpy(now->gyro, sm->gyro, sizeof now->gyro);
+        memcpy(now->gyro_valid, sm->gyro_valid, sizeof now->gyro_valid);
+        memcpy(now->enc, sm->enc, sizeof now->enc);
+        memcpy(now->fsr, sm->fsr, sizeof now->fsr);
+        int64_t src = S->seq - S->o.sensor_delay;
+        const reading *old = &S->delay[(src < 0 ? 0 : src) % nd];
+        memcpy(sm->acc, old->acc, sizeof old->acc);
+        memcpy(sm->gyro, old->gyro, sizeof old->gyro);
+        memcpy(sm->gyro_valid, old->gyro_valid, sizeof old->gyro_valid);
+        memcpy(sm->enc, old->enc, sizeof old->enc);
+        memcpy(sm->fsr, old->fsr, sizeof old->fsr);
+    }
     sm->utime = S->utime;
     sm->seq = S->seq;
     sm->dt = S->seq ? S->o.dt : 0;
@@ -584,7 +617,7 @@ int main(int argc, char **argv)
              "acc_noise=%g acc_bias=%g acc_quant=%g acc_range=%g gyro_axes=%d gyro_noise=%g "
              "gyro_bias=%g gyro_bias_walk=%g gyro_quant=%g gyro_range=%g enc_noise=%g "
              "enc_quant=%g enc_offset=%g fsr_noise=%g fsr_quant=%g fsr_max=%g "
-             "mismatch_mass=%g mismatch_length=%g impact_time=%g impact_duration=%g "
+             "sensor_delay=%d mismatch_mass=%g mismatch_length=%g impact_time=%g impact_duration=%g "
              "impact_force=%g impact_dir=%g impact_height=%g impact_torque=%g",
              scenario_name(o->scenario), (unsigned long long)o->seed, o->dt, S.m->opt.timestep,
              o->walk.speed, o->walk.step_duration,
@@ -594,7 +627,7 @@ int main(int argc, char **argv)
              o->sens.gyro_axes, o->sens.gyro_noise, o->sens.gyro_bias, o->sens.gyro_bias_walk,
              o->sens.gyro_quant, o->sens.gyro_range, o->sens.enc_noise, o->sens.enc_quant,
              o->sens.enc_offset, o->sens.fsr_noise, o->sens.fsr_quant, o->sens.fsr_max,
-             o->mismatch_mass, o->mismatch_length,
+             o->sensor_delay, o->mismatch_mass, o->mismatch_length,
              o->scenario == SC_COLLISION ? o->impact_time : -1.0, o->impact_duration,
              o->impact_force, o->impact_dir, o->impact_height, o->impact_torque);
 

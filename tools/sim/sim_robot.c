@@ -88,11 +88,14 @@ int sim_robot_init(sim_robot *r, const mjModel *m)
         for (int i = 0; i < 3; i++)
             r->hip[s][i] = m->body_pos[3 * b + i];
     }
-    int tib = mj_name2id(m, mjOBJ_BODY, "LTibia"), ank = mj_name2id(m, mjOBJ_BODY, "LAnklePitch");
-    if (need(r, tib, "LTibia") || need(r, ank, "LAnklePitch"))
-        return -1;
-    r->thigh = -m->body_pos[3 * tib + 2];
-    r->tibia = -m->body_pos[3 * ank + 2];
+    const char *tibn[2] = {"LTibia", "RTibia"}, *ankn[2] = {"LAnklePitch", "RAnklePitch"};
+    for (int s = 0; s < 2; s++) {
+        int tib = mj_name2id(m, mjOBJ_BODY, tibn[s]), ank = mj_name2id(m, mjOBJ_BODY, ankn[s]);
+        if (need(r, tib, tibn[s]) || need(r, ank, ankn[s]))
+            return -1;
+        r->thigh[s] = -m->body_pos[3 * tib + 2];
+        r->tibia[s] = -m->body_pos[3 * ank + 2];
+    }
     /* FSR rectangle per foot, in the foot frame (site positions) */
     for (int s = 0; s < 2; s++) {
         for (int k = 0; k < 4; k++) {
@@ -165,7 +168,7 @@ int sim_robot_pose(sim_robot *r, const sim_walk_out *out, double q[SIM_NJ], doub
             a[1] = d[1];
             a[2] = sp * d[0] + cp * d[2];
             double ql[6];
-            clamped += sim_leg_ik(r->hip[s], a, rfoot, r->thigh, r->tibia, ql);
+            clamped += sim_leg_ik(r->hip[s], a, rfoot, r->thigh[s], r->tibia[s], ql);
             for (int k = (s == 0 ? 0 : 1); k < 6; k++)
                 q[r->leg_act[s][k]] = ql[k];
         }

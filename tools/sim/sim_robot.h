@@ -27,7 +27,7 @@ typedef struct sim_robot {
     int acc_adr, gyro_adr;
     int leg_act[2][6];          /* actuator index of HipYawPitch..AnkleRoll per leg */
     double hip[2][3];           /* HipRoll/Pitch point, torso frame */
-    double thigh, tibia;        /* link lengths (m) */
+    double thigh[2], tibia[2];  /* link lengths per leg (m) */
     double fsr_pos[2][4][2];    /* FSR (x, y) in the foot frame */
     double fsr_zero[2];         /* z of the sole plane in the foot frame */
     double arm_pose[SIM_NJ];    /* default angles for head and arms */
