@@ -28,6 +28,6 @@ add_test(NAME geode_no_sse
           -P ${CMAKE_CURRENT_LIST_DIR}/check_no_sse.cmake)
 set_tests_properties(geode_no_sse PROPERTIES LABELS "geode;memory")
 # a replay of the default model in 32-bit under QEMU (smoke test)
-add_test(NAME geode_replay_nao COMMAND qmb-bench-run nao --synthetic 0.5 --no-timing)
-add_test(NAME geode_replay_nao_full COMMAND qmb-bench-run-full nao_full --synthetic 0.5 --no-timing)
+add_test(NAME geode_replay_nao COMMAND qmb-bench-run nao --synthetic 0.2 --no-timing)
+add_test(NAME geode_replay_nao_full COMMAND qmb-bench-run-full nao_full --synthetic 0.2 --no-timing)
 set_tests_properties(geode_replay_nao geode_replay_nao_full PROPERTIES LABELS geode)
