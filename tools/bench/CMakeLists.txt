@@ -15,6 +15,8 @@ file(GENERATE OUTPUT ${cfg} CONTENT "{
  \"host_run_full\": \"$<TARGET_FILE:qmb-bench-run-full>\",
  \"geode_run\": \"${QMB_GEODE_RUN}\",
  \"geode_run_full\": \"${QMB_GEODE_RUN_FULL}\",
+ \"geode_lib\": \"${QMB_GEODE_BIN_DIR}/qmb/src/libqmb.a\",
+ \"geode_lib_full\": \"${QMB_GEODE_BIN_DIR}/qmb/src/libqmb_full.a\",
  \"plugin\": \"$<TARGET_FILE:qmb_icount>\",
  \"geode_estimate\": \"${QMB_GEODE_ESTIMATE}\",
  \"cost_table\": \"${QMB_GEODE_COST_TABLE}\",

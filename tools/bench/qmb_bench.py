@@ -120,7 +120,11 @@ def main(argv):
                 js = os.path.join(tmp, "est.json")
                 cmd = [sys.executable, cfg["geode_estimate"], "--plugin", cfg["plugin"],
                        "--cost-table", cfg["cost_table"], "--json", js, "--quiet",
-                       "--top", str(a.top), geode, m] + walk_args(a) + ["--no-timing"]
+                       "--top", str(a.top)]
+                lib = cfg.get("geode_lib_full" if m == "nao_full" else "geode_lib")
+                if lib and os.path.exists(lib):
+                    cmd += ["--archive", lib]
+                cmd += [geode, m] + walk_args(a) + ["--no-timing"]
                 p = subprocess.run(cmd, capture_output=True, text=True)
                 if p.returncode != 0:
                     sys.stderr.write(p.stdout + p.stderr)
@@ -177,6 +181,10 @@ def main(argv):
                 continue
             print("\n%s: where the Geode cycles go (mean step | worst step %d)" % (
                 m, g["worst_step"]))
+            for b in g.get("modules", []):
+                print("  %-36s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
+                    "[" + b["module"][:34] + "]", 100 * b["share"], b["cycles_mean"],
+                    100 * b["share_worst"], b["cycles_worst"]))
             for b in g["functions"][:a.top]:
                 print("  %-36s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
                     b["function"][:36], 100 * b["share"], b["cycles_mean"],

@@ -146,6 +146,38 @@ static __attribute__((noinline)) long run_painted(void) {
   return g_sp_before > lowest ? (long)(g_sp_before - lowest) : 0;
 }
 
+/* Structure of the last factorised constraint matrix (the motion
+ * projection's Cholesky factor L, n = nrow_vel, left in the scratch): the
+ * multiply-adds of the dense factorisation against those of a profile
+ * (skyline) factorisation that skips the zeros left of each row's first
+ * non-zero, in the library's row order. A hint for the solver, not a
+ * budget figure. */
+static void factor_profile(const qmb_data *dd, long *dense, long *profile, int *n_out) {
+  int n = dd->nrow_vel;
+  const qmb_real *L = dd->scratch.A;
+  static int first[QMB_MAX_ROWS];
+  *dense = *profile = 0;
+  *n_out = n;
+  if (n <= 0 || n > QMB_MAX_ROWS) return;
+  for (int i = 0; i < n; i++) {
+    int f = i;
+    for (int j = 0; j < i; j++)
+      if (L[i * n + j] != 0) {
+        f = j;
+        break;
+      }
+    first[i] = f;
+  }
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j <= i; j++) {
+      *dense += j; /* l_ij needs sum over k < j */
+      if (j >= first[i]) {
+        int lo = first[i] > first[j] ? first[i] : first[j];
+        *profile += j - lo;
+      }
+    }
+}
+
 static int cmp_u64(const void *a, const void *b) {
   uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
   return x < y ? -1 : x > y;
@@ -224,6 +256,14 @@ int main(int argc, char **argv) {
   printf("iter_max %ld\n", g_iter_max);
   printf("nrow_pos_max %ld\n", g_nrow_pos_max);
   printf("nrow_vel_max %ld\n", g_nrow_vel_max);
+  {
+    long dense, prof;
+    int nf;
+    factor_profile(&data, &dense, &prof, &nf);
+    printf("factor_rows %d\n", nf);
+    printf("factor_madds_dense %ld\n", dense);
+    printf("factor_madds_profile %ld\n", prof);
+  }
   printf("touchdowns %lu\n", data.count.touchdowns);
   printf("liftoffs %lu\n", data.count.liftoffs);
   const char *sname[5] = {"ok", "warn_input", "warn_not_converged", "warn_projection",

@@ -102,6 +102,23 @@ def disassemble(binary):
     return insns
 
 
+def archive_members(paths):
+    """{function: member object} for the functions defined in the archives"""
+    owner = {}
+    for path in paths:
+        out = subprocess.run(["nm", "--defined-only", path], check=True, capture_output=True,
+                             text=True).stdout
+        member = None
+        for line in out.splitlines():
+            if line.endswith(":") and not line.startswith(" "):
+                member = line[:-1].replace(".c.o", "").replace(".o", "")
+                continue
+            p = line.split()
+            if len(p) == 3 and p[1] in "TtWw" and member:
+                owner.setdefault(p[2], member)
+    return owner
+
+
 def median_low(xs):
     s = sorted(xs)
     return s[(len(s) - 1) // 2]
@@ -120,6 +137,9 @@ def main(argv):
     ap.add_argument("--top", type=int, default=15, help="functions in the breakdown")
     ap.add_argument("--skip", type=int, default=0, help="ignore the first N steps")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--archive", action="append", default=[],
+                    help="group functions by the member of this archive that defines them "
+                         "(e.g. libqmb.a: per source file); repeatable")
     ap.add_argument("workload")
     ap.add_argument("args", nargs=argparse.REMAINDER)
     a = ap.parse_args(argv)
@@ -204,6 +224,30 @@ def main(argv):
                           "cycles_mean": e[1] / tot_steps, "share": e[1] / tot_cyc,
                           "instr_worst": e[2], "cycles_worst": e[3],
                           "share_worst": e[3] / worst_cyc_all})
+    # per source module (archive member); the rest is libc / libm / the workload
+    modules = []
+    if a.archive:
+        owner = archive_members(a.archive)
+        mod = {}
+        for b in breakdown:
+            fn = b["function"]
+            if fn in owner:
+                k = owner[fn]
+            elif fn.startswith("__") or fn in ("sqrt", "sin", "cos", "sincos", "atan2", "memset",
+                                               "memcpy", "memmove"):
+                k = "libc/libm"
+            else:
+                k = "other"
+            e = mod.setdefault(k, [0.0, 0.0, 0, 0])
+            e[0] += b["cycles_mean"]
+            e[1] += b["instr_mean"]
+            e[2] += b["cycles_worst"]
+            e[3] += b["instr_worst"]
+        modules = [{"module": k, "cycles_mean": v[0], "instr_mean": v[1],
+                    "share": v[0] / (tot_cyc / tot_steps), "cycles_worst": v[2],
+                    "instr_worst": v[3], "share_worst": v[2] / worst_cyc_all}
+                   for k, v in sorted(mod.items(), key=lambda kv: -kv[1][0])]
+
     # per mnemonic class over all steps
     mclass = {}
     for insn, cyc, cls in steps:
@@ -240,6 +284,7 @@ def main(argv):
         "unknown_instr": unknown_insn,
         "per_step_cycles": per_cycles, "per_step_instr": per_insn,
         "functions": breakdown[:max(a.top, 0) or None], "mnemonics": mn_break[:40],
+        "modules": modules,
         "workload_out": workload,
     }
     if a.json:
@@ -259,6 +304,12 @@ def main(argv):
             print("    %-34s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
                 b["function"][:34], 100 * b["share"], b["cycles_mean"], 100 * b["share_worst"],
                 b["cycles_worst"]))
+        if modules:
+            print("  by module (mean step | worst step):")
+            for b in modules:
+                print("    %-34s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
+                    b["module"][:34], 100 * b["share"], b["cycles_mean"], 100 * b["share_worst"],
+                    b["cycles_worst"]))
         print("  by mnemonic (mean step):")
         for b in mn_break[:12]:
             print("    %-10s x%-4d %9.0f instr %9.0f cyc %5.1f%%" % (
