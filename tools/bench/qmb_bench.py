@@ -139,6 +139,18 @@ def main(argv):
             w = g.get("workload_out", {})
             r["data_bytes"] = w.get("data_bytes", r["data_bytes"])
             r["stack_bytes"] = w.get("stack_bytes", r["stack_bytes"])
+            # the static figure from -fstack-usage along the call graph
+            sud = cfg.get("geode_su_full" if m == "nao_full" else "geode_su")
+            lib = cfg.get("geode_lib_full" if m == "nao_full" else "geode_lib")
+            if cfg.get("stack_usage") and sud and lib and os.path.isdir(sud) and os.path.exists(lib):
+                with tempfile.TemporaryDirectory(prefix="qmb-bench-") as tmp:
+                    js = os.path.join(tmp, "su.json")
+                    p = subprocess.run([sys.executable, cfg["stack_usage"], "--su-dir", sud,
+                                        "--archive", lib, "--json", js],
+                                       capture_output=True, text=True)
+                    if p.returncode == 0:
+                        with open(js) as f:
+                            d["stack_static"] = json.load(f)
         results[m] = r
         details[m] = d
 
@@ -179,7 +191,13 @@ def main(argv):
             g = d.get("geode")
             if not g:
                 continue
-            print("\n%s: where the Geode cycles go (mean step | worst step %d)" % (
+            st = d.get("stack_static")
+            if st:
+                print("\n%s: stack %s bytes measured (painted, 32-bit, libm included); "
+                      "%d bytes by -fstack-usage along %s" % (
+                          m, results[m]["stack_bytes"], st["stack_bytes"],
+                          " > ".join(st["path"])))
+            print("%s: where the Geode cycles go (mean step | worst step %d)" % (
                 m, g["worst_step"]))
             for b in g.get("modules", []):
                 print("  %-36s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (

@@ -114,7 +114,6 @@ static qmb_status reset(const qmb_model *m, const bench_walk *w) {
 static void replay_painted(void) {
   volatile uintptr_t here = 0;
   g_sp_before = (uintptr_t)&here;
-  g_reset_status = reset(g_model, g_walk);
   if (g_reset_status >= 0) {
     for (int k = 1; k < g_walk->n; k++) {
       bench_walk_input(g_walk, k, g_model, &input);
@@ -130,8 +129,8 @@ static void replay_painted(void) {
   }
 }
 
-/* replay once on the painted stack; the bytes of it qmb_reset / qmb_step
- * used below the replay loop's frame, or -1 */
+/* replay once on the painted stack; the bytes of it qmb_step (and the
+ * input filling) used below the replay loop's frame, or -1 */
 static __attribute__((noinline)) long run_painted(void) {
   memset(paint_stack, PAINT, sizeof paint_stack);
   if (getcontext(&ctx_run)) return -1;
@@ -229,7 +228,8 @@ int main(int argc, char **argv) {
   g_model = m;
   g_walk = &w;
 
-  /* pass 1: on the painted stack (stack depth; Geode markers) */
+  /* pass 1: qmb_step on the painted stack (stack depth; Geode markers) */
+  g_reset_status = reset(m, &w);
   long stack_bytes = run_painted();
   if (stack_bytes < 0) {
     fprintf(stderr, "%s: swapcontext failed\n", argv[0]);
