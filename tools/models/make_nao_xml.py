@@ -203,8 +203,9 @@ for s, sg in (('L', 1), ('R', -1)):
     w(joint(s + 'AnkleRoll', '1 0 0', i + '  ', 'leg'))
     w(inertial(side('ankle', s), i + '  '))
     sl = s.lower()
-    # sole box 160 x 88.8 mm, centre (+30, +-5.62) mm from the ankle, bottom face on the sole plane
-    w(i + '  <geom name="foot_%s" type="box" size="0.08 0.0444 0.005" pos="0.03 %g -0.04011" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>\n' % (sl, sg * 0.00562))
+    # sole box 160 x 88.8 mm, centre (+30, +-5.62) mm from the ankle, bottom face on the sole plane;
+    # rubber sole: torsional friction (condim 4, 0.02 m) so a push does not spin the stance foot
+    w(i + '  <geom name="foot_%s" type="box" size="0.08 0.0444 0.005" pos="0.03 %g -0.04011" condim="4" friction="1 0.02 0.0001" rgba="0.3 0.3 0.35 1"/>\n' % (sl, sg * 0.00562))
     w(i + '  <site name="sole_%s" pos="0.03 %g -0.04511" size="0.004"/>\n' % (sl, sg * 0.00562))
     for n, x, y in fsr[s]:
         w(i + '  <site name="fsr_%s_%s" pos="%g %g -0.04511" size="0.003"/>\n' % (sl, n, x, y))

@@ -119,7 +119,7 @@
                 <body name="l_ankle" pos="0 0 0">
                   <joint name="LAnkleRoll" class="leg" axis="1 0 0" range="-0.397761 0.768992"/>
                   <inertial pos="0.02542 0.0033 -0.03239" mass="0.16184" fullinertia="9.78911e-05 0.000369977 0.000419417 7.88039e-06 6.1279e-06 1.44233e-06"/>
-                  <geom name="foot_l" type="box" size="0.08 0.0444 0.005" pos="0.03 0.00562 -0.04011" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
+                  <geom name="foot_l" type="box" size="0.08 0.0444 0.005" pos="0.03 0.00562 -0.04011" condim="4" friction="1 0.02 0.0001" rgba="0.3 0.3 0.35 1"/>
                   <site name="sole_l" pos="0.03 0.00562 -0.04511" size="0.004"/>
                   <site name="fsr_l_fl" pos="0.07025 0.0299 -0.04511" size="0.003"/>
                   <site name="fsr_l_fr" pos="0.07025 -0.0231 -0.04511" size="0.003"/>
@@ -151,7 +151,7 @@
                 <body name="r_ankle" pos="0 0 0">
                   <joint name="RAnkleRoll" class="leg" axis="1 0 0" range="-0.768992 0.397761"/>
                   <inertial pos="0.02542 -0.0033 -0.03239" mass="0.16184" fullinertia="9.78911e-05 0.000369977 0.000419417 -7.88039e-06 6.1279e-06 -1.44233e-06"/>
-                  <geom name="foot_r" type="box" size="0.08 0.0444 0.005" pos="0.03 -0.00562 -0.04011" friction="1 0.005 0.0001" rgba="0.3 0.3 0.35 1"/>
+                  <geom name="foot_r" type="box" size="0.08 0.0444 0.005" pos="0.03 -0.00562 -0.04011" condim="4" friction="1 0.02 0.0001" rgba="0.3 0.3 0.35 1"/>
                   <site name="sole_r" pos="0.03 -0.00562 -0.04511" size="0.004"/>
                   <site name="fsr_r_fl" pos="0.07025 0.0231 -0.04511" size="0.003"/>
                   <site name="fsr_r_fr" pos="0.07025 -0.0299 -0.04511" size="0.003"/>

@@ -152,7 +152,7 @@ static void usage(FILE *f)
 "  --impact-dir DEG        direction of the force, 0 = +x (pushes forward), 90 = +y\n"
 "                          (default 135: from the front right, backward and to the left)\n"
 "  --impact-height M       height of the point of attack above the torso origin (default 0.1)\n"
-"  --impact-torque NM      extra yaw torque (default 1.0)\n"
+"  --impact-torque NM      extra yaw torque (default 0)\n"
 "sensors (defaults: NAO V3/V4-like, see tools/sim/sim_sensors.c):\n"
 "  --acc-noise S  --acc-bias S  --acc-quant LSB  --acc-range A     (m/s^2)\n"
 "  --gyro-noise S --gyro-bias S --gyro-bias-walk S --gyro-quant LSB --gyro-range W (rad/s)\n"
@@ -196,7 +196,7 @@ static void parse(options *o, int argc, char **argv)
     o->impact_force = 25;
     o->impact_dir = 135;
     o->impact_height = 0.1;
-    o->impact_torque = 1.0;
+    o->impact_torque = 0.0;
     o->fall_height = 0.2;
     o->settle = 0.5;
     sim_walk_default_params(&o->walk);
