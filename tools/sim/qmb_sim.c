@@ -244,7 +244,14 @@ static void parse(options *o, int argc, char **argv)
             else die("unknown scenario '%s'", optarg);
             break;
         case O_DUR: o->duration = num(optarg, n); break;
-        case O_SEED: o->seed = strtoull(optarg, NULL, 0); break;
+        case O_SEED: {
+            char *end;
+            errno = 0;
+            o->seed = strtoull(optarg, &end, 0);
+            if (errno || end == optarg || *end || optarg[0] == '-')
+                die("bad seed '%s'", optarg);
+            break;
+        }
         case O_DT: o->dt = num(optarg, n); break;
         case O_PDT: o->physics_dt = num(optarg, n); break;
         case O_URL: o->lcm_url = optarg; break;
