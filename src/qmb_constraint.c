@@ -40,6 +40,8 @@ static qmb_block *new_block(qmb_data *d, int *nblk, int *nrow, int kind, int a, 
                             int rows, qmb_real comp) {
   qmb_block *k = &d->scratch.blk[(*nblk)++];
   k->kind = kind;
+  /* orientation and angular-velocity rows do not involve dp / dv */
+  k->c0 = (kind == K_JROT || kind == K_CROT || kind == K_JANG || kind == K_CANG) ? 3 : 0;
   k->nrow = rows;
   k->row0 = *nrow;
   k->body[0] = a;
@@ -139,11 +141,10 @@ static void joint_chain(const qmb_joint *jt, const qmb_data *d, qmb_real qpre[QM
   }
 }
 
-int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
+static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow) {
   const qmb_options *o = &m->opt;
-  int nblk = 0;
-  *nrow = 0;
-  for (int j = 0; j < m->njoint; j++) {
+  int nblk = *nb;
+  {
     const qmb_joint *jt = &m->joint[j];
     int a = jt->parent, b = jt->child;
     qmb_real ra[3], rb[3];
@@ -178,8 +179,13 @@ int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
       reduce_rows(k, u);
     }
   }
-  for (int c = 0; c < m->ncontact; c++) {
-    if (!d->contact_active[c]) continue;
+  *nb = nblk;
+}
+
+static void contact_pos(const qmb_model *m, qmb_data *d, int c, int *nb, int *nrow) {
+  const qmb_options *o = &m->opt;
+  int nblk = *nb;
+  {
     const qmb_contact *ct = &m->contact[c];
     int f = ct->body;
     qmb_real s[3];
@@ -199,14 +205,30 @@ int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
       for (int cc = 0; cc < 3; cc++) k->J[0][i][3 + cc] = Jli[i * 3 + cc];
     }
   }
+  *nb = nblk;
+}
+
+/* Blocks come leaves first: bodies from the last to the root, each with its
+ * contacts and then its joint to the parent. With this order a block
+ * couples (through a shared body) only with its neighbours in the chain and
+ * with the other joints of the root, which keeps the envelope of
+ * J Sigma J^T narrow (qmb_la_chol_env). */
+int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
+  int nblk = 0;
+  *nrow = 0;
+  for (int b = m->nbody - 1; b >= 0; b--) {
+    for (int c = 0; c < m->ncontact; c++) {
+      if (m->contact[c].body == b && d->contact_active[c]) contact_pos(m, d, c, &nblk, nrow);
+    }
+    if (b > 0) joint_pos(m, d, b - 1, &nblk, nrow);
+  }
   return nblk;
 }
 
-int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow) {
+static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow) {
   const qmb_options *o = &m->opt;
-  int nblk = 0;
-  *nrow = 0;
-  for (int j = 0; j < m->njoint; j++) {
+  int nblk = *nb;
+  {
     const qmb_joint *jt = &m->joint[j];
     int a = jt->parent, b = jt->child;
     const qmb_state *xa = &d->x[a], *xb = &d->x[b];
@@ -243,8 +265,13 @@ int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow) {
       reduce_rows(k, u);
     }
   }
-  for (int c = 0; c < m->ncontact; c++) {
-    if (!d->contact_active[c]) continue;
+  *nb = nblk;
+}
+
+static void contact_vel(const qmb_model *m, qmb_data *d, int c, int *nb, int *nrow) {
+  const qmb_options *o = &m->opt;
+  int nblk = *nb;
+  {
     const qmb_contact *ct = &m->contact[c];
     int f = ct->body;
     const qmb_state *xf = &d->x[f];
@@ -259,6 +286,19 @@ int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow) {
       k->c[i] = xf->w[i];
       k->J[0][i][3 + i] = 1;
     }
+  }
+  *nb = nblk;
+}
+
+/* motion blocks in the same order as the position blocks */
+int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow) {
+  int nblk = 0;
+  *nrow = 0;
+  for (int b = m->nbody - 1; b >= 0; b--) {
+    for (int c = 0; c < m->ncontact; c++) {
+      if (m->contact[c].body == b && d->contact_active[c]) contact_vel(m, d, c, &nblk, nrow);
+    }
+    if (b > 0) joint_vel(m, d, b - 1, &nblk, nrow);
   }
   return nblk;
 }

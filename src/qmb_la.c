@@ -88,50 +88,71 @@ void qmb_la_symmetrize(qmb_real *A, int n) {
   }
 }
 
-int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel) {
+/* up-looking (row by row) Cholesky; the reciprocals of the pivots are kept
+ * so the inner loop multiplies instead of dividing (FDIV costs 4x FMUL on
+ * the x87) */
+int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel) {
+  qmb_real inv[QMB_LA_MAX_N];
   qmb_real mr = 1;
-  for (int j = 0; j < n; j++) {
-    qmb_real *rj = A + j * lda;
-    /* pivot: a_jj - sum_k l_jk^2 */
-    qmb_real d = rj[j];
-    qmb_real a = d;
-    for (int k = 0; k < j; k++) d -= rj[k] * rj[k];
+  if (n > QMB_LA_MAX_N) return 1;
+  for (int i = 0; i < n; i++) {
+    qmb_real *ri = A + i * lda;
+    const int fi = first ? first[i] : 0;
+    for (int k = 0; k < fi; k++) ri[k] = 0;
+    for (int j = fi; j < i; j++) {
+      const qmb_real *rj = A + j * lda;
+      const int fj = first ? first[j] : 0;
+      qmb_real s = ri[j];
+      for (int k = fi > fj ? fi : fj; k < j; k++) s -= ri[k] * rj[k];
+      ri[j] = s * inv[j];
+    }
+    qmb_real a = ri[i], d = a;
+    for (int k = fi; k < i; k++) d -= ri[k] * ri[k];
     if (!(d > 0) || !qmb_finite(d)) {
       if (min_rel) *min_rel = 0;
-      return j + 1;
+      return i + 1;
     }
     if (a > 0 && d / a < mr) mr = d / a;
     qmb_real l = QMB_SQRT(d);
-    qmb_real inv = QMB_R(1) / l;
-    rj[j] = l;
-    for (int k = j + 1; k < n; k++) rj[k] = 0;
-    /* column below the pivot */
-    for (int i = j + 1; i < n; i++) {
-      qmb_real *ri = A + i * lda;
-      qmb_real s = ri[j];
-      for (int k = 0; k < j; k++) s -= ri[k] * rj[k];
-      ri[j] = s * inv;
-    }
+    ri[i] = l;
+    inv[i] = QMB_R(1) / l;
+    for (int k = i + 1; k < n; k++) ri[k] = 0;
   }
   if (min_rel) *min_rel = mr;
   return 0;
 }
 
-void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int first) {
-  for (int i = first; i < n; i++) {
+int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel) {
+  return qmb_la_chol_env(A, n, lda, NULL, min_rel);
+}
+
+void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b,
+                          int from) {
+  for (int i = from; i < n; i++) {
     const qmb_real *ri = L + i * lda;
+    int k0 = first ? first[i] : 0;
+    if (k0 < from) k0 = from;
     qmb_real s = b[i];
-    for (int k = first; k < i; k++) s -= ri[k] * b[k];
+    for (int k = k0; k < i; k++) s -= ri[k] * b[k];
     b[i] = s / ri[i];
   }
 }
 
-void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b) {
-  qmb_la_fwd_subst(L, n, lda, b, 0);
-  /* back substitution with L^T */
+void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int from) {
+  qmb_la_fwd_subst_env(L, n, lda, NULL, b, from);
+}
+
+void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b) {
+  qmb_la_fwd_subst_env(L, n, lda, first, b, 0);
+  /* back substitution with L^T, row by row of L */
   for (int i = n - 1; i >= 0; i--) {
-    qmb_real s = b[i];
-    for (int k = i + 1; k < n; k++) s -= L[k * lda + i] * b[k];
-    b[i] = s / L[i * lda + i];
+    const qmb_real *ri = L + i * lda;
+    qmb_real x = b[i] / ri[i];
+    b[i] = x;
+    for (int k = first ? first[i] : 0; k < i; k++) b[k] -= ri[k] * x;
   }
+}
+
+void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b) {
+  qmb_la_chol_solve_env(L, n, lda, NULL, b);
 }

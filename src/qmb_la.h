@@ -63,9 +63,20 @@ void qmb_la_symmetrize(qmb_real *A, int n);
  * pivot k is not positive (A then holds garbage from row k on). *min_rel
  * (optional) receives the smallest pivot^2 / A_kk ratio seen. */
 int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel);
+/* the same with an envelope: row i of A (and so of L) is zero left of
+ * column first[i] (first[i] <= i); the work skips those zeros. first = NULL
+ * is the dense case. n <= QMB_LA_MAX_N. */
+int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel);
 /* solve L L^T x = b in place (b of length n) with the factor of qmb_la_chol */
 void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b);
-/* solve L y = b in place, b[0..first) known to be zero */
-void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int first);
+void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b);
+/* solve L y = b in place, b[0..from) known to be zero */
+void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int from);
+void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b,
+                          int from);
+
+/* the largest matrix the factorisation takes */
+#define QMB_LA_MAX_N (QMB_MAX_ROWS > QMB_NX_LA ? QMB_MAX_ROWS : QMB_NX_LA)
+#define QMB_NX_LA 12
 
 #endif /* QMB_LA_H */

@@ -40,7 +40,7 @@ void qmb_default_options(qmb_options *o) {
   o->pivot_warn = QMB_R(1e-5);
   o->var_min = QMB_R(1e-10);
 #else
-  o->tol = QMB_R(1e-7);
+  o->tol = QMB_R(1e-5);
   o->comp_joint_pos = QMB_R(1e-8);
   o->comp_joint_rot = QMB_R(2e-7);
   o->pivot_warn = QMB_R(1e-10);

@@ -37,19 +37,38 @@ static void compute_G(const qmb_data *d, int nblk, int sub, int r0) {
         const qmb_real *Pr = P + r * NX + sub;
         for (int j = 0; j < bk->nrow; j++) {
           const qmb_real *Jj = bk->J[side][j];
-          bk->G[side][r][j] = Pr[0] * Jj[0] + Pr[1] * Jj[1] + Pr[2] * Jj[2] +
-                              Pr[3] * Jj[3] + Pr[4] * Jj[4] + Pr[5] * Jj[5];
+          qmb_real t = Pr[3] * Jj[3] + Pr[4] * Jj[4] + Pr[5] * Jj[5];
+          if (bk->c0 == 0) t += Pr[0] * Jj[0] + Pr[1] * Jj[1] + Pr[2] * Jj[2];
+          bk->G[side][r][j] = t;
         }
       }
     }
   }
 }
 
-/* A = J Sigma J^T + diag(comp) (lower triangle), n = nrow, lda = n */
+/* A = J Sigma J^T + diag(comp) (lower triangle), n = nrow, lda = n. Blocks
+ * couple only through a shared body, so row i of A is zero left of first[i]
+ * (the first block sharing a body); the factorisation skips those zeros. */
 static void assemble(qmb_data *d, int nblk, int n, int sub) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
-  for (int i = 0; i < n * n; i++) A[i] = 0;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &s->blk[k];
+    int f = bk->row0;
+    for (int l = 0; l < k && f == bk->row0; l++) {
+      const qmb_block *bl = &s->blk[l];
+      for (int sk = 0; sk < 2; sk++) {
+        for (int sl = 0; sl < 2; sl++) {
+          if (bk->body[sk] >= 0 && bk->body[sk] == bl->body[sl]) f = bl->row0;
+        }
+      }
+    }
+    for (int i = 0; i < bk->nrow; i++) {
+      int r = bk->row0 + i;
+      s->first[r] = f;
+      for (int c = f; c <= r; c++) A[r * n + c] = 0;
+    }
+  }
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     for (int l = 0; l <= k; l++) {
@@ -63,9 +82,10 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
           for (int i = 0; i < bk->nrow; i++) {
             const qmb_real *Ji = bk->J[sk][i];
             qmb_real *Arow = A + (bk->row0 + i) * n + bl->row0;
-            for (int j = 0; j < bl->nrow; j++) {
+            int jmax = (l == k) ? i + 1 : bl->nrow; /* lower triangle only */
+            for (int j = 0; j < jmax; j++) {
               qmb_real t = 0;
-              for (int c = 0; c < 6; c++) t += Ji[c] * bl->G[sl][sub + c][j];
+              for (int c = bk->c0; c < 6; c++) t += Ji[c] * bl->G[sl][sub + c][j];
               Arow[j] += t;
             }
           }
@@ -85,7 +105,7 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int 
   compute_G(d, nblk, sub, g0);
   assemble(d, nblk, n, sub);
   qmb_real mr = 1;
-  if (qmb_la_chol(s->A, n, n, &mr) != 0) {
+  if (qmb_la_chol_env(s->A, n, n, s->first, &mr) != 0) {
     d->min_pivot = 0;
     return -1;
   }
@@ -94,7 +114,7 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int 
   for (int k = 0; k < nblk; k++) {
     for (int i = 0; i < s->blk[k].nrow; i++) s->lam[s->blk[k].row0 + i] = s->blk[k].rhs[i];
   }
-  qmb_la_chol_solve(s->A, n, n, s->lam);
+  qmb_la_chol_solve_env(s->A, n, n, s->first, s->lam);
   if (!qmb_la_finite(s->lam, n)) return -1;
   for (int b = 0; b < m->nbody; b++) qmb_la_zero(delta[b], NX);
   for (int k = 0; k < nblk; k++) {
@@ -136,7 +156,7 @@ static void cov_project(const qmb_model *m, qmb_data *d, int nblk, int n) {
       }
     }
     if (first == n) continue; /* body not constrained */
-    for (int r = r0; r < NX; r++) qmb_la_fwd_subst(s->A, n, n, s->Y[r], first);
+    for (int r = r0; r < NX; r++) qmb_la_fwd_subst_env(s->A, n, n, s->first, s->Y[r], first);
     qmb_real *Pn = s->Pn;
     for (int r = 0; r < NX; r++) {
       for (int c = r; c < NX; c++) {

@@ -48,10 +48,12 @@ void qmb_quat_to_mat(qmb_real R[9], const qmb_real q[4]) {
 void qmb_quat_exp(qmb_real q[4], const qmb_real w[3]) {
   qmb_real th2 = qmb_v3_dot(w, w);
   qmb_real c, s;
-  if (th2 < QMB_R(1e-8)) {
-    /* series: cos(t/2) = 1 - t^2/8, sin(t/2)/t = 1/2 - t^2/48 */
-    c = 1 - th2 / 8;
-    s = QMB_R(0.5) - th2 / 48;
+  if (th2 < QMB_R(2.5e-3)) {
+    /* series to t^6 (the next terms are below 1e-17 for t < 0.05): the
+     * propagation's dt * w is this small, and the x87 FSIN/FCOS cost ~150
+     * cycles each on the Geode */
+    c = 1 - th2 * (QMB_R(1) / 8 - th2 * (QMB_R(1) / 384 - th2 * (QMB_R(1) / 46080)));
+    s = QMB_R(0.5) - th2 * (QMB_R(1) / 48 - th2 * (QMB_R(1) / 3840 - th2 * (QMB_R(1) / 645120)));
   } else {
     qmb_real th = QMB_SQRT(th2);
     c = QMB_COS(QMB_R(0.5) * th);
@@ -83,10 +85,14 @@ int qmb_quat_normalize(qmb_real q[4]) {
   return 1;
 }
 
-void qmb_quat_boxplus(qmb_real q[4], const qmb_real w[3]) {
+void qmb_quat_boxplus_raw(qmb_real q[4], const qmb_real w[3]) {
   qmb_real e[4];
   qmb_quat_exp(e, w);
   qmb_quat_mul(q, e, q);
+}
+
+void qmb_quat_boxplus(qmb_real q[4], const qmb_real w[3]) {
+  qmb_quat_boxplus_raw(q, w);
   qmb_quat_normalize(q);
 }
 

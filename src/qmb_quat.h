@@ -20,6 +20,9 @@ void qmb_quat_exp(qmb_real q[4], const qmb_real w[3]);
 void qmb_quat_log(qmb_real w[3], const qmb_real q[4]);
 /* q = exp(w) * q (in place, renormalised) */
 void qmb_quat_boxplus(qmb_real q[4], const qmb_real w[3]);
+/* the same without renormalising (a product of unit quaternions is unit to
+ * rounding; for short-lived sigma points) */
+void qmb_quat_boxplus_raw(qmb_real q[4], const qmb_real w[3]);
 /* rotation of angle about the unit axis */
 void qmb_quat_axis_angle(qmb_real q[4], const qmb_real axis[3], qmb_real angle);
 /* normalise; returns 0 if q is not finite or too short to normalise */

@@ -32,7 +32,7 @@ static void sig_boxplus(qmb_real *s, const qmb_real *dx) {
     s[7 + i] += dx[6 + i];
     s[10 + i] += dx[9 + i];
   }
-  qmb_quat_boxplus(s + 3, dx + 3);
+  qmb_quat_boxplus_raw(s + 3, dx + 3);
 }
 
 static void weights(const qmb_options *o, qmb_real *w0, qmb_real *wi) {
@@ -155,7 +155,7 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
       x[7 + i] += dt * a[i];
       dth[i] = dt * x[10 + i];
     }
-    qmb_quat_boxplus(x + 3, dth);
+    qmb_quat_boxplus_raw(x + 3, dth);
   }
 
   /* mean: linear parts weighted, rotation as a mean error about the centre */

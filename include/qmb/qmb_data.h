@@ -30,6 +30,7 @@ typedef struct qmb_block_ {
   int nrow;                  /* 2 or 3 */
   int row0;                  /* first row in the stacked system */
   int kind;                  /* internal kind code */
+  int c0;                    /* columns 0..c0-1 of J are zero (0 or 3) */
   int body[2];               /* body indices, -1 = none */
   qmb_real J[2][3][6];       /* Jacobian wrt (dp, dtheta) or (dv, domega) of each body */
   qmb_real G[2][QMB_NX][3];  /* Sigma_body[:, sub] * J^T */
@@ -49,6 +50,7 @@ typedef struct qmb_scratch_ {
   qmb_block blk[QMB_MAX_BLOCKS];
   qmb_real A[QMB_MAX_ROWS * QMB_MAX_ROWS];  /* J Sigma J^T + compliance, then its factor */
   qmb_real lam[QMB_MAX_ROWS];
+  int first[QMB_MAX_ROWS];                  /* envelope of A: first non-zero column per row */
   qmb_real delta[QMB_MAX_BODIES][QMB_NX];   /* displacement from x0 */
   qmb_real delta_prev[QMB_MAX_BODIES][QMB_NX];
   qmb_real Y[QMB_NX][QMB_MAX_ROWS];         /* L^-1 G^T of one body (covariance projection) */
