@@ -180,6 +180,21 @@ static void cov_project(const qmb_model *m, qmb_data *d, int nblk, int n) {
   }
 }
 
+/* how far the constraints are from what the last linear solve predicted
+ * (C + J d = -alpha lambda): the linearisation error. Small means another
+ * Gauss-Newton iteration would change nothing that matters. */
+static qmb_real max_mismatch(const qmb_data *d, int nblk) {
+  qmb_real r = 0;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &d->scratch.blk[k];
+    for (int i = 0; i < bk->nrow; i++) {
+      qmb_real t = QMB_FABS(bk->c[i] + bk->comp[i] * d->scratch.lam[bk->row0 + i]);
+      if (t > r || !qmb_finite(t)) r = t;
+    }
+  }
+  return r;
+}
+
 static qmb_real max_residual(const qmb_data *d, int nblk) {
   qmb_real r = 0;
   for (int k = 0; k < nblk; k++) {
@@ -220,7 +235,8 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
     d->nrow_pos = nrow;
     /* with cov_project, one factorisation is always done: the constraints
      * carry information even when they already hold */
-    if (nblk == 0 || done || (res <= tol && (factored || !m->opt.cov_project))) {
+    if (nblk == 0 || done || (res <= tol && (factored || !m->opt.cov_project)) ||
+        (factored && max_mismatch(d, nblk) <= tol)) {
       done = 1;
       break;
     }
