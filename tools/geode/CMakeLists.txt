@@ -70,3 +70,11 @@ else()
   set(QMB_GEODE_RUN "" CACHE INTERNAL "")
   set(QMB_GEODE_RUN_FULL "" CACHE INTERNAL "")
 endif()
+
+# the counter and the cost table on a workload with known counts
+if(QMB_GEODE_BIN_DIR)
+  add_test(NAME geode_counter_selftest
+    COMMAND ${QMB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_selftest.py
+            ${QMB_GEODE_ESTIMATE} $<TARGET_FILE:qmb_icount> ${QMB_GEODE_BIN_DIR}/geode-selftest)
+  set_tests_properties(geode_counter_selftest PROPERTIES LABELS "geode;budget")
+endif()

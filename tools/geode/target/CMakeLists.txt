@@ -31,3 +31,7 @@ set_tests_properties(geode_no_sse PROPERTIES LABELS "geode;memory")
 add_test(NAME geode_replay_nao COMMAND qmb-bench-run nao --synthetic 0.2 --no-timing)
 add_test(NAME geode_replay_nao_full COMMAND qmb-bench-run-full nao_full --synthetic 0.2 --no-timing)
 set_tests_properties(geode_replay_nao geode_replay_nao_full PROPERTIES LABELS geode)
+
+# a workload with known counts for the instruction counter's self-test
+add_executable(geode-selftest ${CMAKE_CURRENT_LIST_DIR}/geode_selftest.c)
+target_link_options(geode-selftest PRIVATE -static -no-pie)
