@@ -36,14 +36,14 @@ if(QMB_BENCH AND QMB_GEODE_RUN)
             --check-models nao --check-geode-worst-ms ${QMB_BUDGET_GEODE_WORST_MS})
   set_tests_properties(budget_geode_nao_worst PROPERTIES LABELS budget TIMEOUT 900)
 
-  # sizes and stack depth are those of the 32-bit Geode build; a short
-  # synthetic walk with contacts suffices (every path of qmb_step is taken)
+  # sizes and stack depth are those of the 32-bit Geode build (stack: the
+  # deepest qmb_step over the recorded walk, measured on a painted stack)
   add_test(NAME memory_data_nao
-    COMMAND ${QMB_BENCH} --models nao --no-host --synthetic 0.6 --quiet
+    COMMAND ${QMB_BENCH} --models nao --no-host --quiet
             --check-models nao --check-data-bytes ${QMB_BUDGET_DATA_BYTES}
             --check-stack-bytes ${QMB_BUDGET_STACK_BYTES})
   add_test(NAME memory_stack_all
-    COMMAND ${QMB_BENCH} --models nao_full,baseline --no-host --synthetic 0.6 --quiet
+    COMMAND ${QMB_BENCH} --models nao_full,baseline --no-host --quiet
             --check-models nao_full,baseline --check-stack-bytes ${QMB_BUDGET_STACK_BYTES})
   set_tests_properties(memory_data_nao memory_stack_all PROPERTIES LABELS memory TIMEOUT 600)
 else()

@@ -13,7 +13,7 @@ static void setup(rng_t *r, qmb_model *m, int n, const int *parent, int unmeasur
   }
   m->opt.comp_joint_pos = m->opt.comp_joint_rot = 0;
   m->opt.comp_joint_vel = m->opt.comp_joint_angvel = 0;
-  m->opt.tol = (qmb_real)1e-13;
+  m->opt.tol = (qmb_real)TOL(1e-13, 2e-6);
   m->opt.max_iter = QMB_MAX_ITER;
   m->opt.cov_project = 0;
   ck_assert_int_eq(qmb_model_check(m), QMB_OK);
@@ -38,6 +38,7 @@ static void setup(rng_t *r, qmb_model *m, int n, const int *parent, int unmeasur
   }
 }
 
+#ifndef QMB_USE_FLOAT
 /* objective sum_b dx_b^T Sigma_b^-1 dx_b, dx_b = x_b [-] x0_b */
 static double objective(const qmb_model *m, const qmb_state *x, double (*g)[12]) {
   double f = 0;
@@ -75,6 +76,8 @@ static double maxabs(const double *a, int n) {
   for (int i = 0; i < n; i++) m = fabs(a[i]) > m ? fabs(a[i]) : m;
   return m;
 }
+
+#endif
 
 static void check_projection(const qmb_model *m) {
   qmb_status st = qmb_project_pos(m, &d);
