@@ -87,6 +87,7 @@ def main(argv):
     if not a.walk and not a.synthetic:
         a.walk = cfg.get("walk")
         if not a.walk or not os.path.exists(a.walk):
+            sys.stderr.write("qmb-bench: no recorded walk (%s): synthetic walk of 4 s\n" % a.walk)
             a.synthetic = 4.0
     models = [m for m in a.models.split(",") if m]
     for m in models:
