@@ -12,13 +12,16 @@
 set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR i586)
 
-if(NOT CMAKE_C_COMPILER)
-  set(CMAKE_C_COMPILER gcc)
+# The target flags are part of the compiler command (CMAKE_C_COMPILER may be a
+# list: compiler, then mandatory arguments), so a CMAKE_C_FLAGS given on the
+# command line cannot drop them. QMB_GEODE_CC picks another gcc.
+if(NOT QMB_GEODE_CC)
+  set(QMB_GEODE_CC gcc)
 endif()
-
+list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES QMB_GEODE_CC)
+set(CMAKE_C_COMPILER ${QMB_GEODE_CC} -m32 -march=geode -mtune=geode -mfpmath=387 -mno-sse -mno-sse2
+    -fno-pie)
 # non-PIE: position-independent i386 code would spend %ebx on the GOT
-set(QMB_GEODE_FLAGS "-m32 -march=geode -mtune=geode -mfpmath=387 -mno-sse -mno-sse2 -fno-pie")
-set(CMAKE_C_FLAGS_INIT "${QMB_GEODE_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-m32 -no-pie")
 set(CMAKE_SHARED_LINKER_FLAGS_INIT "-m32")
 set(CMAKE_MODULE_LINKER_FLAGS_INIT "-m32")
