@@ -26,6 +26,10 @@ void qmb_com_update(const qmb_model *m, qmb_data *d);
  * axes of imu (NULL: zero-mean Gaussian input of body acc_std) */
 qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
                            const qmb_imu *imu, const qmb_real *acc);
+/* the same with the unscented transform over all 12 error states (used
+ * for bodies driven by an accelerometer; qmb_ukf_predict picks) */
+qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
+                                const qmb_imu *imu, const qmb_real *acc);
 /* gyro update of body b with the axes in mask */
 qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
                                const qmb_real gyro[3], unsigned mask, qmb_real dt);

@@ -118,8 +118,29 @@ static qmb_status commit(const qmb_model *m, qmb_data *d, int b, const qmb_state
   return QMB_OK;
 }
 
-qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
-                           const qmb_imu *imu, const qmb_real *acc) {
+/* process noise of the inputs: [dt^2/2; dt] * input noise (eq. 2 with
+ * u = mean + Gaussian noise) */
+static void add_process_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qmb_real dt,
+                              qmb_real *Pn) {
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
+  qmb_real va = bd->acc_std * bd->acc_std;
+  if (has_acc) va += imu->acc_noise * imu->acc_noise / dt;
+  qmb_real vw = bd->angacc_std * bd->angacc_std;
+  const qmb_real q11 = h2 * h2, q12 = h2 * dt, q22 = dt * dt;
+  for (int i = 0; i < 3; i++) {
+    Pn[i * NX + i] += q11 * va;
+    Pn[i * NX + 6 + i] += q12 * va;
+    Pn[(6 + i) * NX + i] += q12 * va;
+    Pn[(6 + i) * NX + 6 + i] += q22 * va;
+    Pn[(3 + i) * NX + 3 + i] += q11 * vw;
+    Pn[(3 + i) * NX + 9 + i] += q12 * vw;
+    Pn[(9 + i) * NX + 3 + i] += q12 * vw;
+    Pn[(9 + i) * NX + 9 + i] += q22 * vw;
+  }
+}
+
+qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
+                                const qmb_imu *imu, const qmb_real *acc) {
   qmb_scratch *s = &d->scratch;
   const qmb_body *bd = &m->body[b];
   qmb_real w0, wi;
@@ -191,23 +212,129 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
   qmb_real *Pn = s->L; /* the square root is no longer needed */
   sigma_cov(Pn, s->dev, w0, wi);
 
-  /* process noise of the inputs: [dt^2/2; dt] * input noise */
-  qmb_real va = bd->acc_std * bd->acc_std;
-  if (acc) va += imu->acc_noise * imu->acc_noise / dt;
-  qmb_real vw = bd->angacc_std * bd->angacc_std;
-  const qmb_real q11 = h2 * h2, q12 = h2 * dt, q22 = dt * dt;
-  for (int i = 0; i < 3; i++) {
-    Pn[i * NX + i] += q11 * va;
-    Pn[i * NX + 6 + i] += q12 * va;
-    Pn[(6 + i) * NX + i] += q12 * va;
-    Pn[(6 + i) * NX + 6 + i] += q22 * va;
-    Pn[(3 + i) * NX + 3 + i] += q11 * vw;
-    Pn[(3 + i) * NX + 9 + i] += q12 * vw;
-    Pn[(9 + i) * NX + 3 + i] += q12 * vw;
-    Pn[(9 + i) * NX + 9 + i] += q22 * vw;
-  }
+  add_process_noise(bd, imu, acc != NULL, dt, Pn);
   qmb_quat_normalize(xn.q);
   return commit(m, d, b, &xn, Pn, QMB_FAULT_PREDICT);
+}
+
+/* A body without an accelerometer moves as p' = p + dt v, v' = v, w' = w,
+ * q' = exp(dt w) q (mean input zero): linear in y = (dp, dv), nonlinear only
+ * in z = (dtheta, dw), and y does not enter z's dynamics. The unscented
+ * transform is then needed on z alone (12 + 1 sigma points of 6-D instead of
+ * 24 + 1 of 12-D): y' = F y exactly, and for Gaussian states the cross
+ * covariance follows from the linear regression of y on z,
+ *   Cov(y', z') = F Sigma_yz Sigma_zz^-1 Cov(z, z'),
+ * since E[y | z] is linear in z. Same result as the full transform to its
+ * order, at a third of the cost (qmb_ukf_predict_full is kept for bodies
+ * driven by an accelerometer and for tests). */
+static const int ZI[6] = {3, 4, 5, 9, 10, 11}; /* z = (dtheta, dw) */
+static const int YI[6] = {0, 1, 2, 6, 7, 8};   /* y = (dp, dv) */
+
+static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qmb_real dt) {
+  qmb_scratch *s = &d->scratch;
+  const qmb_real *P = d->P[b];
+  const qmb_state *x = &d->x[b];
+  const int nz = 6, ns = 2 * 6 + 1;
+  const qmb_real lam = (qmb_real)nz + m->opt.ukf_kappa;
+  const qmb_real w0 = m->opt.ukf_kappa / lam, wi = QMB_R(0.5) / lam;
+  qmb_real Lz[36], Szz[36];
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) Szz[i * 6 + j] = P[ZI[i] * NX + ZI[j]];
+  }
+  for (int i = 0; i < 36; i++) Lz[i] = lam * Szz[i];
+  if (qmb_la_chol(Lz, 6, 6, NULL) != 0) {
+    d->body_faults[b] |= QMB_FAULT_PREDICT;
+    return QMB_WARN_NUMERIC;
+  }
+  /* propagate: rotation of each point relative to the propagated centre */
+  qmb_real q0[4], dth[3];
+  qmb_la_copy(q0, x->q, 4);
+  for (int i = 0; i < 3; i++) dth[i] = dt * x->w[i];
+  qmb_quat_boxplus_raw(q0, dth);
+  qmb_real dz[13][6], e[13][3], em[3] = {0, 0, 0};
+  qmb_la_zero(dz[0], 6);
+  qmb_la_zero(e[0], 3);
+  for (int k = 1; k < ns; k++) {
+    int col = (k - 1) % 6;
+    qmb_real sg = k <= 6 ? QMB_R(1) : QMB_R(-1);
+    for (int r = 0; r < 6; r++) dz[k][r] = sg * Lz[r * 6 + col];
+    qmb_real q[4], dq[4];
+    qmb_la_copy(q, x->q, 4);
+    qmb_quat_boxplus_raw(q, dz[k]);
+    for (int i = 0; i < 3; i++) dth[i] = dt * (x->w[i] + dz[k][3 + i]);
+    qmb_quat_boxplus_raw(q, dth);
+    qmb_quat_mul_conj(dq, q, q0);
+    qmb_quat_log(e[k], dq);
+    for (int i = 0; i < 3; i++) em[i] += wi * e[k][i];
+  }
+  /* z' deviations (w' = w: its deviations are the points' own, mean 0) */
+  qmb_real Z[13][6];
+  for (int k = 0; k < ns; k++) {
+    for (int i = 0; i < 3; i++) {
+      Z[k][i] = e[k][i] - em[i];
+      Z[k][3 + i] = dz[k][3 + i];
+    }
+  }
+  /* Cov(z', z') and C = Cov(z, z') */
+  qmb_real Szp[36], C[36];
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      qmb_real a = 0, c = 0;
+      for (int k = 1; k < ns; k++) {
+        a += Z[k][i] * Z[k][j];
+        c += dz[k][i] * Z[k][j];
+      }
+      Szp[i * 6 + j] = wi * a + w0 * Z[0][i] * Z[0][j];
+      C[i * 6 + j] = wi * c;
+    }
+  }
+  /* M = Szz^-1 C = lam (Lz Lz^T)^-1 C, column by column */
+  qmb_real M[36];
+  for (int j = 0; j < 6; j++) {
+    qmb_real col[6];
+    for (int i = 0; i < 6; i++) col[i] = C[i * 6 + j];
+    qmb_la_chol_solve(Lz, 6, 6, col);
+    for (int i = 0; i < 6; i++) M[i * 6 + j] = lam * col[i];
+  }
+  /* assemble the new covariance: F = [I dt I; 0 I] on y = (dp, dv) */
+  qmb_real *Pn = s->L;
+  qmb_real T[36]; /* F Sigma_yz */
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      qmb_real v = P[YI[i] * NX + ZI[j]];
+      if (i < 3) v += dt * P[YI[i + 3] * NX + ZI[j]];
+      T[i * 6 + j] = v;
+    }
+  }
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      /* y'y' = F Syy F^T */
+      int a = YI[i], bb = YI[j];
+      qmb_real v = P[a * NX + bb];
+      if (i < 3) v += dt * P[(a + 6) * NX + bb];
+      if (j < 3) v += dt * P[a * NX + bb + 6];
+      if (i < 3 && j < 3) v += dt * dt * P[(a + 6) * NX + bb + 6];
+      Pn[a * NX + bb] = v;
+      /* y'z' = T M */
+      qmb_real t = 0;
+      for (int k = 0; k < 6; k++) t += T[i * 6 + k] * M[k * 6 + j];
+      Pn[a * NX + ZI[j]] = t;
+      Pn[ZI[j] * NX + a] = t;
+      Pn[ZI[i] * NX + ZI[j]] = Szp[i * 6 + j];
+    }
+  }
+  add_process_noise(&m->body[b], NULL, 0, dt, Pn);
+  qmb_state xn = *x;
+  for (int i = 0; i < 3; i++) xn.p[i] += dt * x->v[i];
+  qmb_la_copy(xn.q, q0, 4);
+  qmb_quat_boxplus(xn.q, em);
+  return commit(m, d, b, &xn, Pn, QMB_FAULT_PREDICT);
+}
+
+qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
+                           const qmb_imu *imu, const qmb_real *acc) {
+  if (acc) return qmb_ukf_predict_full(m, d, b, dt, imu, acc);
+  return predict_partitioned(m, d, b, dt);
 }
 
 /* --- measurement updates ---------------------------------------------------- */

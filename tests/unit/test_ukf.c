@@ -246,12 +246,52 @@ START_TEST(test_gyro_subset) {
 }
 END_TEST
 
+
+/* the partitioned transform of a body without accelerometer agrees with the
+ * unscented transform over all 12 error states */
+static qmb_data d2;
+START_TEST(test_partitioned_matches_full) {
+  qmb_model m;
+  one_body(&m);
+  m.body[0].acc_std = 3;
+  m.body[0].angacc_std = 30;
+  const qmb_real p0[3] = {0.1, 0.2, 0.3}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  rng_t r = {77 + (uint64_t)_i};
+  qmb_real P[144];
+  rng_spd(&r, P, 12, 0.03, 1e-6);
+  qmb_state x = d.x[0];
+  rng_quat(&r, x.q, 3.0);
+  for (int i = 0; i < 3; i++) {
+    x.v[i] = (qmb_real)rng_s(&r);
+    x.w[i] = (qmb_real)(3 * rng_s(&r));
+  }
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_OK);
+  d2 = d;
+  for (int k = 0; k < 20; k++) {
+    ck_assert_int_eq(qmb_ukf_predict(&m, &d, 0, (qmb_real)0.005, NULL, NULL), QMB_OK);
+    ck_assert_int_eq(qmb_ukf_predict_full(&m, &d2, 0, (qmb_real)0.005, NULL, NULL), QMB_OK);
+  }
+  qmb_real dx[12];
+  tm_boxminus(dx, &d.x[0], &d2.x[0]);
+  for (int i = 0; i < 12; i++) ck_assert_msg(fabs(dx[i]) < TOL(1e-6, 1e-4), "mean %d: %g", i, dx[i]); /* higher-order terms of the spreads */
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      double a = d.P[0][i * 12 + j], b = d2.P[0][i * 12 + j];
+      double sc = sqrt(d2.P[0][i * 13] * d2.P[0][j * 13]);
+      ck_assert_msg(fabs(a - b) < TOL(2e-3, 5e-3) * sc, "P[%d][%d] %g vs %g", i, j, a, b);
+    }
+  }
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("ukf");
   TCase *tc = tcase_create("core");
   tcase_add_test(tc, test_linear_kf_equivalence);
   tcase_add_test(tc, test_spinning_body_exact_imu);
   tcase_add_test(tc, test_gyro_subset);
+  tcase_add_loop_test(tc, test_partitioned_matches_full, 0, 4);
   suite_add_tcase(s, tc);
   return s;
 }
