@@ -133,7 +133,9 @@ static void joint_chain(const qmb_joint *jt, const qmb_data *d, qmb_real qpre[QM
     *free_angle = qmb_quat_twist(M, jt->hinge[f].axis);
   }
   qmb_quat_mul(qpre[0], d->x[jt->parent].q, jt->quat_parent);
-  for (int k = 0; k < jt->nhinge; k++) {
+  /* nhinge <= QMB_MAX_HINGES (qmb_model_check); the bound is repeated so
+   * the compiler can see the array stays in range */
+  for (int k = 0; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
     const qmb_hinge *h = &jt->hinge[k];
     qmb_real th = h->encoder >= 0 ? qmb_hinge_angle(h, enc) : *free_angle, hq[4];
     qmb_quat_axis_angle(hq, h->axis, th);
