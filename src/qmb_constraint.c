@@ -210,19 +210,17 @@ static void contact_pos(const qmb_model *m, qmb_data *d, int c, int *nb, int *nr
   *nb = nblk;
 }
 
-/* Blocks come leaves first: bodies from the last to the root, each with its
- * contacts and then its joint to the parent. With this order a block
- * couples (through a shared body) only with its neighbours in the chain and
- * with the other joints of the root, which keeps the envelope of
- * J Sigma J^T narrow (qmb_la_chol_env). */
+/* Blocks in the order of d->order (qmb_constraint_order): a block couples
+ * with another only through a shared body, and the order keeps those
+ * couplings close to the diagonal, so the envelope of J Sigma J^T stays
+ * narrow (qmb_la_chol_env). */
 int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
   int nblk = 0;
   *nrow = 0;
-  for (int b = m->nbody - 1; b >= 0; b--) {
-    for (int c = 0; c < m->ncontact; c++) {
-      if (m->contact[c].body == b && d->contact_active[c]) contact_pos(m, d, c, &nblk, nrow);
-    }
-    if (b > 0) joint_pos(m, d, b - 1, &nblk, nrow);
+  for (int i = 0; i < d->norder; i++) {
+    int o = d->order[i];
+    if (o >= 0) joint_pos(m, d, o, &nblk, nrow);
+    else if (d->contact_active[-1 - o]) contact_pos(m, d, -1 - o, &nblk, nrow);
   }
   return nblk;
 }
@@ -296,11 +294,66 @@ static void contact_vel(const qmb_model *m, qmb_data *d, int c, int *nb, int *nr
 int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow) {
   int nblk = 0;
   *nrow = 0;
-  for (int b = m->nbody - 1; b >= 0; b--) {
-    for (int c = 0; c < m->ncontact; c++) {
-      if (m->contact[c].body == b && d->contact_active[c]) contact_vel(m, d, c, &nblk, nrow);
-    }
-    if (b > 0) joint_vel(m, d, b - 1, &nblk, nrow);
+  for (int i = 0; i < d->norder; i++) {
+    int o = d->order[i];
+    if (o >= 0) joint_vel(m, d, o, &nblk, nrow);
+    else if (d->contact_active[-1 - o]) contact_vel(m, d, -1 - o, &nblk, nrow);
   }
   return nblk;
+}
+
+static void emit_contacts(const qmb_model *m, qmb_data *d, int b) {
+  for (int c = 0; c < m->ncontact; c++) {
+    if (m->contact[c].body == b) d->order[d->norder++] = -1 - c;
+  }
+}
+
+/* The order of the constraint blocks, from the body tree. The root's
+ * largest child subtree comes first, from its leaves up to its joint with
+ * the root; then the other child subtrees, smallest first, each from its
+ * joint with the root down to its leaves; contacts next to their body's
+ * joint; the root's own contacts last. Chains then couple only with their
+ * neighbours and the root's joints sit together in the middle: for the NAO
+ * legs J Sigma J^T becomes block-tridiagonal. */
+void qmb_constraint_order(const qmb_model *m, qmb_data *d) {
+  int size[QMB_MAX_BODIES], top[QMB_MAX_BODIES], kids[QMB_MAX_BODIES], nk = 0;
+  d->norder = 0;
+  for (int b = m->nbody - 1; b >= 0; b--) {
+    size[b] = 1;
+    for (int c = b + 1; c < m->nbody; c++) {
+      if (m->joint[c - 1].parent == b) size[b] += size[c];
+    }
+  }
+  top[0] = 0;
+  for (int b = 1; b < m->nbody; b++) {
+    int p = m->joint[b - 1].parent;
+    top[b] = (p == 0) ? b : top[p];
+    if (p == 0) kids[nk++] = b;
+  }
+  /* the root's children by subtree size, largest first (insertion sort) */
+  for (int i = 1; i < nk; i++) {
+    int k = kids[i], j = i - 1;
+    while (j >= 0 && size[kids[j]] < size[k]) {
+      kids[j + 1] = kids[j];
+      j--;
+    }
+    kids[j + 1] = k;
+  }
+  if (nk > 0) {
+    /* largest subtree: leaves up (children have larger indices) */
+    for (int b = m->nbody - 1; b >= 1; b--) {
+      if (top[b] != kids[0]) continue;
+      emit_contacts(m, d, b);
+      d->order[d->norder++] = b - 1;
+    }
+  }
+  /* the others, smallest first: from the root down */
+  for (int i = nk - 1; i >= 1; i--) {
+    for (int b = 1; b < m->nbody; b++) {
+      if (top[b] != kids[i]) continue;
+      d->order[d->norder++] = b - 1;
+      emit_contacts(m, d, b);
+    }
+  }
+  emit_contacts(m, d, 0);
 }

@@ -46,6 +46,8 @@ int qmb_cov_hygiene(const qmb_options *o, qmb_real P[QMB_NX * QMB_NX]);
 int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow);
 /* motion blocks (joint linear / angular velocity, foot at rest) */
 int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow);
+/* the order of the blocks into d->order (from the body tree; at reset) */
+void qmb_constraint_order(const qmb_model *m, qmb_data *d);
 
 /* --- qmb_project.c: covariance-weighted projection ------------------------ */
 /* project onto the position constraints (iterated, paper eq. 29-31) */

@@ -58,6 +58,7 @@ qmb_status qmb_reset(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3]
     qmb_la_copy(d->enc, enc, m->nenc);
     d->enc_seen = 1;
   }
+  qmb_constraint_order(m, d);
   qmb_kin_update(m, d, d->enc, 0, 0);
   qmb_com_update(m, d);
   d->min_pivot = 1;

@@ -74,6 +74,11 @@ typedef struct qmb_data_ {
   int initialised;                       /* set by qmb_reset */
   qmb_real time;                         /* s, sum of accepted dt */
 
+  /* order of the constraint blocks (set by qmb_reset from the body tree):
+   * j >= 0 joint j, -1 - c contact c */
+  int order[QMB_MAX_JOINTS + QMB_MAX_CONTACTS];
+  int norder;
+
   /* per-body estimate */
   qmb_state x[QMB_MAX_BODIES];
   qmb_real P[QMB_MAX_BODIES][QMB_NX * QMB_NX];   /* error covariance, row-major */
