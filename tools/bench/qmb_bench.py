@@ -32,6 +32,12 @@ import sys
 import tempfile
 
 MODELS = ("nao", "nao_full", "baseline")
+# stages of qmb_step whose inclusive Geode cycles are reported (functions of
+# the library; names not in the binary, e.g. inlined, are skipped)
+REGIONS = ("qmb_ukf_predict", "qmb_ukf_update_gyro", "qmb_ukf_update_posfix",
+           "qmb_contact_update", "qmb_kin_update", "qmb_com_update", "qmb_project_pos",
+           "qmb_project_vel", "qmb_constraint_pos", "qmb_constraint_vel", "solve", "cov_project",
+           "qmb_la_chol_env", "qmb_la_chol", "qmb_la_chol_solve_env", "qmb_la_fwd_subst_env")
 KEYS = ("geode_ms_median", "geode_ms_worst", "instr_median", "instr_worst", "host_ns_median",
         "host_ns_p99", "host_ns_max", "data_bytes", "stack_bytes")
 
@@ -125,6 +131,8 @@ def main(argv):
                 lib = cfg.get("geode_lib_full" if m == "nao_full" else "geode_lib")
                 if lib and os.path.exists(lib):
                     cmd += ["--archive", lib]
+                for rg in REGIONS:
+                    cmd += ["--region", rg]
                 cmd += [geode, m] + walk_args(a) + ["--no-timing"]
                 p = subprocess.run(cmd, capture_output=True, text=True)
                 if p.returncode != 0:
@@ -200,6 +208,11 @@ def main(argv):
                           " > ".join(st["path"])))
             print("%s: where the Geode cycles go (mean step | worst step %d)" % (
                 m, g["worst_step"]))
+            for b in g.get("regions", []):
+                if b["calls_mean"] > 0:
+                    print("  %-36s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc  (%.2f calls)" % (
+                        b["region"][:36] + "()", 100 * b["share"], b["cycles_mean"],
+                        100 * b["share_worst"], b["cycles_worst"], b["calls_mean"]))
             for b in g.get("modules", []):
                 print("  %-36s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
                     "[" + b["module"][:34] + "]", 100 * b["share"], b["cycles_mean"],

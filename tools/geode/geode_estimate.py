@@ -68,12 +68,14 @@ def symbols(binary, names):
 
 
 def disassemble(binary):
-    """{addr: (mnemonic, function)} for every instruction of the binary"""
+    """({addr: (mnemonic, function)}, [(call addr, target, return site)],
+    [(jmp addr, target, function)]) for the binary"""
     out = subprocess.run(["objdump", "-d", "--no-show-raw-insn", "-w", binary], check=True,
                          capture_output=True, text=True).stdout
-    insns = {}
+    insns, calls, jmps = {}, [], []
     func = "?"
     fre = re.compile(r"^([0-9a-f]+) <(.*)>:$")
+    last_call = None
     for line in out.splitlines():
         m = fre.match(line)
         if m:
@@ -86,6 +88,9 @@ def disassemble(binary):
             addr = int(a.strip(), 16)
         except ValueError:
             continue
+        if last_call is not None:
+            calls.append((last_call[0], last_call[1], addr))
+            last_call = None
         toks = rest.split()
         while len(toks) > 1 and toks[0] in PREFIXES:
             toks = toks[1:]
@@ -93,13 +98,57 @@ def disassemble(binary):
             mn = "(bad)"
         else:
             mn = toks[0]
+        if mn in ("call", "jmp") and len(toks) > 1 and re.fullmatch(r"[0-9a-f]+", toks[1]):
+            if mn == "call":
+                last_call = (addr, int(toks[1], 16))
+            else:
+                jmps.append((addr, int(toks[1], 16), func))
         if mn in WAIT_FORMS:
             # "fstcw" is fwait + fnstcw: QEMU counts them as two instructions
             insns[addr] = ("fwait", func)
             insns[addr + 1] = ("fn" + mn[1:], func)
         else:
             insns[addr] = (mn, func)
-    return insns
+    return insns, calls, jmps
+
+
+def function_symbols(binary):
+    """{name: [addresses]} of the function symbols"""
+    out = subprocess.run(["nm", binary], check=True, capture_output=True, text=True).stdout
+    f = {}
+    for line in out.splitlines():
+        p = line.split()
+        if len(p) == 3 and p[1] in "TtWw":
+            f.setdefault(p[2], []).append(int(p[0], 16))
+    return f
+
+
+def region_args(binary, names, calls, jmps, insns, warn):
+    """plugin region= arguments for the named functions that are entered only
+    by calls (a tail jump into one would leave it open)"""
+    syms = function_symbols(binary)
+    args, used = [], []
+    for n in names:
+        addrs = syms.get(n, [])
+        if len(addrs) != 1:
+            warn("region %s: %s" % (n, "not in the binary (inlined?)" if not addrs
+                                    else "ambiguous symbol"))
+            continue
+        e = addrs[0]
+        rets = sorted({r for (_, t, r) in calls if t == e})
+        tail = [j for j in jmps if j[1] == e and j[2] != n]
+        if tail:
+            warn("region %s: entered by a jump from %s; skipped" % (n, tail[0][2]))
+            continue
+        if not rets:
+            warn("region %s: never called directly; skipped" % n)
+            continue
+        if len(rets) > 64:
+            warn("region %s: too many call sites; skipped" % n)
+            continue
+        args.append("region=%s@%x@%s" % (n, e, "@".join("%x" % r for r in rets)))
+        used.append(n)
+    return args, used
 
 
 def archive_members(paths):
@@ -137,6 +186,8 @@ def main(argv):
     ap.add_argument("--top", type=int, default=15, help="functions in the breakdown")
     ap.add_argument("--skip", type=int, default=0, help="ignore the first N steps")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--region", action="append", default=[],
+                    help="report the inclusive cycles of this function per step (repeatable)")
     ap.add_argument("--archive", action="append", default=[],
                     help="group functions by the member of this archive that defines them "
                          "(e.g. libqmb.a: per source file); repeatable")
@@ -146,7 +197,10 @@ def main(argv):
 
     rows = load_cost_table(a.cost_table)
     syms = symbols(a.workload, [a.begin, a.end])
-    insns = disassemble(a.workload)
+    insns, calls, jmps = disassemble(a.workload)
+    warnings = []
+    reg_args, reg_names = region_args(a.workload, a.region, calls, jmps, insns,
+                                      warnings.append)
     classes = sorted({mn for mn, _ in insns.values()})
     cidx = {mn: i for i, mn in enumerate(classes)}
     ccost = [cost_of(rows, mn) for mn in classes]
@@ -161,28 +215,36 @@ def main(argv):
                 f.write("%x %d\n" % (addr, cidx[insns[addr][0]]))
         plug = "%s,map=%s,begin=0x%x,end=0x%x,out=%s" % (
             os.path.abspath(a.plugin), mpath, syms[a.begin], syms[a.end], opath)
+        if reg_args:
+            plug += "," + ",".join(reg_args)
         cmd = [a.qemu, "-cpu", a.cpu, "-plugin", plug, a.workload] + a.args
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode != 0:
             sys.stderr.write(run.stderr)
             raise SystemExit("geode_estimate: workload failed (%d): %s" %
                              (run.returncode, " ".join(cmd)))
-        steps, addrs, names = [], [], {}
+        steps, addrs, names, step_regions = [], [], {}, []
         with open(opath) as f:
             for line in f:
                 p = line.split()
                 if p[0] == "step":
-                    cls = {}
+                    cls, reg = {}, {}
                     for kv in p[6:]:
+                        if kv[0] == "R":
+                            k, c, n, calls_ = kv[1:].split(":")
+                            reg[int(k)] = (int(c), int(n), int(calls_))
+                            continue
                         k, v = kv.split(":")
                         cls[int(k)] = int(v)
                     steps.append((int(p[3]), int(p[5]), cls))
+                    step_regions.append(reg)
                 elif p[0] == "addr":
                     addrs.append((int(p[1], 16), int(p[2]), int(p[3]), int(p[4])))
                 elif p[0] == "class":
                     names[int(p[1])] = (int(p[2]), p[3])
     if a.skip:
         steps = steps[a.skip:]
+        step_regions = step_regions[a.skip:]
     if not steps:
         raise SystemExit("geode_estimate: the workload closed no step")
     unknown = len(classes)  # the plugin's extra class
@@ -248,6 +310,20 @@ def main(argv):
                     "instr_worst": v[3], "share_worst": v[2] / worst_cyc_all}
                    for k, v in sorted(mod.items(), key=lambda kv: -kv[1][0])]
 
+    # regions: inclusive cycles per step (mean over the steps, and in the worst)
+    regions = []
+    for i, n in enumerate(reg_names):
+        cyc = [sr.get(i, (0, 0, 0))[0] for sr in step_regions]
+        ins = [sr.get(i, (0, 0, 0))[1] for sr in step_regions]
+        cl = [sr.get(i, (0, 0, 0))[2] for sr in step_regions]
+        wr = step_regions[worst_i].get(i, (0, 0, 0))
+        regions.append({"region": n, "cycles_mean": sum(cyc) / nstep,
+                        "instr_mean": sum(ins) / nstep, "calls_mean": sum(cl) / nstep,
+                        "share": sum(cyc) / max(1, sum(per_cycles)),
+                        "cycles_worst": wr[0], "instr_worst": wr[1], "calls_worst": wr[2],
+                        "share_worst": wr[0] / max(1, per_cycles[worst_i]),
+                        "cycles_max": max(cyc) if cyc else 0})
+
     # per mnemonic class over all steps
     mclass = {}
     for insn, cyc, cls in steps:
@@ -284,7 +360,7 @@ def main(argv):
         "unknown_instr": unknown_insn,
         "per_step_cycles": per_cycles, "per_step_instr": per_insn,
         "functions": breakdown[:max(a.top, 0) or None], "mnemonics": mn_break[:40],
-        "modules": modules,
+        "modules": modules, "regions": regions, "warnings": warnings,
         "workload_out": workload,
     }
     if a.json:
@@ -304,6 +380,14 @@ def main(argv):
             print("    %-34s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc" % (
                 b["function"][:34], 100 * b["share"], b["cycles_mean"], 100 * b["share_worst"],
                 b["cycles_worst"]))
+        if regions:
+            print("  by stage, inclusive (mean step | worst step) [calls per step]:")
+            for b in regions:
+                print("    %-34s %5.1f%% %9.0f cyc | %5.1f%% %9d cyc  [%.2f]" % (
+                    b["region"][:34], 100 * b["share"], b["cycles_mean"], 100 * b["share_worst"],
+                    b["cycles_worst"], b["calls_mean"]))
+        for w in warnings:
+            print("  note: " + w)
         if modules:
             print("  by module (mean step | worst step):")
             for b in modules:

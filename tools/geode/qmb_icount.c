@@ -17,7 +17,17 @@
  * and keeps the per-address counts summed over all steps and those of the
  * costliest step. At exit it writes
  *     addr <hex> <class> <total over steps> <in the worst step>
- * for every executed address. Deterministic: the guest runs single-threaded
+ * for every executed address.
+ *
+ * Regions (optional, repeatable): region=NAME@ENTRY@RET1@RET2... opens region
+ * NAME when the instruction at ENTRY executes (a function's first
+ * instruction) and closes it when one of the return sites RET (the
+ * instruction after each call to it) executes; regions nest, and closing one
+ * closes those opened inside it. Each step line then carries
+ *     R<index>:<cycles>:<instructions>:<calls>
+ * for every region entered in the step: inclusive figures, from running
+ * totals of cycles and instructions (two more inline adds per instruction).
+ * Deterministic: the guest runs single-threaded
  * and the counts do not depend on how QEMU chains or retranslates blocks
  * (every translation of one address shares one counter).
  *
@@ -102,6 +112,25 @@ static uint64_t worst_cycles;
 static long worst_step = -1;
 static int in_step;
 
+/* running totals (inline adds) for the regions */
+static uint64_t g_cycles, g_insn;
+#define MAX_REGIONS 32
+#define MAX_RETS 64
+typedef struct region_ {
+  char name[64];
+  uint64_t entry;
+  uint64_t ret[MAX_RETS];
+  int nret;
+  uint64_t cyc, insn, calls; /* this step */
+} region;
+static region regions[MAX_REGIONS];
+static int nregion;
+static struct {
+  int r;
+  uint64_t cyc0, insn0;
+} rstack[MAX_REGIONS * 4];
+static int rdepth;
+
 static void die(const char *msg) {
   char buf[512];
   snprintf(buf, sizeof buf, "qmb_icount: %s\n", msg);
@@ -164,7 +193,35 @@ static void on_begin(unsigned int vcpu, void *ud) {
   (void)ud;
   for (chunk *c = chunks; c; c = c->next)
     for (int i = 0; i < c->n; i++) c->s[i].count = 0;
+  for (int r = 0; r < nregion; r++) regions[r].cyc = regions[r].insn = regions[r].calls = 0;
+  rdepth = 0;
   in_step = 1;
+}
+
+static void on_enter(unsigned int vcpu, void *ud) {
+  (void)vcpu;
+  int r = (int)(intptr_t)ud;
+  if (!in_step || rdepth >= (int)(sizeof rstack / sizeof rstack[0])) return;
+  rstack[rdepth].r = r;
+  rstack[rdepth].cyc0 = g_cycles;
+  rstack[rdepth].insn0 = g_insn;
+  rdepth++;
+  regions[r].calls++;
+}
+
+static void on_leave(unsigned int vcpu, void *ud) {
+  (void)vcpu;
+  int r = (int)(intptr_t)ud, k;
+  if (!in_step) return;
+  for (k = rdepth - 1; k >= 0 && rstack[k].r != r; k--) {
+  }
+  if (k < 0) return; /* not open: the return site ran for another reason */
+  while (rdepth > k) {
+    rdepth--;
+    region *g = &regions[rstack[rdepth].r];
+    g->cyc += g_cycles - rstack[rdepth].cyc0;
+    g->insn += g_insn - rstack[rdepth].insn0;
+  }
 }
 
 static void on_end(unsigned int vcpu, void *ud) {
@@ -186,6 +243,10 @@ static void on_end(unsigned int vcpu, void *ud) {
   fprintf(out, "step %ld insn %" PRIu64 " cycles %" PRIu64, nstep, insn, cycles);
   for (int k = 0; k < nclass; k++)
     if (cls_count[k]) fprintf(out, " %d:%" PRIu64, k, cls_count[k]);
+  for (int r = 0; r < nregion; r++)
+    if (regions[r].calls)
+      fprintf(out, " R%d:%" PRIu64 ":%" PRIu64 ":%" PRIu64, r, regions[r].cyc, regions[r].insn,
+              regions[r].calls);
   fputc('\n', out);
   if (worst_step < 0 || cycles > worst_cycles) {
     worst_cycles = cycles;
@@ -204,6 +265,20 @@ static void on_trans(qemu_plugin_id_t id, struct qemu_plugin_tb *tb) {
     uint64_t a = qemu_plugin_insn_vaddr(insn);
     slot *s = get_slot(a);
     qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &s->count, 1);
+    if (nregion) {
+      qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &g_cycles,
+                                                 cls_cost[s->cls]);
+      qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &g_insn, 1);
+      for (int r = 0; r < nregion; r++) {
+        if (a == regions[r].entry)
+          qemu_plugin_register_vcpu_insn_exec_cb(insn, on_enter, QEMU_PLUGIN_CB_NO_REGS,
+                                                 (void *)(intptr_t)r);
+        for (int k = 0; k < regions[r].nret; k++)
+          if (a == regions[r].ret[k])
+            qemu_plugin_register_vcpu_insn_exec_cb(insn, on_leave, QEMU_PLUGIN_CB_NO_REGS,
+                                                   (void *)(intptr_t)r);
+      }
+    }
     if (have_begin && a == begin_addr)
       qemu_plugin_register_vcpu_insn_exec_cb(insn, on_begin, QEMU_PLUGIN_CB_NO_REGS, NULL);
     if (have_end && a == end_addr)
@@ -217,6 +292,7 @@ static void on_exit_cb(qemu_plugin_id_t id, void *ud) {
   fprintf(out, "steps %ld worst_step %ld\n", nstep, worst_step);
   for (int k = 0; k < nclass; k++)
     fprintf(out, "class %d %" PRIu64 " %s\n", k, cls_cost[k], cls_name[k]);
+  for (int r = 0; r < nregion; r++) fprintf(out, "region %d %s\n", r, regions[r].name);
   for (chunk *c = chunks; c; c = c->next)
     for (int i = 0; i < c->n; i++) {
       slot *s = &c->s[i];
@@ -297,8 +373,23 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qem
     } else if (!strncmp(a, "end=", 4)) {
       end_addr = strtoull(a + 4, NULL, 0);
       have_end = 1;
+    } else if (!strncmp(a, "region=", 7)) {
+      if (nregion == MAX_REGIONS) die("too many regions");
+      region *g = &regions[nregion];
+      const char *p = a + 7, *at = strchr(p, '@');
+      if (!at || at == p || (size_t)(at - p) >= sizeof g->name) die("bad region=NAME@ENTRY@RET...");
+      memcpy(g->name, p, (size_t)(at - p));
+      g->name[at - p] = 0;
+      p = at + 1;
+      char *end;
+      g->entry = strtoull(p, &end, 16);
+      while (*end == '@' && g->nret < MAX_RETS) {
+        g->ret[g->nret++] = strtoull(end + 1, &end, 16);
+      }
+      if (*end) die("bad region=NAME@ENTRY@RET...");
+      nregion++;
     } else {
-      die("unknown argument (map=, out=, begin=, end=)");
+      die("unknown argument (map=, out=, begin=, end=, region=)");
     }
   }
   if (!out_path || !have_begin || !have_end) die("need out=FILE begin=ADDR end=ADDR");
