@@ -4,7 +4,9 @@
 Sums GCC's -fstack-usage figures (.su files, one per source file; the library
 is compiled with -fstack-usage) along the deepest path of the call graph,
 which is read from `objdump -dr` of the static library (direct calls and
-their relocations). Recursion is an error; a call through a pointer is taken
+their relocations). A tail call (jmp to a function) counts as a call,
+which over-estimates by the caller's frame. Recursion is an error; a call
+through a pointer is taken
 to reach any function whose address the library takes. Calls out of the library (libm, libc)
 count --extern-bytes each (they are not in any .su file; the benchmark's
 painted-stack measurement includes them).
@@ -42,6 +44,8 @@ def call_graph(archive):
     mre = re.compile(r"^(\S+):\s+file format")
     fre = re.compile(r"^([0-9a-f]+) <([^>]+)>:$")
     cre = re.compile(r"\tcall\s+(\S+)(?:\s+<([^>+]+)(?:\+0x[0-9a-f]+)?>)?")
+    # tail calls: a jump to another function's entry, or through a relocation
+    jre = re.compile(r"\tjmp\s+([0-9a-f]+)(?:\s+<([^>]+)>)?$")
     rre = re.compile(r"R_(?:386|X86_64)_(?:PC32|PLT32)\s+(\S+?)(?:-0x[0-9a-f]+)?$")
     are = re.compile(r"R_(?:386_32|X86_64_32S?|X86_64_64)\s+(\S+?)(?:\+(0x[0-9a-f]+))?$")
     ire = re.compile(r"\$(0x[0-9a-f]+)")
@@ -78,10 +82,22 @@ def call_graph(archive):
         r = rre.search(line)
         if r and pending is not None:
             graph[func].discard(pending)
+            if r.group(1).startswith("."):
+                pending = None
+                continue
             graph[func].add(r.group(1))
             pending = None
             continue
         last_insn = line
+        j = jre.search(line)
+        if j:
+            lab = j.group(2) or ""
+            if lab and "+" not in lab and lab != func:
+                graph[func].add(lab)  # a tail call (counted as a call: conservative)
+                pending = None
+            else:
+                pending = "#jmp"      # a relocation may follow (external tail call)
+            continue
         c = cre.search(line)
         if c:
             tgt = c.group(1)
