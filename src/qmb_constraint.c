@@ -40,8 +40,8 @@ static qmb_block *new_block(qmb_data *d, int *nblk, int *nrow, int kind, int a, 
                             int rows, qmb_real comp) {
   qmb_block *k = &d->scratch.blk[(*nblk)++];
   k->kind = kind;
-  /* orientation and angular-velocity rows do not involve dp / dv */
-  k->c0 = (kind == K_JROT || kind == K_CROT || kind == K_JANG || kind == K_CANG) ? 3 : 0;
+  k->form = (kind == K_JROT || kind == K_CROT) ? QMB_FORM_ROT
+            : (kind == K_JANG || kind == K_CANG) ? QMB_FORM_ANG : QMB_FORM_LIN;
   k->nrow = rows;
   k->row0 = *nrow;
   k->body[0] = a;
@@ -91,6 +91,7 @@ static void reduce_rows(qmb_block *k, const qmb_real u[3]) {
   k->c[1] = c[1];
   k->c[2] = 0;
   k->nrow = 2;
+  k->form = QMB_FORM_ROT; /* the rows are general on the angular part now */
 }
 
 /* world-frame anchor offset of a body point */

@@ -41,6 +41,11 @@ qmb_status qmb_ukf_update_posfix(const qmb_model *m, qmb_data *d, const qmb_posf
 int qmb_cov_hygiene(const qmb_options *o, qmb_real P[QMB_NX * QMB_NX]);
 
 /* --- qmb_constraint.c: constraint rows ------------------------------------ */
+/* forms of a block's Jacobian rows (qmb_block.form), per body side:
+ * LIN: row i = [+-e_i, any 3] (point rows: [I, -[r]x]); ROT: [0, any 3];
+ * ANG: row i = [0, +-e_i] (angular-velocity rows); the projection uses them
+ * to skip the structural zeros */
+enum { QMB_FORM_LIN = 0, QMB_FORM_ROT = 1, QMB_FORM_ANG = 2 };
 /* position blocks (joint position, joint orientation, contact anchor pose)
  * at the current state; returns the number of blocks, rows in *nrow */
 int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow);

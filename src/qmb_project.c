@@ -24,6 +24,18 @@
 
 #define NX QMB_NX
 
+/* row i of a block side's Jacobian times the 6-vector v (stride st),
+ * skipping the structural zeros of its form */
+static inline qmb_real jdot(const qmb_block *bk, int side, int i, const qmb_real *v, int st) {
+  const qmb_real *Ji = bk->J[side][i];
+  qmb_real t = Ji[3] * v[3 * st] + Ji[4] * v[4 * st] + Ji[5] * v[5 * st];
+  switch (bk->form) {
+    case QMB_FORM_LIN: return t + Ji[i] * v[i * st];
+    case QMB_FORM_ANG: return Ji[3 + i] * v[(3 + i) * st];
+    default: return t;
+  }
+}
+
 /* G = Sigma_body[:, sub..sub+5] J^T for every block side; rows r0..11 */
 static void compute_G(const qmb_data *d, int nblk, int sub, int r0) {
   qmb_scratch *s = (qmb_scratch *)&d->scratch;
@@ -35,12 +47,7 @@ static void compute_G(const qmb_data *d, int nblk, int sub, int r0) {
       const qmb_real *P = d->P[b];
       for (int r = r0; r < NX; r++) {
         const qmb_real *Pr = P + r * NX + sub;
-        for (int j = 0; j < bk->nrow; j++) {
-          const qmb_real *Jj = bk->J[side][j];
-          qmb_real t = Pr[3] * Jj[3] + Pr[4] * Jj[4] + Pr[5] * Jj[5];
-          if (bk->c0 == 0) t += Pr[0] * Jj[0] + Pr[1] * Jj[1] + Pr[2] * Jj[2];
-          bk->G[side][r][j] = t;
-        }
+        for (int j = 0; j < bk->nrow; j++) bk->G[side][r][j] = jdot(bk, side, j, Pr, 1);
       }
     }
   }
@@ -80,14 +87,9 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
           if (bl->body[sl] != b) continue;
           /* rows of k times columns of l: J_k G_l[sub..sub+5] */
           for (int i = 0; i < bk->nrow; i++) {
-            const qmb_real *Ji = bk->J[sk][i];
             qmb_real *Arow = A + (bk->row0 + i) * n + bl->row0;
             int jmax = (l == k) ? i + 1 : bl->nrow; /* lower triangle only */
-            for (int j = 0; j < jmax; j++) {
-              qmb_real t = 0;
-              for (int c = bk->c0; c < 6; c++) t += Ji[c] * bl->G[sl][sub + c][j];
-              Arow[j] += t;
-            }
+            for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][sub][j], 3);
           }
         }
       }

@@ -30,7 +30,7 @@ typedef struct qmb_block_ {
   int nrow;                  /* 2 or 3 */
   int row0;                  /* first row in the stacked system */
   int kind;                  /* internal kind code */
-  int c0;                    /* columns 0..c0-1 of J are zero (0 or 3) */
+  int form;                  /* sparsity of J rows (internal): see qmb_project.c */
   int body[2];               /* body indices, -1 = none */
   qmb_real J[2][3][6];       /* Jacobian wrt (dp, dtheta) or (dv, domega) of each body */
   qmb_real G[2][QMB_NX][3];  /* Sigma_body[:, sub] * J^T */
