@@ -142,15 +142,19 @@ void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int from) 
   qmb_la_fwd_subst_env(L, n, lda, NULL, b, from);
 }
 
-void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b) {
-  qmb_la_fwd_subst_env(L, n, lda, first, b, 0);
-  /* back substitution with L^T, row by row of L */
+void qmb_la_back_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b) {
+  /* row by row of L, from the last */
   for (int i = n - 1; i >= 0; i--) {
     const qmb_real *ri = L + i * lda;
     qmb_real x = b[i] / ri[i];
     b[i] = x;
     for (int k = first ? first[i] : 0; k < i; k++) b[k] -= ri[k] * x;
   }
+}
+
+void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b) {
+  qmb_la_fwd_subst_env(L, n, lda, first, b, 0);
+  qmb_la_back_subst_env(L, n, lda, first, b);
 }
 
 void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b) {

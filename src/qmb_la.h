@@ -70,6 +70,8 @@ int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min
 /* solve L L^T x = b in place (b of length n) with the factor of qmb_la_chol */
 void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b);
 void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b);
+/* solve L^T x = b in place */
+void qmb_la_back_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b);
 /* solve L y = b in place, b[0..from) known to be zero */
 void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int from);
 void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b,

@@ -275,26 +275,24 @@ static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qm
       Z[k][3 + i] = dz[k][3 + i];
     }
   }
-  /* Cov(z', z') and C = Cov(z, z') */
-  qmb_real Szp[36], C[36];
+  /* Cov(z', z') */
+  qmb_real Szp[36];
   for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < 6; j++) {
-      qmb_real a = 0, c = 0;
-      for (int k = 1; k < ns; k++) {
-        a += Z[k][i] * Z[k][j];
-        c += dz[k][i] * Z[k][j];
-      }
-      Szp[i * 6 + j] = wi * a + w0 * Z[0][i] * Z[0][j];
-      C[i * 6 + j] = wi * c;
+    for (int j = i; j < 6; j++) {
+      qmb_real a = 0;
+      for (int k = 1; k < ns; k++) a += Z[k][i] * Z[k][j];
+      Szp[i * 6 + j] = Szp[j * 6 + i] = wi * a + w0 * Z[0][i] * Z[0][j];
     }
   }
-  /* M = Szz^-1 C = lam (Lz Lz^T)^-1 C, column by column */
+  /* M = Szz^-1 Cov(z, z'). The points are z +- Lz e_c (Lz Lz^T = lam Szz),
+   * so Cov(z, z') = wi Lz E with E[c] = Z(+c) - Z(-c), and
+   * M = lam wi Lz^-T E = Lz^-T E / 2: one back substitution per column */
   qmb_real M[36];
   for (int j = 0; j < 6; j++) {
     qmb_real col[6];
-    for (int i = 0; i < 6; i++) col[i] = C[i * 6 + j];
-    qmb_la_chol_solve(Lz, 6, 6, col);
-    for (int i = 0; i < 6; i++) M[i * 6 + j] = lam * col[i];
+    for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
+    qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
+    for (int i = 0; i < 6; i++) M[i * 6 + j] = col[i];
   }
   /* assemble the new covariance: F = [I dt I; 0 I] on y = (dp, dv) */
   qmb_real *Pn = s->L;
