@@ -26,8 +26,8 @@ void qmb_com_update(const qmb_model *m, qmb_data *d);
  * axes of imu (NULL: zero-mean Gaussian input of body acc_std) */
 qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
                            const qmb_imu *imu, const qmb_real *acc);
-/* the same with the unscented transform over all 12 error states (used
- * for bodies driven by an accelerometer; qmb_ukf_predict picks) */
+/* the same with the unscented transform over all 12 error states (the
+ * reference the partitioned transform of qmb_ukf_predict is tested against) */
 qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
                                 const qmb_imu *imu, const qmb_real *acc);
 /* gyro update of body b with the axes in mask */

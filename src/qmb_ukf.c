@@ -217,113 +217,161 @@ qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real
   return commit(m, d, b, &xn, Pn, QMB_FAULT_PREDICT);
 }
 
-/* A body without an accelerometer moves as p' = p + dt v, v' = v, w' = w,
- * q' = exp(dt w) q (mean input zero): linear in y = (dp, dv), nonlinear only
- * in z = (dtheta, dw), and y does not enter z's dynamics. The unscented
- * transform is then needed on z alone (12 + 1 sigma points of 6-D instead of
- * 24 + 1 of 12-D): y' = F y exactly, and for Gaussian states the cross
- * covariance follows from the linear regression of y on z,
- *   Cov(y', z') = F Sigma_yz Sigma_zz^-1 Cov(z, z'),
- * since E[y | z] is linear in z. Same result as the full transform to its
- * order, at a third of the cost (qmb_ukf_predict_full is kept for bodies
- * driven by an accelerometer and for tests). */
+/* Partitioned transform. With the error state split into y = (dp, dv) and
+ * z = (dtheta, dw), eq. 2 reads
+ *   y' = F y + B a(z),  z' = g(z),   F = [I dt I; 0 I], B = [dt^2/2 I; dt I],
+ * where a(z) is the mean acceleration input (R(q) R_mount acc + g
+ * - w x (w x r_imu) for a body with an accelerometer, 0 otherwise): y never
+ * enters the nonlinear part. The unscented transform is then needed on z
+ * alone (12 + 1 sigma points of 6-D instead of 24 + 1 of 12-D), y' is
+ * propagated exactly, and for Gaussian states every cross covariance with y
+ * follows from the linear regression of y on z,
+ *   Cov(y, f(z)) = Sigma_yz Sigma_zz^-1 Cov(z, f(z)),
+ * since E[y | z] is linear in z. The result agrees with the full 12-D
+ * transform to its order (qmb_ukf_predict_full, kept for the tests) at a
+ * third of the cost. */
 static const int ZI[6] = {3, 4, 5, 9, 10, 11}; /* z = (dtheta, dw) */
 static const int YI[6] = {0, 1, 2, 6, 7, 8};   /* y = (dp, dv) */
 
-static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qmb_real dt) {
+static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
+                                      const qmb_imu *imu, const qmb_real *acc) {
   qmb_scratch *s = &d->scratch;
+  const qmb_body *bd = &m->body[b];
   const qmb_real *P = d->P[b];
   const qmb_state *x = &d->x[b];
   const int nz = 6, ns = 2 * 6 + 1;
   const qmb_real lam = (qmb_real)nz + m->opt.ukf_kappa;
   const qmb_real w0 = m->opt.ukf_kappa / lam, wi = QMB_R(0.5) / lam;
-  qmb_real Lz[36], Szz[36];
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
+  qmb_real Lz[36];
   for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < 6; j++) Szz[i * 6 + j] = P[ZI[i] * NX + ZI[j]];
+    for (int j = 0; j < 6; j++) Lz[i * 6 + j] = lam * P[ZI[i] * NX + ZI[j]];
   }
-  for (int i = 0; i < 36; i++) Lz[i] = lam * Szz[i];
   if (qmb_la_chol(Lz, 6, 6, NULL) != 0) {
     d->body_faults[b] |= QMB_FAULT_PREDICT;
     return QMB_WARN_NUMERIC;
   }
-  /* propagate: rotation of each point relative to the propagated centre */
+  /* the accelerometer in body axes and its offset from the centre of mass */
+  qmb_real acc_b[3] = {0, 0, 0}, r_imu[3] = {0, 0, 0};
+  if (acc) {
+    qmb_quat_rotate(acc_b, imu->quat, acc);
+    for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - bd->ipos[i];
+  }
+  /* propagate the points: input at the start of the step, rotation relative
+   * to the propagated centre */
   qmb_real q0[4], dth[3];
   qmb_la_copy(q0, x->q, 4);
   for (int i = 0; i < 3; i++) dth[i] = dt * x->w[i];
   qmb_quat_boxplus_raw(q0, dth);
-  qmb_real dz[13][6], e[13][3], em[3] = {0, 0, 0};
-  qmb_la_zero(dz[0], 6);
-  qmb_la_zero(e[0], 3);
-  for (int k = 1; k < ns; k++) {
-    int col = (k - 1) % 6;
-    qmb_real sg = k <= 6 ? QMB_R(1) : QMB_R(-1);
-    for (int r = 0; r < 6; r++) dz[k][r] = sg * Lz[r * 6 + col];
-    qmb_real q[4], dq[4];
+  qmb_real dz[13][6], e[13][3], a[13][3], em[3] = {0, 0, 0}, am[3] = {0, 0, 0};
+  for (int k = 0; k < ns; k++) {
+    if (k == 0) {
+      qmb_la_zero(dz[0], 6);
+    } else {
+      int col = (k - 1) % 6;
+      qmb_real sg = k <= 6 ? QMB_R(1) : QMB_R(-1);
+      for (int r = 0; r < 6; r++) dz[k][r] = sg * Lz[r * 6 + col];
+    }
+    qmb_real q[4], w[3];
     qmb_la_copy(q, x->q, 4);
     qmb_quat_boxplus_raw(q, dz[k]);
-    for (int i = 0; i < 3; i++) dth[i] = dt * (x->w[i] + dz[k][3 + i]);
+    for (int i = 0; i < 3; i++) w[i] = x->w[i] + dz[k][3 + i];
+    qmb_real wt = (k == 0) ? w0 : wi;
+    if (acc) {
+      qmb_real rw[3], wr[3], wwr[3];
+      qmb_quat_rotate(a[k], q, acc_b);
+      qmb_quat_rotate(rw, q, r_imu);
+      qmb_v3_cross(wr, w, rw);
+      qmb_v3_cross(wwr, w, wr);
+      for (int i = 0; i < 3; i++) {
+        a[k][i] += m->gravity[i] - wwr[i];
+        am[i] += wt * a[k][i];
+      }
+    }
+    if (k == 0) {
+      qmb_la_zero(e[0], 3);
+      continue;
+    }
+    qmb_real dq[4];
+    for (int i = 0; i < 3; i++) dth[i] = dt * w[i];
     qmb_quat_boxplus_raw(q, dth);
     qmb_quat_mul_conj(dq, q, q0);
     qmb_quat_log(e[k], dq);
     for (int i = 0; i < 3; i++) em[i] += wi * e[k][i];
   }
-  /* z' deviations (w' = w: its deviations are the points' own, mean 0) */
-  qmb_real Z[13][6];
+  /* deviations of z' (w' = w: its deviations are the points' own, mean 0)
+   * and of the input */
+  qmb_real Z[13][9]; /* z' (6), then a (3) */
   for (int k = 0; k < ns; k++) {
     for (int i = 0; i < 3; i++) {
       Z[k][i] = e[k][i] - em[i];
       Z[k][3 + i] = dz[k][3 + i];
+      Z[k][6 + i] = acc ? a[k][i] - am[i] : 0;
     }
   }
-  /* Cov(z', z') */
-  qmb_real Szp[36];
-  for (int i = 0; i < 6; i++) {
-    for (int j = i; j < 6; j++) {
-      qmb_real a = 0;
-      for (int k = 1; k < ns; k++) a += Z[k][i] * Z[k][j];
-      Szp[i * 6 + j] = Szp[j * 6 + i] = wi * a + w0 * Z[0][i] * Z[0][j];
+  const int nf = acc ? 9 : 6;
+  /* covariances of (z', a) */
+  qmb_real S[81];
+  for (int i = 0; i < nf; i++) {
+    for (int j = i; j < nf; j++) {
+      qmb_real t = 0;
+      for (int k = 1; k < ns; k++) t += Z[k][i] * Z[k][j];
+      S[i * 9 + j] = S[j * 9 + i] = wi * t + w0 * Z[0][i] * Z[0][j];
     }
   }
-  /* M = Szz^-1 Cov(z, z'). The points are z +- Lz e_c (Lz Lz^T = lam Szz),
-   * so Cov(z, z') = wi Lz E with E[c] = Z(+c) - Z(-c), and
-   * M = lam wi Lz^-T E = Lz^-T E / 2: one back substitution per column */
-  qmb_real M[36];
-  for (int j = 0; j < 6; j++) {
+  /* K = Sigma_zz^-1 Cov(z, (z', a)). The points are z +- Lz e_c with
+   * Lz Lz^T = lam Sigma_zz, so Cov(z, f) = wi Lz E with E[c] = f(+c) - f(-c),
+   * and K = lam wi Lz^-T E = Lz^-T E / 2: one back substitution a column */
+  qmb_real K[6][9];
+  for (int j = 0; j < nf; j++) {
     qmb_real col[6];
     for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
     qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
-    for (int i = 0; i < 6; i++) M[i * 6 + j] = col[i];
+    for (int i = 0; i < 6; i++) K[i][j] = col[i];
   }
-  /* assemble the new covariance: F = [I dt I; 0 I] on y = (dp, dv) */
-  qmb_real *Pn = s->L;
-  qmb_real T[36]; /* F Sigma_yz */
+  /* U = Sigma_yz K: Cov(y, z') (cols 0..5) and Cov(y, a) (cols 6..8) */
+  qmb_real U[6][9];
   for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < 6; j++) {
-      qmb_real v = P[YI[i] * NX + ZI[j]];
-      if (i < 3) v += dt * P[YI[i + 3] * NX + ZI[j]];
-      T[i * 6 + j] = v;
-    }
-  }
-  for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < 6; j++) {
-      /* y'y' = F Syy F^T */
-      int a = YI[i], bb = YI[j];
-      qmb_real v = P[a * NX + bb];
-      if (i < 3) v += dt * P[(a + 6) * NX + bb];
-      if (j < 3) v += dt * P[a * NX + bb + 6];
-      if (i < 3 && j < 3) v += dt * dt * P[(a + 6) * NX + bb + 6];
-      Pn[a * NX + bb] = v;
-      /* y'z' = T M */
+    for (int j = 0; j < nf; j++) {
       qmb_real t = 0;
-      for (int k = 0; k < 6; k++) t += T[i * 6 + k] * M[k * 6 + j];
-      Pn[a * NX + ZI[j]] = t;
-      Pn[ZI[j] * NX + a] = t;
-      Pn[ZI[i] * NX + ZI[j]] = Szp[i * 6 + j];
+      for (int k = 0; k < 6; k++) t += P[YI[i] * NX + ZI[k]] * K[k][j];
+      U[i][j] = t;
     }
   }
-  add_process_noise(&m->body[b], NULL, 0, dt, Pn);
+  /* F U (rows p' = p + dt v) */
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < nf; j++) U[i][j] += dt * U[i + 3][j];
+  }
+  /* the new covariance */
+  qmb_real *Pn = s->L;
+  for (int i = 0; i < 6; i++) {
+    const qmb_real Bi = i < 3 ? h2 : dt;
+    for (int j = 0; j < 6; j++) {
+      const qmb_real Bj = j < 3 ? h2 : dt;
+      int yi = YI[i], yj = YI[j];
+      /* y'y' = F Syy F^T (+ F Sya B^T + B Say F^T + B Saa B^T) */
+      qmb_real v = P[yi * NX + yj];
+      if (i < 3) v += dt * P[(yi + 6) * NX + yj];
+      if (j < 3) v += dt * P[yi * NX + yj + 6];
+      if (i < 3 && j < 3) v += dt * dt * P[(yi + 6) * NX + yj + 6];
+      /* y'z' = F Syz' (+ B Saz') */
+      qmb_real t = U[i][j];
+      if (acc) {
+        v += U[i][6 + j % 3] * Bj + Bi * U[j][6 + i % 3] + Bi * Bj * S[(6 + i % 3) * 9 + 6 + j % 3];
+        t += Bi * S[(6 + i % 3) * 9 + j];
+      }
+      Pn[yi * NX + yj] = v;
+      Pn[yi * NX + ZI[j]] = t;
+      Pn[ZI[j] * NX + yi] = t;
+      Pn[ZI[i] * NX + ZI[j]] = S[i * 9 + j];
+    }
+  }
+  add_process_noise(bd, imu, acc != NULL, dt, Pn);
   qmb_state xn = *x;
-  for (int i = 0; i < 3; i++) xn.p[i] += dt * x->v[i];
+  for (int i = 0; i < 3; i++) {
+    xn.p[i] += dt * x->v[i] + h2 * am[i];
+    xn.v[i] += dt * am[i];
+  }
   qmb_la_copy(xn.q, q0, 4);
   qmb_quat_boxplus(xn.q, em);
   return commit(m, d, b, &xn, Pn, QMB_FAULT_PREDICT);
@@ -331,8 +379,7 @@ static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qm
 
 qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
                            const qmb_imu *imu, const qmb_real *acc) {
-  if (acc) return qmb_ukf_predict_full(m, d, b, dt, imu, acc);
-  return predict_partitioned(m, d, b, dt);
+  return predict_partitioned(m, d, b, dt, imu, acc);
 }
 
 /* --- measurement updates ---------------------------------------------------- */

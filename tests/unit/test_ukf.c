@@ -247,8 +247,8 @@ START_TEST(test_gyro_subset) {
 END_TEST
 
 
-/* the partitioned transform of a body without accelerometer agrees with the
- * unscented transform over all 12 error states */
+/* the partitioned transform agrees with the unscented transform over all 12
+ * error states, for a free body and for one driven by an accelerometer */
 static qmb_data d2;
 START_TEST(test_partitioned_matches_full) {
   qmb_model m;
@@ -268,13 +268,28 @@ START_TEST(test_partitioned_matches_full) {
   }
   ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_OK);
   d2 = d;
+  /* odd runs: driven by an accelerometer mounted off the centre of mass */
+  qmb_imu imu;
+  memset(&imu, 0, sizeof imu);
+  imu.body = 0;
+  rng_quat(&r, imu.quat, 0.5);
+  imu.pos[0] = (qmb_real)0.02;
+  imu.pos[2] = (qmb_real)0.05;
+  imu.has_acc = 1;
+  imu.acc_noise = (qmb_real)0.01;
+  const qmb_real acc[3] = {0.3, -0.2, 9.9};
+  const int driven = _i & 1;
   for (int k = 0; k < 20; k++) {
-    ck_assert_int_eq(qmb_ukf_predict(&m, &d, 0, (qmb_real)0.005, NULL, NULL), QMB_OK);
-    ck_assert_int_eq(qmb_ukf_predict_full(&m, &d2, 0, (qmb_real)0.005, NULL, NULL), QMB_OK);
+    ck_assert_int_eq(qmb_ukf_predict(&m, &d, 0, (qmb_real)0.005, driven ? &imu : NULL,
+                                     driven ? acc : NULL), QMB_OK);
+    ck_assert_int_eq(qmb_ukf_predict_full(&m, &d2, 0, (qmb_real)0.005, driven ? &imu : NULL,
+                                          driven ? acc : NULL), QMB_OK);
   }
   qmb_real dx[12];
   tm_boxminus(dx, &d.x[0], &d2.x[0]);
-  for (int i = 0; i < 12; i++) ck_assert_msg(fabs(dx[i]) < TOL(1e-6, 1e-4), "mean %d: %g", i, dx[i]); /* higher-order terms of the spreads */
+  /* the two sigma sets differ in their spread (n + kappa = 6 vs 12), so the
+   * means differ in the fourth moments: here ~1e-6 m/s after 20 steps */
+  for (int i = 0; i < 12; i++) ck_assert_msg(fabs(dx[i]) < TOL(1e-5, 1e-4), "mean %d: %g", i, dx[i]);
   for (int i = 0; i < 12; i++) {
     for (int j = 0; j < 12; j++) {
       double a = d.P[0][i * 12 + j], b = d2.P[0][i * 12 + j];
