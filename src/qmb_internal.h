@@ -33,6 +33,9 @@ qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real
 /* gyro update of body b with the axes in mask */
 qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
                                const qmb_real gyro[3], unsigned mask, qmb_real dt);
+/* the gyro update with the full 12-D transform (the reference in tests) */
+qmb_status qmb_ukf_update_gyro_full(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
+                                    const qmb_real gyro[3], unsigned mask, qmb_real dt);
 /* world-position update of body b */
 qmb_status qmb_ukf_update_posfix(const qmb_model *m, qmb_data *d, const qmb_posfix *pf,
                                  const qmb_real z[3]);

@@ -418,6 +418,44 @@ static void meas_posfix(const qmb_real *sig, const void *ctx, qmb_real *z) {
   }
 }
 
+/* the Kalman step from the innovation covariance S (nz x nz, leading
+ * dimension 3, factored here), the cross covariance scratch.Pxz and the
+ * predicted measurement zm: x [+]= K (z - zm), P -= K Pxz^T, K = Pxz S^-1 */
+static qmb_status kalman_gain_update(const qmb_model *m, qmb_data *d, int b, qmb_real *S,
+                                     const qmb_real *z, const qmb_real *zm, int nz) {
+  qmb_scratch *s = &d->scratch;
+  const qmb_real *Pxz = s->Pxz;
+  if (qmb_la_chol(S, nz, 3, NULL) != 0) {
+    d->body_faults[b] |= QMB_FAULT_UPDATE;
+    return QMB_WARN_NUMERIC;
+  }
+  /* K = Pxz S^-1 (row by row), dx = K (z - zm), P -= K Pxz^T */
+  qmb_real K[NX][3], dx[NX], nu[3];
+  for (int i = 0; i < nz; i++) nu[i] = z[i] - zm[i];
+  for (int r = 0; r < NX; r++) {
+    for (int j = 0; j < nz; j++) K[r][j] = Pxz[r * 3 + j];
+    qmb_la_chol_solve(S, nz, 3, K[r]);
+    dx[r] = 0;
+    for (int j = 0; j < nz; j++) dx[r] += K[r][j] * nu[j];
+  }
+  qmb_real *Pn = s->L;
+  for (int r = 0; r < NX; r++) {
+    for (int c = 0; c < NX; c++) {
+      qmb_real t = 0;
+      for (int j = 0; j < nz; j++) t += K[r][j] * Pxz[c * 3 + j];
+      Pn[r * NX + c] = d->P[b][r * NX + c] - t;
+    }
+  }
+  qmb_state xn = d->x[b];
+  for (int i = 0; i < 3; i++) {
+    xn.p[i] += dx[i];
+    xn.v[i] += dx[6 + i];
+    xn.w[i] += dx[9 + i];
+  }
+  qmb_quat_boxplus(xn.q, dx + 3);
+  return commit(m, d, b, &xn, Pn, QMB_FAULT_UPDATE);
+}
+
 /* unscented update of body b with an nz-dimensional measurement z (<= 3)
  * of independent noise variance rvar */
 static qmb_status ukf_update(const qmb_model *m, qmb_data *d, int b, meas_fn h,
@@ -451,39 +489,76 @@ static qmb_status ukf_update(const qmb_model *m, qmb_data *d, int b, meas_fn h,
     }
   }
   for (int i = 0; i < nz; i++) S[i * 3 + i] += rvar;
-  if (qmb_la_chol(S, nz, 3, NULL) != 0) {
+  return kalman_gain_update(m, d, b, S, z, zm, nz);
+}
+
+/* Unscented update with a measurement of z = (dtheta, dw) alone (the gyro):
+ * the partitioned transform again, 12 + 1 points of 6-D; the y rows of the
+ * cross covariance by regression, Cov(y, h) = Sigma_yz Sigma_zz^-1 Cov(z, h). */
+static qmb_status ukf_update_z(const qmb_model *m, qmb_data *d, int b, meas_fn h,
+                               const void *ctx, const qmb_real *z, int nz, qmb_real rvar) {
+  qmb_scratch *s = &d->scratch;
+  const qmb_real *P = d->P[b];
+  const qmb_real lam = (qmb_real)6 + m->opt.ukf_kappa;
+  const qmb_real w0 = m->opt.ukf_kappa / lam, wi = QMB_R(0.5) / lam;
+  qmb_real Lz[36];
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) Lz[i * 6 + j] = lam * P[ZI[i] * NX + ZI[j]];
+  }
+  if (qmb_la_chol(Lz, 6, 6, NULL) != 0) {
     d->body_faults[b] |= QMB_FAULT_UPDATE;
     return QMB_WARN_NUMERIC;
   }
-  /* K = Pxz S^-1 (row by row), dx = K (z - zm), P -= K Pxz^T */
-  qmb_real K[NX][3], dx[NX], nu[3];
-  for (int i = 0; i < nz; i++) nu[i] = z[i] - zm[i];
-  for (int r = 0; r < NX; r++) {
-    for (int j = 0; j < nz; j++) K[r][j] = Pxz[r * 3 + j];
-    qmb_la_chol_solve(S, nz, 3, K[r]);
-    dx[r] = 0;
-    for (int j = 0; j < nz; j++) dx[r] += K[r][j] * nu[j];
+  /* the points, as full sigma points with y at its mean */
+  qmb_real zs[13][3], zm[3] = {0, 0, 0};
+  for (int k = 0; k < 13; k++) {
+    qmb_real dx[NX] = {0}, sig[13];
+    if (k > 0) {
+      int col = (k - 1) % 6;
+      qmb_real sg = k <= 6 ? QMB_R(1) : QMB_R(-1);
+      for (int r = 0; r < 6; r++) dx[ZI[r]] = sg * Lz[r * 6 + col];
+    }
+    state_to_sig(sig, &d->x[b]);
+    sig_boxplus(sig, dx);
+    h(sig, ctx, zs[k]);
+    qmb_real w = (k == 0) ? w0 : wi;
+    for (int i = 0; i < nz; i++) zm[i] += w * zs[k][i];
   }
-  qmb_real *Pn = s->L;
-  for (int r = 0; r < NX; r++) {
-    for (int c = 0; c < NX; c++) {
-      qmb_real t = 0;
-      for (int j = 0; j < nz; j++) t += K[r][j] * Pxz[c * 3 + j];
-      Pn[r * NX + c] = d->P[b][r * NX + c] - t;
+  qmb_real Sm[9] = {0}, Ez[6][3];
+  for (int k = 0; k < 13; k++) {
+    qmb_real w = (k == 0) ? w0 : wi;
+    for (int i = 0; i < nz; i++) {
+      for (int j = 0; j < nz; j++) Sm[i * 3 + j] += w * (zs[k][i] - zm[i]) * (zs[k][j] - zm[j]);
     }
   }
-  qmb_state xn = d->x[b];
-  for (int i = 0; i < 3; i++) {
-    xn.p[i] += dx[i];
-    xn.v[i] += dx[6 + i];
-    xn.w[i] += dx[9 + i];
+  for (int i = 0; i < nz; i++) Sm[i * 3 + i] += rvar;
+  /* Cov(z, h) = wi Lz E, E[c] = h(+c) - h(-c); Sigma_zz^-1 Cov(z, h) = Lz^-T E / 2 */
+  for (int c = 0; c < 6; c++) {
+    for (int j = 0; j < nz; j++) Ez[c][j] = zs[1 + c][j] - zs[7 + c][j];
   }
-  qmb_quat_boxplus(xn.q, dx + 3);
-  return commit(m, d, b, &xn, Pn, QMB_FAULT_UPDATE);
+  qmb_real *Pxz = s->Pxz;
+  for (int j = 0; j < nz; j++) {
+    qmb_real col[6], kz[6];
+    for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * Ez[c][j];
+    qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
+    for (int i = 0; i < 6; i++) {
+      /* z rows: wi Lz E (Lz lower triangular) */
+      qmb_real t = 0;
+      for (int c = 0; c <= i; c++) t += Lz[i * 6 + c] * Ez[c][j];
+      kz[i] = wi * t;
+    }
+    for (int i = 0; i < 6; i++) {
+      qmb_real t = 0;
+      for (int c = 0; c < 6; c++) t += P[YI[i] * NX + ZI[c]] * col[c];
+      Pxz[YI[i] * 3 + j] = t;
+      Pxz[ZI[i] * 3 + j] = kz[i];
+    }
+  }
+  return kalman_gain_update(m, d, b, Sm, z, zm, nz);
 }
 
-qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
-                               const qmb_real gyro[3], unsigned mask, qmb_real dt) {
+static qmb_status update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
+                              const qmb_real gyro[3], unsigned mask, qmb_real dt, int full) {
   gyro_ctx c = {imu, mask & imu->gyro_axes};
   qmb_real z[3];
   int n = 0;
@@ -492,7 +567,18 @@ qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb
   }
   if (n == 0) return QMB_OK;
   qmb_real var = imu->gyro_noise * imu->gyro_noise / dt;
-  return ukf_update(m, d, b, meas_gyro, &c, z, n, var);
+  if (full) return ukf_update(m, d, b, meas_gyro, &c, z, n, var);
+  return ukf_update_z(m, d, b, meas_gyro, &c, z, n, var);
+}
+
+qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
+                               const qmb_real gyro[3], unsigned mask, qmb_real dt) {
+  return update_gyro(m, d, b, imu, gyro, mask, dt, 0);
+}
+
+qmb_status qmb_ukf_update_gyro_full(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
+                                    const qmb_real gyro[3], unsigned mask, qmb_real dt) {
+  return update_gyro(m, d, b, imu, gyro, mask, dt, 1);
 }
 
 qmb_status qmb_ukf_update_posfix(const qmb_model *m, qmb_data *d, const qmb_posfix *pf,

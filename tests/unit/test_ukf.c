@@ -300,6 +300,50 @@ START_TEST(test_partitioned_matches_full) {
 }
 END_TEST
 
+/* the partitioned gyro update equals the full 12-D unscented update (the
+ * measurement is linear in w given q: both transforms are exact to the same
+ * order) */
+START_TEST(test_gyro_update_partitioned) {
+  qmb_model m;
+  one_body(&m);
+  m.nimu = 1;
+  m.imu[0].body = 0;
+  rng_t r = {900 + (uint64_t)_i};
+  rng_quat(&r, m.imu[0].quat, 1.0);
+  m.imu[0].gyro_axes = 3;
+  m.imu[0].acc_noise = 1;
+  m.imu[0].gyro_noise = (qmb_real)0.01;
+  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  qmb_real P[144];
+  rng_spd(&r, P, 12, 0.03, 1e-6);
+  qmb_state x = d.x[0];
+  rng_quat(&r, x.q, 3.0);
+  for (int i = 0; i < 3; i++) x.w[i] = (qmb_real)rng_s(&r);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_OK);
+  d2 = d;
+  const qmb_real g[3] = {0.4, -0.3, 0};
+  ck_assert_int_eq(qmb_ukf_update_gyro(&m, &d, 0, &m.imu[0], g, 3, (qmb_real)0.005), QMB_OK);
+  ck_assert_int_eq(qmb_ukf_update_gyro_full(&m, &d2, 0, &m.imu[0], g, 3, (qmb_real)0.005), QMB_OK);
+  qmb_real dx[12];
+  tm_boxminus(dx, &d.x[0], &d2.x[0]);
+  /* h = S R(q)^T w is bilinear in (dtheta, dw): the two sigma sets (spread
+   * 6 vs 12) differ in the higher moments, a small fraction of the prior
+   * std; an algebra error would be of the order of the update itself */
+  for (int i = 0; i < 12; i++) {
+    double sd = sqrt(P[i * 13]);
+    ck_assert_msg(fabs(dx[i]) < 0.02 * sd, "mean %d: %g of std %g", i, dx[i], sd);
+  }
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      double a = d.P[0][i * 12 + j], b = d2.P[0][i * 12 + j];
+      double sc = sqrt(P[i * 13] * P[j * 13]);
+      ck_assert_msg(fabs(a - b) < 0.02 * sc, "P[%d][%d] %g vs %g", i, j, a, b);
+    }
+  }
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("ukf");
   TCase *tc = tcase_create("core");
@@ -307,6 +351,7 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_spinning_body_exact_imu);
   tcase_add_test(tc, test_gyro_subset);
   tcase_add_loop_test(tc, test_partitioned_matches_full, 0, 4);
+  tcase_add_loop_test(tc, test_gyro_update_partitioned, 0, 4);
   suite_add_tcase(s, tc);
   return s;
 }
