@@ -139,6 +139,26 @@ static void add_process_noise(const qmb_body *bd, const qmb_imu *imu, int has_ac
   }
 }
 
+/* the accelerometer sample in body axes and the sensor's offset from the
+ * body's centre of mass (body axes) */
+static void acc_setup(const qmb_body *bd, const qmb_imu *imu, const qmb_real *acc,
+                      qmb_real acc_b[3], qmb_real r_imu[3]) {
+  qmb_quat_rotate(acc_b, imu->quat, acc);
+  for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - bd->ipos[i];
+}
+
+/* the mean acceleration input of eq. 2 at orientation q, angular velocity w:
+ * a = R(q) acc_b + g - w x (w x R(q) r_imu) */
+static void acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
+                      const qmb_real acc_b[3], const qmb_real r_imu[3], qmb_real a[3]) {
+  qmb_real rw[3], wr[3], wwr[3];
+  qmb_quat_rotate(a, q, acc_b);
+  qmb_quat_rotate(rw, q, r_imu);
+  qmb_v3_cross(wr, w, rw);
+  qmb_v3_cross(wwr, w, wr);
+  for (int i = 0; i < 3; i++) a[i] += m->gravity[i] - wwr[i];
+}
+
 qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
                                 const qmb_imu *imu, const qmb_real *acc) {
   qmb_scratch *s = &d->scratch;
@@ -150,26 +170,15 @@ qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real
     return QMB_WARN_NUMERIC;
   }
 
-  /* the accelerometer in body axes and its offset from the centre of mass */
   qmb_real acc_b[3] = {0, 0, 0}, r_imu[3] = {0, 0, 0};
-  if (acc) {
-    qmb_quat_rotate(acc_b, imu->quat, acc);
-    for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - bd->ipos[i];
-  }
+  if (acc) acc_setup(bd, imu, acc, acc_b, r_imu);
 
   /* propagate every sigma point through eq. 2 (mean input) */
   const qmb_real h2 = QMB_R(0.5) * dt * dt;
   for (int k = 0; k < NS; k++) {
     qmb_real *x = s->sig[k];
     qmb_real a[3] = {0, 0, 0};
-    if (acc) {
-      qmb_real rw[3], wr[3], wwr[3];
-      qmb_quat_rotate(a, x + 3, acc_b);
-      qmb_quat_rotate(rw, x + 3, r_imu);
-      qmb_v3_cross(wr, x + 10, rw);
-      qmb_v3_cross(wwr, x + 10, wr);
-      for (int i = 0; i < 3; i++) a[i] += m->gravity[i] - wwr[i];
-    }
+    if (acc) acc_input(m, x + 3, x + 10, acc_b, r_imu, a);
     qmb_real dth[3];
     for (int i = 0; i < 3; i++) {
       x[i] += dt * x[7 + i] + h2 * a[i];
@@ -251,12 +260,8 @@ static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qm
     d->body_faults[b] |= QMB_FAULT_PREDICT;
     return QMB_WARN_NUMERIC;
   }
-  /* the accelerometer in body axes and its offset from the centre of mass */
   qmb_real acc_b[3] = {0, 0, 0}, r_imu[3] = {0, 0, 0};
-  if (acc) {
-    qmb_quat_rotate(acc_b, imu->quat, acc);
-    for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - bd->ipos[i];
-  }
+  if (acc) acc_setup(bd, imu, acc, acc_b, r_imu);
   /* propagate the points: input at the start of the step, rotation relative
    * to the propagated centre */
   qmb_real q0[4], dth[3];
@@ -278,15 +283,8 @@ static qmb_status predict_partitioned(const qmb_model *m, qmb_data *d, int b, qm
     for (int i = 0; i < 3; i++) w[i] = x->w[i] + dz[k][3 + i];
     qmb_real wt = (k == 0) ? w0 : wi;
     if (acc) {
-      qmb_real rw[3], wr[3], wwr[3];
-      qmb_quat_rotate(a[k], q, acc_b);
-      qmb_quat_rotate(rw, q, r_imu);
-      qmb_v3_cross(wr, w, rw);
-      qmb_v3_cross(wwr, w, wr);
-      for (int i = 0; i < 3; i++) {
-        a[k][i] += m->gravity[i] - wwr[i];
-        am[i] += wt * a[k][i];
-      }
+      acc_input(m, q, w, acc_b, r_imu, a[k]);
+      for (int i = 0; i < 3; i++) am[i] += wt * a[k][i];
     }
     if (k == 0) {
       qmb_la_zero(e[0], 3);
