@@ -1,6 +1,6 @@
 /* qmb_ukf.c - one quaternion unscented Kalman filter per rigid body.
  *
- * State (p, q, v, w) in world coordinates; sigma points live on the 12-D
+ * State (p, q, v, w) in world coordinates; the filter works on the 12-D
  * error state (dp, dtheta, dv, dw) with q = exp(dtheta) * q_hat. The process
  * model is the paper's eq. 2 with the input u = (f, tau):
  *  - a body carrying an accelerometer uses it as the force input,
@@ -10,7 +10,10 @@
  *    and angacc_std.
  * The input noise enters as additive process noise (Q below). Weights:
  * symmetric set with spread n + kappa; kappa = 0 gives the centre no weight,
- * which keeps every weight positive. */
+ * which keeps every weight positive.
+ * qmb_ukf_predict and the gyro update use the partitioned transform (sigma
+ * points on the rotational half only, see predict_partitioned); the full
+ * 12-D transform is kept as the reference (and for position fixes). */
 #include "qmb_internal.h"
 #include "qmb_la.h"
 #include "qmb_quat.h"

@@ -41,8 +41,14 @@ typedef struct qmb_block_ {
 
 /* scratch memory of one step (contents meaningless between calls) */
 typedef struct qmb_scratch_ {
-  qmb_real sig[QMB_NSIGMA][13];        /* sigma points: p, q, v, w */
-  qmb_real dev[QMB_NSIGMA][QMB_NX];    /* sigma-point deviations */
+  /* the UKF stage and the projection stage never run at once: they share */
+  union {
+    struct {
+      qmb_real sig[QMB_NSIGMA][13];     /* sigma points: p, q, v, w */
+      qmb_real dev[QMB_NSIGMA][QMB_NX]; /* sigma-point deviations */
+    };
+    qmb_real Y[QMB_NX][QMB_MAX_ROWS];   /* L^-1 G^T of one body (covariance projection) */
+  };
   qmb_real L[QMB_NX * QMB_NX];         /* covariance square root */
   qmb_real Pxz[QMB_NX * 3];            /* cross covariance of an update */
   qmb_state x0[QMB_MAX_BODIES];        /* unconstrained estimate of the step */
@@ -53,7 +59,6 @@ typedef struct qmb_scratch_ {
   int first[QMB_MAX_ROWS];                  /* envelope of A: first non-zero column per row */
   qmb_real delta[QMB_MAX_BODIES][QMB_NX];   /* displacement from x0 */
   qmb_real delta_prev[QMB_MAX_BODIES][QMB_NX];
-  qmb_real Y[QMB_NX][QMB_MAX_ROWS];         /* L^-1 G^T of one body (covariance projection) */
   qmb_real Pn[QMB_NX * QMB_NX];             /* a body's projected covariance before acceptance */
 } qmb_scratch;
 
