@@ -43,6 +43,15 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
 --walk '${_hil}/walk' --impact ${QMB_HIL_TEST_IMPACT}")
   set_tests_properties(hil_collision PROPERTIES LABELS integration TIMEOUT 240
     FIXTURES_REQUIRED hil_walk_run RUN_SERIAL TRUE)
+  # the estimator not on its own twin: the simulated robot's masses (+-10 %),
+  # link lengths (+-2 %) and encoder offsets (5 mrad std) differ from the
+  # nominal MJCF the estimator's tables come from; the walk test's bounds
+  add_test(NAME hil_walk_mismatch
+    COMMAND sh -c "rm -rf '${_hil}/mismatch' && '${QMB_HIL_RUNNER}' --experiment walk --out '${_hil}/mismatch' \
+--seed ${QMB_HIL_TEST_SEED} --duration 20 --no-plots --sim-arg --mismatch-mass --sim-arg 0.1 \
+--sim-arg --mismatch-length --sim-arg 0.02 --sim-arg --enc-offset --sim-arg 0.005 && \
+'${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_hil.py' walk '${_hil}/mismatch'")
+  set_tests_properties(hil_walk_mismatch PROPERTIES LABELS integration TIMEOUT 240 RUN_SERIAL TRUE)
   # the fallback without network namespaces: replay of the simulator's own log
   add_test(NAME hil_replay_fallback
     COMMAND sh -c "rm -rf '${_hil}/replay' && '${QMB_HIL_RUNNER}' --experiment walk --mode replay \
