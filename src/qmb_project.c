@@ -283,6 +283,15 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
     apply_pose_delta(m, d, s->delta);
     if (change <= tol) done = 1;
   }
+  /* a Gauss-Newton step may overshoot far from the solution: an iteration
+   * that ends with much larger violations than it started with (soft
+   * constraints may trade a little between rows) is not taken */
+  if (factored && !(d->res_pos_after <= 4 * d->res_pos_before + 10 * tol)) {
+    for (int b = 0; b < m->nbody; b++) d->x[b] = s->x0[b];
+    d->res_pos_after = d->res_pos_before;
+    d->faults |= QMB_FAULT_POS_PROJ;
+    return QMB_WARN_PROJECTION;
+  }
   if (factored && m->opt.cov_project) {
     /* the factor of the last solve is still in s->A, its blocks were
      * overwritten by the final residual evaluation only in c */
