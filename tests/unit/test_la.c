@@ -101,6 +101,50 @@ START_TEST(test_finite_maxabs) {
 }
 END_TEST
 
+/* the envelope Cholesky equals the dense one on a matrix with an envelope
+ * (row i zero left of first[i]), and so do its solves */
+START_TEST(test_chol_envelope) {
+  rng_t r = {4711 + (uint64_t)_i};
+  enum { N = 40 };
+  static qmb_real A[N * N], L1[N * N], L2[N * N];
+  int first[N];
+  /* a random envelope: blocks coupling to a few earlier blocks */
+  for (int i = 0; i < N; i++) {
+    int f = i - (int)(rng_u(&r) * 12);
+    first[i] = f < 0 ? 0 : f;
+    if (i > 0 && first[i] > first[i - 1] + 6) first[i] = first[i - 1] + 6;
+    if (first[i] > i) first[i] = i;
+  }
+  /* SPD with that sparsity: A = B B^T where row i of B is zero left of
+   * first[i] and first is non-decreasing enough to keep the envelope */
+  for (int i = 1; i < N; i++)
+    if (first[i] < first[i - 1]) first[i] = first[i - 1];
+  static double B[N * N];
+  memset(B, 0, sizeof B);
+  for (int i = 0; i < N; i++)
+    for (int k = first[i]; k <= i; k++) B[i * N + k] = rng_s(&r) + (k == i ? 2.0 : 0.0);
+  for (int i = 0; i < N; i++) {
+    for (int j = 0; j < N; j++) {
+      double t = 0;
+      for (int k = 0; k < N; k++) t += B[i * N + k] * B[j * N + k];
+      A[i * N + j] = (qmb_real)t;
+    }
+  }
+  for (int i = 0; i < N; i++)
+    for (int j = 0; j < first[i]; j++) ck_assert(A[i * N + j] == 0);
+  qmb_la_copy(L1, A, N * N);
+  qmb_la_copy(L2, A, N * N);
+  ck_assert_int_eq(qmb_la_chol(L1, N, N, NULL), 0);
+  ck_assert_int_eq(qmb_la_chol_env(L2, N, N, first, NULL), 0);
+  for (int i = 0; i < N * N; i++) ck_assert(fabs(L1[i] - L2[i]) <= TOL(1e-12, 1e-4) * (1 + fabs(L1[i])));
+  qmb_real b1[N], b2[N];
+  for (int i = 0; i < N; i++) b1[i] = b2[i] = (qmb_real)rng_s(&r);
+  qmb_la_chol_solve(L1, N, N, b1);
+  qmb_la_chol_solve_env(L2, N, N, first, b2);
+  for (int i = 0; i < N; i++) ck_assert(fabs(b1[i] - b2[i]) <= TOL(1e-10, 1e-2) * (1 + fabs(b1[i])));
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("la");
   TCase *tc = tcase_create("core");
@@ -108,6 +152,7 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_vec3);
   tcase_add_loop_test(tc, test_chol_spd, 0, 3);
   tcase_add_test(tc, test_chol_indefinite);
+  tcase_add_loop_test(tc, test_chol_envelope, 0, 5);
   tcase_add_test(tc, test_finite_maxabs);
   suite_add_tcase(s, tc);
   return s;
