@@ -28,17 +28,14 @@
  * skipping the structural zeros of its form */
 static inline qmb_real jdot(const qmb_block *bk, int side, int i, const qmb_real *v, int st) {
   const qmb_real *Ji = bk->J[side][i];
+  if (bk->form == QMB_FORM_ANG) return Ji[3 + i] * v[(3 + i) * st];
   qmb_real t = Ji[3] * v[3 * st] + Ji[4] * v[4 * st] + Ji[5] * v[5 * st];
-  switch (bk->form) {
-    case QMB_FORM_LIN: return t + Ji[i] * v[i * st];
-    case QMB_FORM_ANG: return Ji[3 + i] * v[(3 + i) * st];
-    default: return t;
-  }
+  return bk->form == QMB_FORM_LIN ? t + Ji[i] * v[i * st] : t;
 }
 
 /* G = Sigma_body[:, sub..sub+5] J^T for every block side; rows r0..11 */
-static void compute_G(const qmb_data *d, int nblk, int sub, int r0) {
-  qmb_scratch *s = (qmb_scratch *)&d->scratch;
+static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
+  qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
     for (int side = 0; side < 2; side++) {
