@@ -77,6 +77,34 @@ static double maxabs(const double *a, int n) {
   return m;
 }
 
+/* KKT check: the least-squares residual of g = J^T lambda (J nrow x nc,
+ * leading dimension ld); small means g lies in the row space of J */
+static double kkt_residual(const double *J, int ld, int nrow, int nc, const double *g,
+                           double *gmax) {
+  static qmb_real JJ[QMB_MAX_ROWS * QMB_MAX_ROWS];
+  qmb_real lam[QMB_MAX_ROWS];
+  for (int r = 0; r < nrow; r++) {
+    double s = 0;
+    for (int c = 0; c < nc; c++) s += J[r * ld + c] * g[c];
+    lam[r] = (qmb_real)s;
+    for (int q = 0; q < nrow; q++) {
+      double t = 0;
+      for (int c = 0; c < nc; c++) t += J[r * ld + c] * J[q * ld + c];
+      JJ[r * nrow + q] = (qmb_real)t;
+    }
+  }
+  ck_assert_int_eq(qmb_la_chol(JJ, nrow, nrow, NULL), 0);
+  qmb_la_chol_solve(JJ, nrow, nrow, lam);
+  double rmax = 0;
+  *gmax = 0;
+  for (int c = 0; c < nc; c++) {
+    double s = g[c];
+    for (int r = 0; r < nrow; r++) s -= J[r * ld + c] * lam[r];
+    rmax = fabs(s) > rmax ? fabs(s) : rmax;
+    *gmax = fabs(g[c]) > *gmax ? fabs(g[c]) : *gmax;
+  }
+  return rmax;
+}
 #endif
 
 static void check_projection(const qmb_model *m) {
@@ -115,28 +143,7 @@ static void check_projection(const qmb_model *m) {
     }
   }
   /* least squares lambda: (J J^T) lambda = J g */
-  static qmb_real JJ[QMB_MAX_ROWS * QMB_MAX_ROWS];
-  qmb_real lam[QMB_MAX_ROWS];
-  const int nc = n * 12;
-  for (int r = 0; r < nrow; r++) {
-    double s = 0;
-    for (int c = 0; c < nc; c++) s += Jn[r][c] * g[c / 12][c % 12];
-    lam[r] = (qmb_real)s;
-    for (int q = 0; q < nrow; q++) {
-      double t = 0;
-      for (int c = 0; c < nc; c++) t += Jn[r][c] * Jn[q][c];
-      JJ[r * nrow + q] = (qmb_real)t;
-    }
-  }
-  ck_assert_int_eq(qmb_la_chol(JJ, nrow, nrow, NULL), 0);
-  qmb_la_chol_solve(JJ, nrow, nrow, lam);
-  double rmax = 0, gmax = 0;
-  for (int c = 0; c < nc; c++) {
-    double s = g[c / 12][c % 12];
-    for (int r = 0; r < nrow; r++) s -= Jn[r][c] * lam[r];
-    rmax = fabs(s) > rmax ? fabs(s) : rmax;
-    gmax = fabs(g[c / 12][c % 12]) > gmax ? fabs(g[c / 12][c % 12]) : gmax;
-  }
+  double gmax, rmax = kkt_residual(&Jn[0][0], QMB_MAX_BODIES * 12, nrow, n * 12, &g[0][0], &gmax);
   ck_assert_msg(rmax < 1e-6 * gmax, "KKT residual %g of gradient %g", rmax, gmax);
 
   /* feasible perturbations (rigid motions of the whole robot, free
@@ -256,28 +263,7 @@ START_TEST(test_motion_exact) {
     qmb_la_chol_solve(S, 6, 6, y);
     for (int i = 0; i < 6; i++) g[b * 6 + i] = y[i];
   }
-  const int nc = m.nbody * 6;
-  static qmb_real JJ[QMB_MAX_ROWS * QMB_MAX_ROWS];
-  qmb_real lam[QMB_MAX_ROWS];
-  for (int a = 0; a < nrow; a++) {
-    double s = 0;
-    for (int c = 0; c < nc; c++) s += J[a][c] * g[c];
-    lam[a] = (qmb_real)s;
-    for (int b2 = 0; b2 < nrow; b2++) {
-      double t = 0;
-      for (int c = 0; c < nc; c++) t += J[a][c] * J[b2][c];
-      JJ[a * nrow + b2] = (qmb_real)t;
-    }
-  }
-  ck_assert_int_eq(qmb_la_chol(JJ, nrow, nrow, NULL), 0);
-  qmb_la_chol_solve(JJ, nrow, nrow, lam);
-  double rmax = 0, gmax = 0;
-  for (int c = 0; c < nc; c++) {
-    double s = g[c];
-    for (int a = 0; a < nrow; a++) s -= J[a][c] * lam[a];
-    rmax = fabs(s) > rmax ? fabs(s) : rmax;
-    gmax = fabs(g[c]) > gmax ? fabs(g[c]) : gmax;
-  }
+  double gmax, rmax = kkt_residual(&J[0][0], QMB_MAX_BODIES * 6, nrow, m.nbody * 6, g, &gmax);
   ck_assert_msg(rmax < 1e-8 * gmax, "KKT residual %g of %g", rmax, gmax);
 #endif
 }
