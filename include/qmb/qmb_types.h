@@ -19,7 +19,7 @@ typedef enum qmb_status_ {
   QMB_OK = 0,
   QMB_WARN_INPUT = 1,          /* some sensor values were rejected and skipped */
   QMB_WARN_NOT_CONVERGED = 2,  /* position projection stopped at max_iter */
-  QMB_WARN_PROJECTION = 3,     /* a projection could not be solved; skipped */
+  QMB_WARN_PROJECTION = 3,     /* a projection could not be solved (or diverged); skipped */
   QMB_WARN_NUMERIC = 4,        /* a body's filter step was refused (non-SPD or
                                   non-finite) and that body kept its old state */
   QMB_ERR_NULL = -1,           /* a required pointer was NULL */
