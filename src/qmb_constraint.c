@@ -38,6 +38,9 @@ static void normal_basis(const qmb_real u[3], qmb_real b1[3], qmb_real b2[3]) {
 
 static qmb_block *new_block(qmb_data *d, int *nblk, int *nrow, int kind, int a, int b,
                             int rows, qmb_real comp) {
+  /* qmb_model_check bounds both: 2 blocks and 6 rows per joint and contact */
+  QMB_ASSERT(*nblk < QMB_MAX_BLOCKS);
+  QMB_ASSERT(*nrow + rows <= QMB_MAX_ROWS);
   qmb_block *k = &d->scratch.blk[(*nblk)++];
   k->kind = kind;
   k->form = (kind == K_JROT || kind == K_CROT) ? QMB_FORM_ROT
