@@ -11,10 +11,11 @@ if(QMB_BUILD_TOOLS)
   endforeach()
 endif()
 
-# the same unit suites with qmb_real = float (a separate build tree)
+# the same unit suites with qmb_real = float and the debug assertions on
+# (a separate build tree)
 if(NOT QMB_FLOAT AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME unit_float
     COMMAND ${CMAKE_COMMAND} -E env --unset=MAKEFLAGS bash -c
-      "set -e; cmake -S '${PROJECT_SOURCE_DIR}' -B '${CMAKE_BINARY_DIR}/float' -DQMB_FLOAT=ON -DQMB_BUILD_TOOLS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null; cmake --build '${CMAKE_BINARY_DIR}/float' -j 2 >/dev/null; ctest --test-dir '${CMAKE_BINARY_DIR}/float' -L unit --output-on-failure")
+      "set -e; cmake -S '${PROJECT_SOURCE_DIR}' -B '${CMAKE_BINARY_DIR}/float' -DQMB_FLOAT=ON -DQMB_ASSERTS=ON -DQMB_BUILD_TOOLS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null; cmake --build '${CMAKE_BINARY_DIR}/float' -j 2 >/dev/null; ctest --test-dir '${CMAKE_BINARY_DIR}/float' -L unit --output-on-failure")
   set_tests_properties(unit_float PROPERTIES LABELS "unit;float" TIMEOUT 600)
 endif()
