@@ -1,4 +1,4 @@
-# tests/budget: the budgets of DESIGN.md sec. 4 as ctest assertions.
+# tests/budget: the step, memory and stack budgets (README, "Budgets on the Geode") as ctest assertions.
 #   label budget  - Geode LX estimate of the worst step of the default NAO
 #                   model over the recorded walk <= 5 ms (deterministic:
 #                   instruction counts under QEMU x cost table)
