@@ -324,8 +324,17 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
     }
   }
   if (m->opt.cov_project) cov_project(m, d, nblk, nrow);
-  /* residual after the solve (the blocks are linear: evaluate again) */
-  nblk = qmb_constraint_vel(m, d, &nrow);
-  d->res_vel_after = max_residual(d, nblk);
+  /* residual after the solve: the rows are linear in (v, w), so
+   * C + J delta = C + J Sigma J^T lambda = -alpha lambda exactly (no second
+   * evaluation of the constraints) */
+  qmb_real r = 0;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &s->blk[k];
+    for (int i = 0; i < bk->nrow; i++) {
+      qmb_real t = QMB_FABS(bk->comp[i] * s->lam[bk->row0 + i]);
+      if (t > r) r = t;
+    }
+  }
+  d->res_vel_after = r;
   return QMB_OK;
 }

@@ -46,8 +46,7 @@ enum {
   QMB_FAULT_VEL_PROJ = 1u << 9,   /* motion projection failed (factorisation) */
   QMB_FAULT_NOT_CONV = 1u << 10,  /* position projection hit max_iter */
   QMB_FAULT_SMALL_PIVOT = 1u << 11,/* a Cholesky pivot fell below opt.pivot_warn */
-  QMB_FAULT_COV_CLAMP = 1u << 12, /* a variance was clamped to its bounds */
-  QMB_FAULT_ROWS = 1u << 13       /* more constraint rows than QMB_MAX_ROWS: contacts dropped */
+  QMB_FAULT_COV_CLAMP = 1u << 12  /* a variance was clamped to its bounds */
 };
 
 #endif /* QMB_TYPES_H */

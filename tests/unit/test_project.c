@@ -228,6 +228,17 @@ START_TEST(test_motion_exact) {
   ck_assert_int_eq(qmb_project_vel(&m, &d), QMB_OK);
   ck_assert(d.res_vel_before > 1e-3);
   ck_assert_msg(d.res_vel_after < TOL(1e-11, 1e-4), "residual %g", (double)d.res_vel_after);
+  /* the constraints evaluated anew hold too (the reported residual is the
+   * linear algebra's) */
+  {
+    int nr;
+    int nb = qmb_constraint_vel(&m, &d, &nr);
+    double cmax = 0;
+    for (int k = 0; k < nb; k++)
+      for (int i = 0; i < d.scratch.blk[k].nrow; i++)
+        cmax = fabs(d.scratch.blk[k].c[i]) > cmax ? fabs(d.scratch.blk[k].c[i]) : cmax;
+    ck_assert_msg(cmax < TOL(1e-11, 1e-4), "evaluated residual %g", cmax);
+  }
   for (int b = 0; b < m.nbody; b++) {
     ck_assert(memcmp(d.x[b].p, before[b].p, sizeof before[b].p) == 0);
     ck_assert(memcmp(d.x[b].q, before[b].q, sizeof before[b].q) == 0);

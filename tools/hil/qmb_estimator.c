@@ -63,6 +63,9 @@
 
 /* ---- one filter ------------------------------------------------------------- */
 
+/* the QMB_FAULT_* bits (qmb_types.h), named in the exit diagnostics */
+#define NFAULT 13
+
 typedef struct filt_ {
   const char *name;               /* "qmb" / "baseline" */
   const qmb_model *m;
@@ -76,7 +79,7 @@ typedef struct filt_ {
   long steps, errors, warnings;
   long body_fault_steps[QMB_MAX_BODIES]; /* steps with some fault bit on the body */
   unsigned body_fault_bits[QMB_MAX_BODIES];
-  long fault_steps[16];                   /* steps with QMB_FAULT_* bit k */
+  long fault_steps[NFAULT];               /* steps with QMB_FAULT_* bit k */
   uint64_t ns_max;
   double ns_sum;
 } filt;
@@ -593,7 +596,7 @@ static void process_sample(node *n, const sample *s) {
             f->body_fault_steps[b]++;
             f->body_fault_bits[b] |= f->d->body_faults[b];
           }
-        for (int bit = 0; bit < 16; bit++)
+        for (int bit = 0; bit < NFAULT; bit++)
           if (f->d->faults & (1u << bit)) f->fault_steps[bit]++;
       }
       if (ns > f->ns_max) f->ns_max = ns;
@@ -787,12 +790,12 @@ int main(int argc, char **argv) {
             c->touchdowns, c->liftoffs, c->proj_fail, c->not_converged);
   }
   /* diagnostics: which faults, on which bodies */
-  static const char *const fault_name[14] = {
+  static const char *const fault_name[NFAULT] = {
       "ACC", "GYRO", "ENC", "ENC_RATE", "FSR", "POSFIX", "PREDICT",
-      "UPDATE", "POS_PROJ", "VEL_PROJ", "NOT_CONV", "SMALL_PIVOT", "COV_CLAMP", "ROWS"};
+      "UPDATE", "POS_PROJ", "VEL_PROJ", "NOT_CONV", "SMALL_PIVOT", "COV_CLAMP"};
   for (int k = 0; k < NFILT; k++) {
     const filt *f = &n.f[k];
-    for (int bit = 0; bit < 14; bit++)
+    for (int bit = 0; bit < NFAULT; bit++)
       if (f->fault_steps[bit])
         fprintf(stderr, "qmb-estimator: %s: fault %s in %ld of %ld steps\n", f->name,
                 fault_name[bit], f->fault_steps[bit], f->steps);
@@ -800,7 +803,7 @@ int main(int argc, char **argv) {
       if (f->body_fault_steps[b]) {
         fprintf(stderr, "qmb-estimator: %s: body %s: faults in %ld steps:", f->name,
                 f->body_name[b], f->body_fault_steps[b]);
-        for (int bit = 0; bit < 14; bit++)
+        for (int bit = 0; bit < NFAULT; bit++)
           if (f->body_fault_bits[b] & (1u << bit)) fprintf(stderr, " %s", fault_name[bit]);
         fputc('\n', stderr);
       }
