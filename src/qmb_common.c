@@ -567,7 +567,12 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
     const int a0 = QMB_CM_ANCHOR(c);
     const qmb_real sp[6] = {o->slip_pos,  o->slip_pos,  o->slip_z,
                             o->slip_tilt, o->slip_tilt, o->slip_yaw};
-    for (int i = 0; i < 6; i++) Pn[(a0 + i) * NC + a0 + i] += sp[i] * sp[i] * dt;
+    for (int i = 0; i < 6; i++) {
+      /* without support (fallen, qmb_step.c) a foot's touch anchors
+       * little: it may roll about its sole's edge */
+      const qmb_real v = d->no_support ? (i < 3 ? o->no_support_vel : 1) : sp[i];
+      Pn[(a0 + i) * NC + a0 + i] += v * v * dt;
+    }
   }
   /* the mean */
   qmb_state xn = *x;

@@ -41,6 +41,7 @@ const char *qmb_fault_str(unsigned bit) {
     case QMB_FAULT_CONTACT: return "contact";
     case QMB_FAULT_FSR_SAT: return "fsr_sat";
     case QMB_FAULT_REINIT: return "reinit";
+    case QMB_FAULT_NO_SUPPORT: return "no_support";
     default: return "unknown";
   }
 }
@@ -138,6 +139,14 @@ void qmb_default_options(qmb_options *o) {
    * realistic profile's hardest landings), below an impact's 9 */
   o->acc_bias_learn_acc = QMB_R(4.0);
   o->acc_bias_learn_time = QMB_R(0.5);
+  /* a walking biped is never airborne for long: without any contact for
+   * 0.5 s it is lifted or lying on the floor, and inertial integration alone
+   * would run away (the one-body UKF: tens of metres in 20 s) */
+  o->support_gap = QMB_R(0.5);
+  o->no_support_vel = QMB_R(0.5);
+  o->no_support_acc = QMB_R(1.0);
+  /* walking, the NAO's torso stays within 20 degrees of upright; 60 is down */
+  o->fall_tilt = QMB_R(1.05);
   /* a flat floor: footholds agree within 0.5 degree and 3 mm */
   o->floor_tilt_std = QMB_R(0.01);
   o->floor_height_std = QMB_R(0.003);
@@ -285,7 +294,9 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
                              o->slip_tilt,          o->slip_yaw,
                              o->slip_gate,          o->floor_tilt_std,
                              o->floor_height_std,   o->acc_bias_learn_acc,
-                             o->acc_bias_learn_time};
+                             o->acc_bias_learn_time, o->support_gap,
+                             o->no_support_vel,     o->no_support_acc,
+                             o->fall_tilt};
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }

@@ -381,6 +381,77 @@ static void repair(const qmb_model *m, qmb_data *d, const qmb_state *root0) {
   }
 }
 
+/* No support (lifted, fallen): a walking biped is never off the ground for
+ * long and stands upright. Latched when no contact was active for
+ * opt.support_gap, or when the quasi-static accelerometer says the root is
+ * tilted beyond opt.fall_tilt; released after opt.support_gap of unbroken
+ * contact with the root upright (a falling or lying robot's feet touch in
+ * flickers of tens of ms). While latched, two pseudo measurements keep the
+ * inertial integration from running away: the root's velocity is 0 within
+ * opt.no_support_vel and, when |acc| is within 3 sigma of g, the specific
+ * force is gravity within opt.no_support_acc (tilt and accelerometer bias
+ * observable without contacts). Both on the common mode. */
+static qmb_status no_support(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt) {
+  if (m->ncontact == 0) return QMB_OK;
+  int any = 0;
+  for (int c = 0; c < m->ncontact; c++) any |= d->contact_active[c];
+  d->unsupported = any ? 0 : d->unsupported + dt;
+  d->supported = any ? d->supported + dt : 0;
+
+  /* the accelerometer's specific force in world axes (the estimated root
+   * attitude) and its tilt in root axes */
+  const qmb_imu *ri = qmb_root_imu(m);
+  const int k = ri ? (int)(ri - m->imu) : -1;
+  qmb_real ub[3] = {0, 0, 0}, u[3] = {0, 0, 0};
+  int quasi = 0, tilted = 0;
+  const qmb_real g = qmb_v3_norm(m->gravity);
+  if (ri && ri->has_acc && ri->body == 0 && acc_ok(ri, &in->imu[k])) {
+    qmb_real ac[3];
+    for (int i = 0; i < 3; i++) ac[i] = in->imu[k].acc[i] - d->acc_bias[i];
+    qmb_quat_rotate(ub, ri->quat, ac);
+    qmb_quat_rotate(u, d->x[0].q, ub);
+    const qmb_real n = qmb_v3_norm(ub);
+    quasi = QMB_FABS(n - g) < 3 * m->opt.no_support_acc;
+    /* the root's z axis is up when standing (qmb_model: gravity -z) */
+    tilted = quasi && n > 0 && m->opt.fall_tilt > 0 && ub[2] < n * QMB_COS(m->opt.fall_tilt);
+  }
+  if (d->unsupported > m->opt.support_gap || tilted) d->no_support = 1;
+  if (d->supported > m->opt.support_gap && !tilted) d->no_support = 0;
+  if (!d->no_support) return QMB_OK;
+  d->faults |= QMB_FAULT_NO_SUPPORT;
+
+  qmb_status st = QMB_OK;
+  qmb_real Hc[3][QMB_NC], nu[3], rv[3];
+  if (m->opt.no_support_vel > 0) {
+    for (int i = 0; i < 3; i++) {
+      qmb_la_zero(Hc[i], QMB_NC);
+      Hc[i][6 + i] = 1;
+      nu[i] = -d->x[0].v[i];
+      rv[i] = m->opt.no_support_vel * m->opt.no_support_vel;
+    }
+    st = worse(st, qmb_cm_update_common(m, d, 3, (const qmb_real(*)[QMB_NC])Hc, nu, rv));
+  }
+  if (quasi && m->opt.no_support_acc > 0) {
+    /* h = R Q (acc - ba) + g = 0; R = exp(dth) R^: dh/dth = -[u]x,
+     * dh/dba = -R^ Q */
+    qmb_real RQ[4], M[9];
+    qmb_quat_mul(RQ, d->x[0].q, ri->quat);
+    qmb_quat_to_mat(M, RQ);
+    for (int i = 0; i < 3; i++) {
+      qmb_la_zero(Hc[i], QMB_NC);
+      nu[i] = -(u[i] + m->gravity[i]);
+      rv[i] = m->opt.no_support_acc * m->opt.no_support_acc;
+      for (int j = 0; j < 3; j++) Hc[i][QMB_CM_BA + j] = -M[i * 3 + j];
+    }
+    /* -[u]x */
+    Hc[0][4] = u[2], Hc[0][5] = -u[1];
+    Hc[1][3] = -u[2], Hc[1][5] = u[0];
+    Hc[2][3] = u[1], Hc[2][4] = -u[0];
+    st = worse(st, qmb_cm_update_common(m, d, 3, (const qmb_real(*)[QMB_NC])Hc, nu, rv));
+  }
+  return st;
+}
+
 qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   if (!m || !d || !in) return QMB_ERR_NULL;
   qmb_status chk = data_check(m, d);
@@ -440,6 +511,8 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
     }
     st = worse(st, update_posfix(m, d, &m->posfix[i], in->posfix[i]));
   }
+
+  st = worse(st, no_support(m, d, in, dt));
 
   /* 5.-6. constraints */
   d->res_pos_before = d->res_pos_after = 0;

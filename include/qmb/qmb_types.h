@@ -74,8 +74,11 @@ enum {
   QMB_FAULT_CONTACT = 1u << 14,     /* a contact the foot's kinematics contradicts for
                                        longer than opt.stuck_time (force sensors stuck?) */
   QMB_FAULT_FSR_SAT = 1u << 15,     /* a force sensor read at or above opt.fsr_cell_max */
-  QMB_FAULT_REINIT = 1u << 16       /* a body's state was absurd: re-initialised from the
+  QMB_FAULT_REINIT = 1u << 16,      /* a body's state was absurd: re-initialised from the
                                        kinematics of its neighbours */
+  QMB_FAULT_NO_SUPPORT = 1u << 17   /* no foot on the ground for longer than opt.support_gap
+                                       (lifted, fallen): the root's velocity is held near 0,
+                                       its position drifts */
 };
 
 /* the fault bits that mean an input value was rejected (QMB_WARN_INPUT) */

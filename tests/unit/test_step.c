@@ -436,6 +436,77 @@ END_TEST
 
 /* the paper's "classic UKF": one body, IMU only, no constraints; the whole
  * robot's centre of mass comes from the torso pose and the encoders */
+/* no support: a biped lifted off the floor (no foot loaded) is flagged after
+ * opt.support_gap and its velocity held near 0 although the accelerometer
+ * carries an offset that inertial integration alone would turn into metres;
+ * support again releases the flag; a quasi-static accelerometer 90 degrees
+ * from upright says fallen at once, loaded feet or not */
+static qmb_real lifted_speed(qmb_model *m, int *flag_before_gap, int *flag_after) {
+  qmb_real enc[12];
+  tm_biped_stand(m, &d, enc);
+  qmb_input in;
+  *flag_before_gap = 0;
+  for (int k = 0; k < 600; k++) { /* 3 s */
+    tm_biped_input(&in, enc, 0, 0);
+    in.imu[0].acc[0] = (qmb_real)0.8;
+    (void)qmb_step(m, &d, &in);
+    if (k < 80 && (d.faults & QMB_FAULT_NO_SUPPORT)) *flag_before_gap = 1;
+  }
+  *flag_after = (d.faults & QMB_FAULT_NO_SUPPORT) != 0;
+  ck_assert(all_finite(m, &d));
+  return qmb_v3_norm(d.x[0].v);
+}
+
+START_TEST(test_no_support) {
+  qmb_model m;
+  tm_biped(&m);
+  int before, after;
+  const qmb_real v_on = lifted_speed(&m, &before, &after);
+  ck_assert(!before);
+  ck_assert(after);
+  ck_assert_msg(v_on < 0.3, "lifted: |v| %g", (double)v_on);
+  /* the same without the rule runs away */
+  m.opt.no_support_vel = m.opt.no_support_acc = 0;
+  const qmb_real v_off = lifted_speed(&m, &before, &after);
+  ck_assert_msg(v_off > 4 * v_on && v_off > 0.5, "off: |v| %g", (double)v_off);
+  /* support again: released after support_gap of unbroken contact */
+  tm_biped(&m);
+  (void)lifted_speed(&m, &before, &after);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  int released = 0;
+  d.no_support = 1;
+  for (int k = 0; k < 200 && !released; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    qmb_step(&m, &d, &in);
+    if (k < 80) ck_assert(d.faults & QMB_FAULT_NO_SUPPORT);
+    released = !(d.faults & QMB_FAULT_NO_SUPPORT);
+  }
+  ck_assert(released);
+  /* lying: gravity along the torso's x axis */
+  tm_biped_stand(&m, &d, enc);
+  for (int k = 0; k < 4; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[0] = (qmb_real)9.81;
+    in.imu[0].acc[2] = 0;
+    qmb_step(&m, &d, &in);
+  }
+  ck_assert(d.faults & QMB_FAULT_NO_SUPPORT);
+  ck_assert(all_finite(&m, &d));
+  /* off */
+  m.opt.fall_tilt = 0;
+  tm_biped_stand(&m, &d, enc);
+  for (int k = 0; k < 4; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[0] = (qmb_real)9.81;
+    in.imu[0].acc[2] = 0;
+    qmb_step(&m, &d, &in);
+  }
+  ck_assert(!(d.faults & QMB_FAULT_NO_SUPPORT));
+}
+END_TEST
+
 START_TEST(test_baseline_com) {
   qmb_model full, m;
   tm_biped(&full);
@@ -517,6 +588,7 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_set_body_checks);
   tcase_add_test(tc, test_non_spd_inside);
   tcase_add_loop_test(tc, test_fuzz_never_nan, 0, 2);
+  tcase_add_test(tc, test_no_support);
   tcase_add_test(tc, test_baseline_com);
   suite_add_tcase(s, tc);
   return s;

@@ -71,6 +71,10 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(slip_gate),
     OPT_R(acc_bias_learn_acc),
     OPT_R(acc_bias_learn_time),
+    OPT_R(support_gap),
+    OPT_R(no_support_vel),
+    OPT_R(no_support_acc),
+    OPT_R(fall_tilt),
     OPT_R(floor_tilt_std),
     OPT_R(floor_height_std),
 };
