@@ -20,6 +20,10 @@ qmb_real qmb_hinge_rate(const qmb_hinge *h, const qmb_real *rate);
  * *free_angle (NULL: 0) */
 void qmb_joint_rel(const qmb_joint *jt, const qmb_real *enc, const qmb_real *free_angle,
                    qmb_real qrel[4], qmb_real anchor[3]);
+/* forward kinematics of a checked model (qmb_forward_kinematics without the
+ * checks): frame poses from a unit root quaternion and finite encoders */
+void qmb_fk(const qmb_model *m, const qmb_real root_pos[3], const qmb_real root_quat[4],
+            const qmb_real *enc, qmb_real (*pos)[3], qmb_real (*quat)[4]);
 /* kinematic links relative to their hosts: d->kin_r (and kin_rdot when dt > 0
  * and prev is valid) from encoder angles */
 void qmb_kin_update(const qmb_model *m, qmb_data *d, const qmb_real *enc, qmb_real dt,
@@ -27,41 +31,125 @@ void qmb_kin_update(const qmb_model *m, qmb_data *d, const qmb_real *enc, qmb_re
 /* whole-body centre of mass and its velocity into d->com, d->com_vel */
 void qmb_com_update(const qmb_model *m, qmb_data *d);
 
+/* at most this many prediction sub-steps in one qmb_step (dt_max / dt_sub) */
+#define QMB_MAX_SUBSTEPS 128
+
+/* --- qmb_step.c ------------------------------------------------------------ */
+/* ++*c, saturating */
+void qmb_count(unsigned long *c);
+
 /* --- qmb_ukf.c: per-body quaternion UKF ----------------------------------- */
-/* predict body b over dt (paper eq. 2); acc = accelerometer sample in sensor
- * axes of imu (NULL: zero-mean Gaussian input of body acc_std) */
+/* predict body b (not the root) over dt (paper eq. 2): its mean and own
+ * covariance N_b; acc = accelerometer sample in sensor axes of imu (NULL:
+ * zero-mean Gaussian input of body acc_std) */
 qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, const qmb_imu *imu,
                            const qmb_real *acc);
-/* the same with the unscented transform over all 12 error states (the
- * reference the partitioned transform of qmb_ukf_predict is tested against) */
-qmb_status qmb_ukf_predict_full(const qmb_model *m, qmb_data *d, int b, qmb_real dt,
-                                const qmb_imu *imu, const qmb_real *acc);
-/* gyro update of body b with the axes in mask */
-qmb_status qmb_ukf_update_gyro(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
-                               const qmb_real gyro[3], unsigned mask, qmb_real dt);
-/* the gyro update with the full 12-D transform (the reference in tests) */
-qmb_status qmb_ukf_update_gyro_full(const qmb_model *m, qmb_data *d, int b, const qmb_imu *imu,
-                                    const qmb_real gyro[3], unsigned mask, qmb_real dt);
-/* world-position update of body b */
-qmb_status qmb_ukf_update_posfix(const qmb_model *m, qmb_data *d, const qmb_posfix *pf,
-                                 const qmb_real z[3]);
-/* keep a covariance symmetric with variances in [var_min, var_max]; returns
- * 1 if something was clamped */
+/* the first-order prediction of body b (not the root) without an IMU of its
+ * own: the same model as qmb_ukf_predict with the zero-mean input */
+qmb_status qmb_ekf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt);
+/* sigma-point deviation k (0: the centre, 1..n: +column k-1 of L, n+1..2n:
+ * -column) of the n x n factor L */
+void qmb_sigma_column(const qmb_real *L, int n, int k, qmb_real *dz);
+/* the mean acceleration input of eq. 2 at orientation q, angular velocity
+ * w: a = R(q) acc_b + g - w x (w x R(q) r_imu) */
+void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
+                   const qmb_real acc_b[3], const qmb_real r_imu[3], qmb_real a[3]);
+/* keep a 12 x 12 covariance symmetric with variances in [var_min, var_max];
+ * returns 1 if something was clamped */
 int qmb_cov_hygiene(const qmb_options *o, qmb_real P[QMB_NX * QMB_NX]);
+/* accept Nn as body b's own covariance if it is positive definite (else
+ * keep the old one, flag QMB_FAULT_UPDATE); returns 1 if accepted */
+int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn);
+int qmb_state_finite(const qmb_state *x);
+
+/* --- qmb_common.c: the common mode ------------------------------------------ */
+/* the root IMU (the first IMU on body 0; its biases are states) or NULL */
+const qmb_imu *qmb_root_imu(const qmb_model *m);
+/* rigid transport T (12 x 12) of the root's error to body b's, at the
+ * states x[] (qmb_cm_transport: at d->x) */
+void qmb_cm_transport_x(const qmb_state *x, int b, qmb_real T[QMB_NX * QMB_NX]);
+void qmb_cm_transport(const qmb_data *d, int b, qmb_real T[QMB_NX * QMB_NX]);
+/* body b's whole covariance T Pc_rr T^T + N_b */
+void qmb_cm_marginal(const qmb_data *d, int b, qmb_real P[QMB_NX * QMB_NX]);
+/* initial common mode (root: pos_std0 / vel_std0; biases; no anchors) */
+void qmb_cm_init(const qmb_model *m, qmb_data *d);
+/* anchor c at the sole pose (pos, quat), or NULL: the sole of the current
+ * estimate; with its covariance and correlations (the foot's). placed: a
+ * new anchor (touchdown), with the placement uncertainty anchor_*_std0
+ * added; 0: the anchor moved to where its foot is (slip, a reset of the
+ * common mode) */
+void qmb_cm_anchor_set(const qmb_model *m, qmb_data *d, int c, int placed, const qmb_real *pos,
+                       const qmb_real *quat);
+void qmb_cm_anchor_clear(qmb_data *d, int c);
+/* the root's prediction with the common mode */
+qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qmb_imu *imu,
+                          const qmb_real *acc);
+/* Kalman update with nz <= 3 measurements of body b: H (nz x 12) wrt its
+ * error, Hbg (nz x 3, or NULL) wrt the root IMU's gyro bias, innovation nu,
+ * independent noise variances rvar */
+qmb_status qmb_cm_update(const qmb_model *m, qmb_data *d, int b, int nz, const qmb_real H[][QMB_NX],
+                         const qmb_real Hbg[][3], const qmb_real *nu, const qmb_real *rvar);
+/* the same for nz <= 3 rows Hc (nz x QMB_NC) on the common mode alone */
+qmb_status qmb_cm_update_common(const qmb_model *m, qmb_data *d, int nz,
+                                const qmb_real Hc[][QMB_NC], const qmb_real *nu,
+                                const qmb_real *rvar);
+/* a new anchor c on the floor another active anchor stands on: its tilt
+ * and height are those of the other's within opt.floor_tilt_std and
+ * opt.floor_height_std (a pseudo-measurement; 0 = not used) */
+void qmb_cm_floor(const qmb_model *m, qmb_data *d, int c);
+/* move the whole robot x[0..nbody) rigidly by the root error e (its
+ * relative configuration fixed in the root's frame) */
+void qmb_cm_rigid(int nbody, qmb_state *x, const qmb_real e[QMB_NX]);
+/* move every body (rigidly), the biases and the anchors by the common-mode
+ * displacement dc */
+void qmb_cm_apply(const qmb_model *m, qmb_data *d, const qmb_real dc[QMB_NC]);
+/* x [+]= e */
+void qmb_state_boxplus(qmb_state *x, const qmb_real e[QMB_NX]);
+/* symmetric, variances in range (rows of zero variance untouched); n x n;
+ * vel[i] selects the velocity ceiling for state i (NULL: position) */
+/* the common-mode states in use (variance > 0; the others - released
+ * anchors, biases not estimated - have zero rows and columns) into act;
+ * returns their number */
+int qmb_cm_active(const qmb_data *d, int *act);
+/* while d->ba_hold > 0 the accelerometer bias is a consider state (Schmidt):
+ * updates leave its mean and its own covariance block as they are and
+ * update its cross covariances as usual */
+static inline int qmb_cm_ba_frozen(const qmb_data *d, int i, int j) {
+  return d->ba_hold > 0 && i >= QMB_CM_BA && i < QMB_CM_BA + 3 && j >= QMB_CM_BA &&
+         j < QMB_CM_BA + 3;
+}
+int qmb_cm_hygiene(const qmb_options *o, qmb_real *P, int n, const unsigned char *vel);
+/* hygiene of d->Pc: -1 if it is not finite or has a negative variance, 1
+ * if something was clamped, 0 otherwise */
+int qmb_cm_check(const qmb_model *m, qmb_data *d);
 
 /* --- qmb_constraint.c: constraint rows ------------------------------------ */
 /* forms of a block's Jacobian rows (qmb_block.form), per body side:
  * LIN: row i = [+-e_i, any 3] (point rows: [I, -[r]x]); ROT: [0, any 3];
  * ANG: row i = [0, +-e_i] (angular-velocity rows); the projection uses them
  * to skip the structural zeros */
-enum { QMB_FORM_LIN = 0, QMB_FORM_ROT = 1, QMB_FORM_ANG = 2 };
+enum { QMB_FORM_LIN = 0, QMB_FORM_ROT = 1, QMB_FORM_ANG = 2, QMB_FORM_GEN = 3 /* all 6 */ };
+/* block kinds (qmb_block.kind) */
+enum {
+  QMB_KIND_JPOS, /* joint position */
+  QMB_KIND_JROT, /* joint orientation */
+  QMB_KIND_CPOS, /* contact anchor position (J[1][.][3..5]: wrt the anchor) */
+  QMB_KIND_CROT, /* contact anchor orientation (the same) */
+  QMB_KIND_JVEL, /* joint linear velocity */
+  QMB_KIND_JANG, /* joint angular velocity */
+  QMB_KIND_CVEL, /* foot at rest: velocity */
+  QMB_KIND_CANG  /* foot at rest: angular velocity */
+};
 /* position blocks (joint position, joint orientation, contact anchor pose)
  * at the current state; returns the number of blocks, rows in *nrow */
 int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow);
-/* motion blocks (joint linear / angular velocity, foot at rest) */
-int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow);
+/* motion blocks (joint linear / angular velocity, foot at rest), the
+ * contacts in skip (bit c) left out */
+int qmb_constraint_vel(const qmb_model *m, qmb_data *d, int *nrow, unsigned skip);
 /* the order of the blocks into d->order (from the body tree; at reset) */
 void qmb_constraint_order(const qmb_model *m, qmb_data *d);
+/* the common-mode column of a contact position block's anchor, or -1 */
+int qmb_cblock_anchor_col(const qmb_block *bk);
 
 /* --- qmb_project.c: covariance-weighted projection ------------------------ */
 /* project onto the position constraints (iterated, paper eq. 29-31) */
@@ -70,10 +158,15 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d);
 qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d);
 
 /* --- qmb_contact.c: stance detection -------------------------------------- */
-/* update contact states from force sensors and record anchors; fsr_ok[c]
- * says whether all of contact c's sensors were valid */
-void qmb_contact_update(const qmb_model *m, qmb_data *d, const qmb_input *in,
-                        const unsigned char *fsr_ok);
+/* the start of a step: every foot's load from its force sensors (cell_ok[i]:
+ * sensor i valid; a foot with an invalid one holds its state), lift-off by
+ * the load */
+void qmb_contact_loads(const qmb_model *m, qmb_data *d, const qmb_input *in,
+                       const unsigned char *cell_ok);
+/* the end of a step, on the constrained estimate: touchdown (anchor set),
+ * zero tracking of feet in swing, contacts the kinematics contradicts */
+void qmb_contact_decide(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt,
+                        const unsigned char *cell_ok);
 /* world pose of contact c's sole frame from the current state */
 void qmb_contact_sole(const qmb_model *m, const qmb_data *d, int c, qmb_real pos[3],
                       qmb_real quat[4]);

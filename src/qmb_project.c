@@ -1,61 +1,182 @@
 /* qmb_project.c - covariance-weighted projection onto the constraints
  * (paper sec. 6).
  *
- * Position constraints C(x) = 0 are solved for the weighted nearest point
- * min (x - x0)^T Sigma^-1 (x - x0) (W = Sigma^-1, eq. 24) by Gauss-Newton on
- * its KKT conditions: at iterate x_j = x0 [+] delta_j,
- *   (J Sigma_pp J^T + alpha) lambda = -C(x_j) + J delta_j          (eq. 29)
- *   delta_{j+1} = Sigma[:, pose] J^T lambda, x_{j+1} = x0 [+] delta_{j+1}  (eq. 31)
- * with J the Jacobian at x_j with respect to the error coordinates of x0
- * (world-frame Jacobian times the left Jacobian of SO(3) at delta_j's
- * rotation). Unlike re-linearising around x_j alone, the J delta_j term
- * makes the fixed point the exact weighted nearest feasible point; alpha (the
- * compliance) keeps J Sigma J^T factorisable when constraints are redundant
- * (double support) and makes the constraints soft by that variance.
- * The Sigma[:, pose] factor moves velocities with the poses through the
- * pose-velocity cross covariance (eq. 31).
- * Motion constraints are linear in (v, w): one solve with Sigma_vv (eq. 35).
- * Option cov_project applies Simon & Chia's covariance projection
- * Sigma -= Sigma J^T A^-1 J Sigma to each body's block (the block-diagonal
- * part, as eq. 11 keeps bodies uncorrelated). */
+ * The prior of the projection is the filters' estimate with the covariance
+ * structure of qmb_common.c: body b's error is n_b + T_b e_root, its own
+ * part n_b ~ N(0, N_b) independent of the others, and the common mode
+ * e_c = (e_root, biases, anchors) ~ N(0, Pc). The weighted nearest feasible
+ * point (W = Sigma^-1, eq. 24) of that prior is found by Gauss-Newton on the
+ * KKT conditions: at the iterate (n_j, e_j),
+ *   (J Sigma J^T + alpha) lambda = -C(x_j) + J delta_j              (eq. 29)
+ *   n_{j+1} = N J^T lambda,  e_{j+1} = Pc U^T lambda                 (eq. 31)
+ * with J the constraints' Jacobian with respect to the bodies' error
+ * coordinates at the step's start x0 and U = J T the common-mode columns.
+ * A rigid motion of the whole robot keeps every joint satisfied (J T = 0 on
+ * joint rows), so
+ *   J Sigma J^T = J N J^T + U Pc U^T
+ * where U is non-zero on contact rows only: joint rows couple through the
+ * bodies they share, contact rows also with each other. With the blocks in
+ * the order of qmb_constraint_order the matrix stays narrow-banded (the
+ * envelope Cholesky skips the zeros). The J delta_j term makes the fixed
+ * point the exact weighted nearest feasible point; alpha (the compliance)
+ * keeps the system factorisable when constraints are redundant (double
+ * support) and makes the constraints soft by that variance.
+ * The covariances follow (Simon & Chia): N_b -= G_b A^-1 G_b^T for every
+ * body's own part (G_b = N_b J_b^T), Pc -= Gc A^-1 Gc^T for the common
+ * mode (Gc = Pc U^T); the cross covariances the update creates between the
+ * bodies' own parts are not kept (eq. 11).
+ * Motion constraints are linear in (v, w): one solve (eq. 35); its gains
+ * move every state through its covariance with (v, w) (the velocities'
+ * information reaches the pose, the biases and the anchors). Its
+ * covariance update is applied to the common mode only: the bodies' own
+ * parts keep what the position projection left (conservative - those
+ * covariances stay larger than the optimal posterior's). Measured on the
+ * ideal 20 s walk (seed 1): 5.5 mm CoM error at the end against 8.6 mm
+ * with the own parts updated too (the dropped cross-body terms make the
+ * second update over-confident), and one covariance update fewer a step.
+ * A contact block whose residual is improbable under its own predicted
+ * covariance (chi^2 above opt.slip_gate) means its foot slipped: the anchor
+ * is moved to the foot (QMB_FAULT_SLIP) before the solve. */
 #include "qmb_internal.h"
 #include "qmb_la.h"
 #include "qmb_quat.h"
 
 #define NX QMB_NX
+#define NC QMB_NC
+/* A (J Sigma J^T, its factor, its selected inverse) is the packed lower
+ * triangle */
+#define AT(i, j) (qmb_la_row((i), QMB_LA_PACKED) + (size_t)(j))
 
 /* row i of a block side's Jacobian times the 6-vector v (stride st),
  * skipping the structural zeros of its form */
 static inline qmb_real jdot(const qmb_block *bk, int side, int i, const qmb_real *v, int st) {
   const qmb_real *Ji = bk->J[side][i];
   if (bk->form == QMB_FORM_ANG) return Ji[3 + i] * v[(3 + i) * st];
+  if (bk->form == QMB_FORM_GEN) {
+    return Ji[0] * v[0] + Ji[1] * v[st] + Ji[2] * v[2 * st] + Ji[3] * v[3 * st] +
+           Ji[4] * v[4 * st] + Ji[5] * v[5 * st];
+  }
   qmb_real t = Ji[3] * v[3 * st] + Ji[4] * v[4 * st] + Ji[5] * v[5 * st];
   return bk->form == QMB_FORM_LIN ? t + Ji[i] * v[i * st] : t;
 }
 
-/* G = Sigma_body[:, sub..sub+5] J^T for every block side; rows r0..11 */
+/* J's rotation columns from the iterate's error coordinates to x0's: times
+ * the left Jacobian of the accumulated rotation */
+static void to_x0_coords(qmb_real Ji[6], const qmb_real Jl[9]) {
+  qmb_real t0 = Ji[3], t1 = Ji[4], t2 = Ji[5];
+  Ji[3] = t0 * Jl[0] + t1 * Jl[3] + t2 * Jl[6];
+  Ji[4] = t0 * Jl[1] + t1 * Jl[4] + t2 * Jl[7];
+  Ji[5] = t0 * Jl[2] + t1 * Jl[5] + t2 * Jl[8];
+}
+
+/* a block side that carries an own covariance (the root's own part is 0) */
+static inline int own(const qmb_block *bk, int side) { return bk->body[side] > 0; }
+
+/* G = N_b[:, sub..sub+5] J^T for every block side; rows r0..11 */
 static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
   qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
     for (int side = 0; side < 2; side++) {
-      int b = bk->body[side];
-      if (b < 0) continue;
-      const qmb_real *P = d->P[b];
+      if (!own(bk, side)) continue;
+      const qmb_real *N = d->N[bk->body[side]];
       for (int r = r0; r < NX; r++) {
-        const qmb_real *Pr = P + r * NX + sub;
-        for (int j = 0; j < bk->nrow; j++) bk->G[side][r][j] = jdot(bk, side, j, Pr, 1);
+        const qmb_real *Nr = N + r * NX + sub;
+        for (int j = 0; j < bk->nrow; j++) bk->G[side][r][j] = jdot(bk, side, j, Nr, 1);
       }
     }
   }
 }
 
+/* the common-mode columns of the contact blocks, from the foot side's
+ * Jacobian at the iterate (before it is turned into the own part's
+ * coordinates): U = J_foot T_foot on the root's error (T at the iterate; the
+ * root's rotation columns times Jl of the accumulated rotation e_theta, the
+ * rigid motion's own parametrisation) and dC/d(anchor); then Gc = Pc U^T
+ * (sub = 0: position blocks, 6: motion blocks, which do not depend on the
+ * anchor) */
+static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real T[NX * NX], Jl[9];
+  qmb_so3_jl(Jl, dc + 3);
+  s->ncblk = 0;
+  for (int k = 0; k < nblk; k++) {
+    qmb_block *bk = &s->blk[k];
+    if (bk->contact < 0) continue;
+    qmb_cblock *cb = &s->cblk[s->ncblk++];
+    cb->blk = k;
+    qmb_cm_transport(d, bk->body[0], T);
+    for (int i = 0; i < bk->nrow; i++) {
+      const qmb_real *Ji = bk->J[0][i];
+      for (int c = 0; c < NX; c++) {
+        qmb_real t = 0;
+        for (int l = 0; l < 6; l++) t += Ji[l] * T[(sub + l) * NX + c];
+        cb->Ur[i][c] = t;
+      }
+      to_x0_coords(cb->Ur[i], Jl);
+    }
+    /* the root columns the rows depend on (position rows: the root's pose,
+     * motion rows: its rotation and velocities) */
+    cb->uc0 = NX;
+    cb->uc1 = 0;
+    for (int c = 0; c < NX; c++) {
+      for (int i = 0; i < bk->nrow; i++) {
+        if (cb->Ur[i][c] != 0) {
+          if (c < cb->uc0) cb->uc0 = c;
+          cb->uc1 = c + 1;
+        }
+      }
+    }
+  }
+}
+
+/* Gc = Pc U^T for every contact block (after the anchor columns in J[1] are
+ * in their final coordinates) */
+static void compute_Gc(qmb_data *d) {
+  qmb_scratch *s = &d->scratch;
+  int act[NC];
+  const int na = qmb_cm_active(d, act);
+  for (int k = 0; k < s->ncblk; k++) {
+    qmb_cblock *cb = &s->cblk[k];
+    const qmb_block *bk = &s->blk[cb->blk];
+    const int a0 = qmb_cblock_anchor_col(bk);
+    qmb_la_zero(&cb->Gc[0][0], NC * 3); /* the rows of states not in use */
+    for (int a = 0; a < na; a++) {
+      const qmb_real *P = d->Pc + act[a] * NC;
+      for (int j = 0; j < bk->nrow; j++) {
+        qmb_real t = 0;
+        for (int c = cb->uc0; c < cb->uc1; c++) t += P[c] * cb->Ur[j][c];
+        if (a0 >= 0)
+          t += P[a0] * bk->J[1][j][3] + P[a0 + 1] * bk->J[1][j][4] + P[a0 + 2] * bk->J[1][j][5];
+        cb->Gc[act[a]][j] = t;
+      }
+    }
+  }
+}
+
+/* (U_k Pc U_l^T)[i][j] */
+static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_cblock *cl, int i, int j) {
+  qmb_real t = 0;
+  for (int c = ck->uc0; c < ck->uc1; c++) t += ck->Ur[i][c] * cl->Gc[c][j];
+  const int a0 = qmb_cblock_anchor_col(bk);
+  if (a0 >= 0) {
+    for (int c = 0; c < 3; c++) t += bk->J[1][i][3 + c] * cl->Gc[a0 + c][j];
+  }
+  return t;
+}
+
 /* A = J Sigma J^T + diag(comp) (lower triangle), n = nrow, lda = n. Blocks
- * couple only through a shared body, so row i of A is zero left of first[i]
- * (the first block sharing a body); the factorisation skips those zeros. */
+ * couple through a shared body with an own covariance, and contact blocks
+ * with each other: row i of A is zero left of first[i]; the factorisation
+ * skips those zeros. */
 static void assemble(qmb_data *d, int nblk, int n, int sub) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
+  int first_contact = n;
+  for (int k = 0; k < s->ncblk; k++) {
+    const int r = s->blk[s->cblk[k].blk].row0;
+    if (r < first_contact) first_contact = r;
+  }
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     int f = bk->row0;
@@ -63,14 +184,15 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
       const qmb_block *bl = &s->blk[l];
       for (int sk = 0; sk < 2; sk++) {
         for (int sl = 0; sl < 2; sl++) {
-          if (bk->body[sk] >= 0 && bk->body[sk] == bl->body[sl]) f = bl->row0;
+          if (own(bk, sk) && bk->body[sk] == bl->body[sl]) f = bl->row0;
         }
       }
     }
+    if (bk->contact >= 0 && first_contact < f) f = first_contact;
     for (int i = 0; i < bk->nrow; i++) {
       int r = bk->row0 + i;
       s->first[r] = f;
-      for (int c = f; c <= r; c++) A[r * n + c] = 0;
+      for (int c = f; c <= r; c++) A[AT(r, c)] = 0;
     }
   }
   for (int k = 0; k < nblk; k++) {
@@ -79,50 +201,79 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
       const qmb_block *bl = &s->blk[l];
       for (int sk = 0; sk < 2; sk++) {
         int b = bk->body[sk];
-        if (b < 0) continue;
+        if (!own(bk, sk)) continue;
         for (int sl = 0; sl < 2; sl++) {
           if (bl->body[sl] != b) continue;
           /* rows of k times columns of l: J_k G_l[sub..sub+5] */
           for (int i = 0; i < bk->nrow; i++) {
-            qmb_real *Arow = A + (bk->row0 + i) * n + bl->row0;
+            qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
             int jmax = (l == k) ? i + 1 : bl->nrow; /* lower triangle only */
             for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][sub][j], 3);
           }
         }
       }
     }
-    for (int i = 0; i < bk->nrow; i++) A[(bk->row0 + i) * n + bk->row0 + i] += bk->comp[i];
+    for (int i = 0; i < bk->nrow; i++) A[AT(bk->row0 + i, bk->row0 + i)] += bk->comp[i];
+  }
+  /* the common mode between contact blocks */
+  for (int k = 0; k < s->ncblk; k++) {
+    const qmb_cblock *ck = &s->cblk[k];
+    const qmb_block *bk = &s->blk[ck->blk];
+    for (int l = 0; l < s->ncblk; l++) {
+      const qmb_cblock *cl = &s->cblk[l];
+      const qmb_block *bl = &s->blk[cl->blk];
+      if (bl->row0 > bk->row0) continue;
+      for (int i = 0; i < bk->nrow; i++) {
+        qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
+        int jmax = (bl == bk) ? i + 1 : bl->nrow;
+        for (int j = 0; j < jmax; j++) Arow[j] += upu(bk, ck, cl, i, j);
+      }
+    }
   }
 }
 
-/* factor A and solve for lambda from the blocks' rhs; then delta = G lambda
- * (rows r0..11) for every body; G is computed for rows g0..11 (g0 <= r0).
- * Returns 0 on success. */
-static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int g0, int r0,
-                 qmb_real (*delta)[NX]) {
+/* factor A; returns 0 on success */
+static int factor(const qmb_model *m, qmb_data *d, int n) {
   qmb_scratch *s = &d->scratch;
-  compute_G(d, nblk, sub, g0);
-  assemble(d, nblk, n, sub);
   qmb_real mr = 1;
-  if (qmb_la_chol_env(s->A, n, n, s->first, &mr) != 0) {
+  s->inv_from = n;
+  if (qmb_la_chol_env(s->A, n, QMB_LA_PACKED, s->first, &mr) != 0) {
     d->min_pivot = 0;
     return -1;
   }
   if (mr < d->min_pivot) d->min_pivot = mr;
   if (mr < m->opt.pivot_warn) d->faults |= QMB_FAULT_SMALL_PIVOT;
+  return 0;
+}
+
+/* lambda from the blocks' rhs, then the displacements from the step's
+ * start: every body's own part n_b = G_b lambda (rows 0..11) and the common
+ * mode dc = sum Gc lambda. Returns 0 on success. */
+static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*delta)[NX],
+                 qmb_real *dc) {
+  qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
     for (int i = 0; i < s->blk[k].nrow; i++) s->lam[s->blk[k].row0 + i] = s->blk[k].rhs[i];
   }
-  qmb_la_chol_solve_env(s->A, n, n, s->first, s->lam);
+  qmb_la_chol_solve_env(s->A, n, QMB_LA_PACKED, s->first, s->lam);
   if (!qmb_la_finite(s->lam, n)) return -1;
+  qmb_la_zero(dc, NC);
+  for (int k = 0; k < s->ncblk; k++) {
+    const qmb_cblock *cb = &s->cblk[k];
+    const qmb_block *bk = &s->blk[cb->blk];
+    const qmb_real *lam = s->lam + bk->row0;
+    for (int i = 0; i < NC; i++) {
+      for (int j = 0; j < bk->nrow; j++) dc[i] += cb->Gc[i][j] * lam[j];
+    }
+  }
   for (int b = 0; b < m->nbody; b++) qmb_la_zero(delta[b], NX);
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     const qmb_real *lam = s->lam + bk->row0;
     for (int side = 0; side < 2; side++) {
+      if (!own(bk, side)) continue;
       int b = bk->body[side];
-      if (b < 0) continue;
-      for (int r = r0; r < NX; r++) {
+      for (int r = 0; r < NX; r++) {
         qmb_real t = 0;
         for (int j = 0; j < bk->nrow; j++) t += bk->G[side][r][j] * lam[j];
         delta[b][r] += t;
@@ -132,50 +283,162 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, int sub, int 
   return 0;
 }
 
-/* Simon & Chia: Sigma_b -= G_b A^-1 G_b^T with the full 12 rows of G (so the
- * pose-velocity cross covariance shrinks with its blocks and the result stays
- * positive semi-definite), A factored in s->A. A body whose result does not
- * factor keeps its covariance (flagged). */
-static void cov_project(const qmb_model *m, qmb_data *d, int nblk, int n) {
+/* the entries of A^-1 that the covariance updates and the slip test need,
+ * from row and column j0 on, in place of the factor (the solve is done):
+ * each call goes on from where the last one stopped (s->inv_from; n: the
+ * factor is whole) */
+static void inverse(qmb_data *d, int n, int j0) {
   qmb_scratch *s = &d->scratch;
-  const int r0 = 0;
-  for (int b = 0; b < m->nbody; b++) {
-    int first = n;
-    for (int r = r0; r < NX; r++) {
-      for (int i = 0; i < n; i++) s->Y[r][i] = 0;
-    }
+  QMB_ASSERT(s->inv_from >= 0); /* not after cov_update_common */
+  if (j0 >= s->inv_from) return;
+  qmb_la_chol_inv_env(s->A, n, QMB_LA_PACKED, s->first, j0, s->inv_from);
+  s->inv_from = j0;
+}
+
+/* (A^-1)_ij, i and j in the envelope (blocks that couple) */
+static inline qmb_real zinv(const qmb_scratch *s, int n, int i, int j) {
+  (void)n;
+  return i >= j ? s->A[AT(i, j)] : s->A[AT(j, i)];
+}
+
+/* Simon & Chia on every body's own part: N_b -= G_b A^-1 G_b^T, G_b =
+ * N6 J_b^T with N6 = N_b's columns of the position and rotation error (the
+ * rows of a position block depend on nothing else; J of the last
+ * linearisation, as G and A). Over the blocks that
+ * touch b (they couple through b, so their entries of A^-1 are in the
+ * envelope):
+ *   M = sum_k J_k^T (sum_l Z_kl J_l)   (6 x 6),   N_b -= (N6 M) N6^T,
+ * a quarter fewer products than G Z G^T and no limit on the number of
+ * blocks at a body. A body whose result is not positive definite keeps its
+ * covariance (flagged). */
+static void cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
+  qmb_scratch *s = &d->scratch;
+  inverse(d, n, 0);
+  for (int b = 1; b < m->nbody; b++) {
+    int kb[QMB_MAX_BLOCKS], sb[QMB_MAX_BLOCKS], nk = 0;
     for (int k = 0; k < nblk; k++) {
-      const qmb_block *bk = &s->blk[k];
       for (int side = 0; side < 2; side++) {
-        if (bk->body[side] != b) continue;
-        if (bk->row0 < first) first = bk->row0;
-        for (int r = r0; r < NX; r++) {
-          for (int j = 0; j < bk->nrow; j++) s->Y[r][bk->row0 + j] += bk->G[side][r][j];
+        if (s->blk[k].body[side] == b) kb[nk] = k, sb[nk++] = side;
+      }
+    }
+    if (nk == 0) continue; /* body not constrained */
+    qmb_real M[6][6] = {{0}};
+    for (int a = 0; a < nk; a++) {
+      const qmb_block *bk = &s->blk[kb[a]];
+      const qmb_real(*Jk)[6] = bk->Jlin[sb[a]];
+      /* Y = sum_l Z_kl J_l (rows of k) */
+      qmb_real Y[3][6] = {{0}};
+      for (int c = 0; c < nk; c++) {
+        const qmb_block *bl = &s->blk[kb[c]];
+        const qmb_real(*Jl)[6] = bl->Jlin[sb[c]];
+        for (int i = 0; i < bk->nrow; i++) {
+          qmb_real z[3];
+          for (int j = 0; j < bl->nrow; j++) z[j] = zinv(s, n, bk->row0 + i, bl->row0 + j);
+          for (int p = 0; p < 6; p++) {
+            qmb_real t = Y[i][p];
+            for (int j = 0; j < bl->nrow; j++) t += z[j] * Jl[j][p];
+            Y[i][p] = t;
+          }
+        }
+      }
+      for (int p = 0; p < 6; p++) {
+        for (int q = p; q < 6; q++) {
+          qmb_real t = M[p][q];
+          for (int i = 0; i < bk->nrow; i++) t += Jk[i][p] * Y[i][q];
+          M[p][q] = t;
         }
       }
     }
-    if (first == n) continue; /* body not constrained */
-    for (int r = r0; r < NX; r++) qmb_la_fwd_subst_env(s->A, n, n, s->first, s->Y[r], first);
+    for (int p = 0; p < 6; p++) {
+      for (int q = 0; q < p; q++) M[p][q] = M[q][p];
+    }
+    /* X = N6 M, then N_b - X N6^T (upper triangle, mirrored) */
+    const qmb_real *N = d->N[b];
+    qmb_real X[NX][6];
+    for (int r = 0; r < NX; r++) {
+      for (int q = 0; q < 6; q++) {
+        qmb_real t = 0;
+        for (int p = 0; p < 6; p++) t += N[r * NX + p] * M[p][q];
+        X[r][q] = t;
+      }
+    }
     qmb_real *Pn = s->Pn;
     for (int r = 0; r < NX; r++) {
       for (int c = r; c < NX; c++) {
         qmb_real t = 0;
-        for (int i = first; i < n; i++) t += s->Y[r][i] * s->Y[c][i];
-        Pn[r * NX + c] = Pn[c * NX + r] = d->P[b][r * NX + c] - t;
+        for (int q = 0; q < 6; q++) t += X[r][q] * N[c * NX + q];
+        Pn[r * NX + c] = N[r * NX + c] - t;
       }
     }
-    /* variances near zero (hard constraints) get the floor, then the result
-     * must factor to be accepted */
-    for (int r = 0; r < NX; r++) {
-      if (!(Pn[r * NX + r] > m->opt.var_min)) Pn[r * NX + r] = m->opt.var_min;
+    qmb_la_mirror(Pn, NX);
+    qmb_accept_cov(m, d, b, Pn);
+  }
+}
+
+/* the same for the common mode: Pc -= Gc A^-1 Gc^T over the contact rows
+ * (states not in use have zero rows in Gc and stay untouched), as Y Y^T
+ * with Y = Gc L_Z, Z = (A^-1)_cc = L_Z L_Z^T (a third fewer products than
+ * Gc Z Gc^T). Z is positive definite for a consistent factor; if its own
+ * factorisation fails the common mode is left as it was (flagged). */
+static void cov_update_common(const qmb_model *m, qmb_data *d, int n) {
+  qmb_scratch *s = &d->scratch;
+  if (s->ncblk == 0) return;
+  enum { NR = 2 * QMB_MAX_CONTACTS * 3 };
+  int act[NC], rows[NR], nr = 0, r0 = n;
+  const int na = qmb_cm_active(d, act);
+  const qmb_real *gc[NR]; /* Gc column of each contact row (stride 3) */
+  for (int k = 0; k < s->ncblk; k++) {
+    const qmb_cblock *cb = &s->cblk[k];
+    const qmb_block *bk = &s->blk[cb->blk];
+    if (bk->row0 < r0) r0 = bk->row0;
+    for (int j = 0; j < bk->nrow; j++) {
+      rows[nr] = bk->row0 + j;
+      gc[nr++] = &cb->Gc[0][j];
     }
-    if (qmb_cov_hygiene(&m->opt, Pn)) d->body_faults[b] |= QMB_FAULT_COV_CLAMP;
-    qmb_la_copy(s->L, Pn, NX * NX);
-    if (qmb_la_chol(s->L, NX, NX, NULL) != 0 || !qmb_la_finite(Pn, NX * NX)) {
-      d->body_faults[b] |= QMB_FAULT_UPDATE;
-      continue;
+  }
+  inverse(d, n, r0);
+  qmb_real Z[NR * NR];
+  for (int i = 0; i < nr; i++) {
+    for (int j = 0; j <= i; j++) Z[i * NR + j] = zinv(s, n, rows[i], rows[j]);
+  }
+  if (qmb_la_chol(Z, nr, NR, NULL) != 0) {
+    d->body_faults[0] |= QMB_FAULT_UPDATE;
+    return;
+  }
+  /* Y = Gc L_Z over the active states, in the common mode's scratch (it
+   * shares A's storage, done with: the last use of the inverse in a
+   * projection; NC x NR fits in NC x NC), then Pc -= Y Y^T */
+  _Static_assert(NR <= NC, "Y fits in the scratch");
+  s->inv_from = -1; /* A is gone */
+  qmb_real(*Y)[NR] = (qmb_real(*)[NR])s->cm.Pn;
+  for (int a = 0; a < na; a++) {
+    const int ia = 3 * act[a];
+    for (int j = 0; j < nr; j++) {
+      qmb_real t = 0;
+      for (int i = j; i < nr; i++) t += gc[i][ia] * Z[i * NR + j];
+      Y[a][j] = t;
     }
-    qmb_la_copy(d->P[b], Pn, NX * NX);
+  }
+  for (int a = 0; a < na; a++) {
+    qmb_real *pa = &d->Pc[act[a] * NC];
+    for (int b = a; b < na; b++) {
+      if (qmb_cm_ba_frozen(d, act[a], act[b])) continue;
+      qmb_real t = 0;
+      for (int j = 0; j < nr; j++) t += Y[a][j] * Y[b][j];
+      pa[act[b]] -= t;
+      if (b != a) d->Pc[act[b] * NC + act[a]] = pa[act[b]];
+    }
+  }
+  int st = qmb_cm_check(m, d);
+  if (st < 0) {
+    /* cannot happen for a consistent factor; never keep a broken matrix */
+    qmb_cm_init(m, d);
+    for (int c = 0; c < m->ncontact; c++) {
+      if (d->contact_active[c]) qmb_cm_anchor_set(m, d, c, 0, NULL, NULL);
+    }
+    d->body_faults[0] |= QMB_FAULT_UPDATE;
+  } else if (st > 0) {
+    d->body_faults[0] |= QMB_FAULT_COV_CLAMP;
   }
 }
 
@@ -203,71 +466,294 @@ static qmb_real max_residual(const qmb_data *d, int nblk) {
   return r;
 }
 
-static void apply_pose_delta(const qmb_model *m, qmb_data *d, qmb_real (*delta)[NX]) {
+/* the state at the step's start plus the displacements: every body's own
+ * part, then the whole robot moved rigidly by the common mode's root part;
+ * biases and anchors */
+static void apply_delta(const qmb_model *m, qmb_data *d, qmb_real (*delta)[NX],
+                        const qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
   for (int b = 0; b < m->nbody; b++) {
-    qmb_state *x = &d->x[b];
-    *x = s->x0[b];
-    for (int i = 0; i < 3; i++) {
-      x->p[i] += delta[b][i];
-      x->v[i] += delta[b][6 + i];
-      x->w[i] += delta[b][9 + i];
-    }
-    qmb_quat_boxplus(x->q, delta[b] + 3);
+    d->x[b] = s->x0[b];
+    if (b > 0) qmb_state_boxplus(&d->x[b], delta[b]);
+  }
+  qmb_cm_rigid(m->nbody, d->x, dc);
+  for (int i = 0; i < 3; i++) {
+    d->gyro_bias[i] = s->bias0[i] + dc[QMB_CM_BG + i];
+    d->acc_bias[i] = s->bias0[3 + i] + (d->ba_hold > 0 ? 0 : dc[QMB_CM_BA + i]);
+  }
+  for (int c = 0; c < m->ncontact; c++) {
+    if (!d->contact_active[c]) continue;
+    const qmb_real *da = dc + QMB_CM_ANCHOR(c);
+    for (int i = 0; i < 3; i++) d->anchor_pos[c][i] = s->anchor_pos0[c][i] + da[i];
+    qmb_la_copy(d->anchor_quat[c], s->anchor_quat0[c], 4);
+    qmb_quat_boxplus(d->anchor_quat[c], da + 3);
   }
 }
 
-qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
+static void save_start(const qmb_model *m, qmb_data *d) {
   qmb_scratch *s = &d->scratch;
-  const qmb_real tol = m->opt.tol;
-  int nrow = 0, nblk = 0, done = 0, factored = 0;
-  d->iter = 0;
   for (int b = 0; b < m->nbody; b++) {
     s->x0[b] = d->x[b];
     qmb_la_zero(s->delta_prev[b], NX);
   }
+  for (int c = 0; c < m->ncontact; c++) {
+    qmb_la_copy(s->anchor_pos0[c], d->anchor_pos[c], 3);
+    qmb_la_copy(s->anchor_quat0[c], d->anchor_quat[c], 4);
+  }
+  qmb_la_copy(s->bias0, d->gyro_bias, 3);
+  qmb_la_copy(s->bias0 + 3, d->acc_bias, 3);
+  qmb_la_zero(s->dc_prev, NC);
+}
+
+static void restore_start(const qmb_model *m, qmb_data *d) {
+  qmb_scratch *s = &d->scratch;
+  for (int b = 0; b < m->nbody; b++) {
+    d->x[b] = s->x0[b];
+    qmb_la_zero(s->delta[b], NX);
+  }
+  qmb_la_zero(s->dc, NC);
+  qmb_la_copy(d->gyro_bias, s->bias0, 3);
+  qmb_la_copy(d->acc_bias, s->bias0 + 3, 3);
+  for (int c = 0; c < m->ncontact; c++) {
+    qmb_la_copy(d->anchor_pos[c], s->anchor_pos0[c], 3);
+    qmb_la_copy(d->anchor_quat[c], s->anchor_quat0[c], 4);
+  }
+}
+
+/* The slip test of a contact block k, after the solve: its Lagrange
+ * multipliers lambda_k have the covariance (A^-1)_kk if the block's noise
+ * model holds; t = lambda_k^T (A^-1)_kk^-1 lambda_k is its chi^2 given
+ * every other row (a leave-one-out innovation test: a foot that moves
+ * against its anchor, while the kinematics and the other constraints hold,
+ * has a large multiplier). (A^-1)_kk comes from the selected inverse, unless
+ * chord iterations will need the factor (max_lin = 1): then as Y^T Y with
+ * Y = L^-1 E_k (forward substitutions from the block's first row). */
+static qmb_real contact_chi2(const qmb_model *m, qmb_data *d, const qmb_block *bk, int n) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real M[9], l[3];
+  const int r0 = bk->row0;
+  if (s->inv_from < n || m->opt.max_lin > 1) {
+    /* the factor is not needed again (the next iteration linearises anew;
+     * the covariance updates need the inverse anyway) */
+    inverse(d, n, r0);
+    for (int i = 0; i < bk->nrow; i++) {
+      for (int j = 0; j <= i; j++) M[i * 3 + j] = M[j * 3 + i] = zinv(s, n, r0 + i, r0 + j);
+    }
+  } else {
+    qmb_real Y[3][QMB_MAX_ROWS];
+    for (int j = 0; j < bk->nrow; j++) {
+      qmb_la_zero(Y[j], n);
+      Y[j][r0 + j] = 1;
+      qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, Y[j], r0);
+    }
+    for (int i = 0; i < bk->nrow; i++) {
+      for (int j = 0; j <= i; j++) {
+        qmb_real t = 0;
+        for (int r = r0; r < n; r++) t += Y[i][r] * Y[j][r];
+        M[i * 3 + j] = M[j * 3 + i] = t;
+      }
+    }
+  }
+  for (int i = 0; i < bk->nrow; i++) l[i] = s->lam[r0 + i];
+  if (qmb_la_chol(M, bk->nrow, 3, NULL) != 0) return 0;
+  qmb_la_fwd_subst(M, bk->nrow, 3, l, 0);
+  qmb_real t = 0;
+  for (int i = 0; i < bk->nrow; i++) t += l[i] * l[i];
+  return t;
+}
+
+/* the contact whose blocks of kind `kind` fail the slip gate worst, as a
+ * bit mask (0: none) */
+static unsigned slipped(const qmb_model *m, qmb_data *d, int nblk, int n, int kind) {
+  if (!(m->opt.slip_gate > 0)) return 0;
+  qmb_real worst = m->opt.slip_gate;
+  int c = -1;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &d->scratch.blk[k];
+    if (bk->contact < 0 || bk->kind != kind) continue;
+    qmb_real t = contact_chi2(m, d, bk, n);
+    if (t > worst) {
+      worst = t;
+      c = bk->contact;
+    }
+  }
+  return c < 0 ? 0 : 1u << c;
+}
+
+static void reanchor(const qmb_model *m, qmb_data *d, unsigned mask) {
+  for (int c = 0; c < m->ncontact; c++) {
+    if (!(mask & (1u << c))) continue;
+    qmb_cm_anchor_set(m, d, c, 0, NULL, NULL);
+    d->faults |= QMB_FAULT_SLIP;
+    qmb_count(&d->count.slips);
+  }
+}
+
+/* The position system linearised at the iterate (x0 plus the displacements
+ * delta_prev, dc_prev): the common mode's columns first (from the
+ * Jacobians at the iterate), then every own side's Jacobian in its
+ * coordinates: the own part is applied before the rigid motion, which turns
+ * it by R(e_theta): J_own = J [R, 0; 0, R Jl(n_theta)];
+ * rhs = -C + J_own n_j + U e_j. Then Gc, G, A, its factor, the solve. */
+static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
+  qmb_scratch *s = &d->scratch;
+  compute_U(d, nblk, 0, s->dc_prev);
+  qmb_real Re[9];
+  {
+    qmb_real qe[4];
+    qmb_quat_exp(qe, s->dc_prev + 3);
+    qmb_quat_to_mat(Re, qe);
+  }
+  const int turned = s->dc_prev[3] != 0 || s->dc_prev[4] != 0 || s->dc_prev[5] != 0;
+  for (int k = 0; k < s->ncblk; k++) {
+    const qmb_cblock *cb = &s->cblk[k];
+    qmb_block *bk = &s->blk[cb->blk];
+    for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = qmb_la_dot(cb->Ur[i], s->dc_prev, NX);
+  }
+  for (int k = 0; k < nblk; k++) {
+    qmb_block *bk = &s->blk[k];
+    if (bk->contact < 0) {
+      for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = 0;
+    }
+    for (int i = 0; i < bk->nrow; i++) bk->rhs[i] -= bk->c[i];
+    /* turned rows are general: no structural zeros left to skip */
+    if (turned && (own(bk, 0) || own(bk, 1))) bk->form = QMB_FORM_GEN;
+    for (int side = 0; side < 2; side++) {
+      if (!own(bk, side)) continue;
+      const qmb_real *dp = s->delta_prev[bk->body[side]];
+      qmb_real Jl[9], M[9];
+      qmb_so3_jl(Jl, dp + 3);
+      qmb_la_mul(M, Re, Jl, 3, 3, 3);
+      for (int i = 0; i < bk->nrow; i++) {
+        qmb_real *Ji = bk->J[side][i];
+        qmb_real jp[3], jt[3];
+        qmb_m3_mulvt(jp, Re, Ji);
+        qmb_m3_mulvt(jt, M, Ji + 3);
+        for (int c = 0; c < 3; c++) {
+          Ji[c] = jp[c];
+          Ji[3 + c] = jt[c];
+        }
+        for (int c = 0; c < 6; c++) bk->rhs[i] += Ji[c] * dp[c];
+      }
+    }
+    /* a contact block's anchor (its Jacobian in J[1][.][3..5]) */
+    const int a0 = qmb_cblock_anchor_col(bk);
+    if (a0 >= 0) {
+      const qmb_real *da = s->dc_prev + a0;
+      qmb_real Jl[9];
+      qmb_so3_jl(Jl, da);
+      for (int i = 0; i < bk->nrow; i++) {
+        qmb_real *Ji = bk->J[1][i];
+        if (bk->kind == QMB_KIND_CROT) to_x0_coords(Ji, Jl);
+        for (int c = 0; c < 3; c++) bk->rhs[i] += Ji[3 + c] * da[c];
+      }
+    }
+  }
+  compute_Gc(d);
+  compute_G(d, nblk, 0, 0);
+  for (int k = 0; k < nblk; k++) memcpy(s->blk[k].Jlin, s->blk[k].J, sizeof s->blk[k].J);
+  assemble(d, nblk, nrow, 0);
+  return factor(m, d, nrow) != 0 || solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1 : 0;
+}
+
+/* A0 lambda - alpha lambda with A0 = L L^T (the factor in s->A): the
+ * J0 Sigma J0^T lambda of the chord iterations */
+static void jsj_times(qmb_data *d, int nblk, int n, const qmb_real *lam, qmb_real *out) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real t[QMB_MAX_ROWS];
+  /* t = L^T lam, then out = L t (row by row of L, on the envelope) */
+  qmb_la_zero(t, n);
+  for (int i = 0; i < n; i++) {
+    const qmb_real *ri = s->A + AT(i, 0);
+    for (int k = s->first[i]; k <= i; k++) t[k] += ri[k] * lam[i];
+  }
+  for (int i = 0; i < n; i++) {
+    const qmb_real *ri = s->A + AT(i, 0);
+    qmb_real u = 0;
+    for (int k = s->first[i]; k <= i; k++) u += ri[k] * t[k];
+    out[i] = u;
+  }
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &s->blk[k];
+    for (int i = 0; i < bk->nrow; i++) out[bk->row0 + i] -= bk->comp[i] * lam[bk->row0 + i];
+  }
+}
+
+/* Gauss-Newton on the KKT conditions, then a chord method: the first
+ * opt.max_lin iterations linearise at the iterate (the first at the step's
+ * start), factor and solve; a further one re-evaluates only the
+ * constraints at the iterate x_j and solves with the last factor,
+ *   A lambda_j = -C(x_j) + J Sigma J^T lambda_{j-1}
+ * (J n_j + U e_j = J Sigma J^T lambda_{j-1}: the displacements are the
+ * previous multipliers' own). Its fixed point has alpha lambda = -C(x*), the
+ * soft constraints hold, and the displacement Sigma J^T lambda with the
+ * Jacobians of the last linearisation point, which differ from the
+ * solution's by the rotation in between: nothing in a step that converges
+ * in max_lin iterations (nearly every step), a small loss of optimality in
+ * one with a large correction (test_project: gradient 0.6 % of the prior's
+ * with tenths of a radian). An extra chord iteration costs one constraint
+ * evaluation and one triangular solve: max_lin bounds the worst case. */
+
+qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
+  qmb_scratch *s = &d->scratch;
+  const qmb_real tol = m->opt.tol;
+  int nrow = 0, nblk = 0, done = 0, factored = 0, gated = 0, nlin = 0;
+  d->iter = 0;
+  save_start(m, d);
   for (int it = 0;; it++) {
     nblk = qmb_constraint_pos(m, d, &nrow);
     qmb_real res = max_residual(d, nblk);
     if (it == 0) d->res_pos_before = res;
     d->res_pos_after = res;
     d->nrow_pos = nrow;
-    /* with cov_project, one factorisation is always done: the constraints
-     * carry information even when they already hold */
-    if (nblk == 0 || done || (res <= tol && (factored || !m->opt.cov_project)) ||
-        (factored && max_mismatch(d, nblk) <= tol)) {
+    /* one factorisation is always done: the constraints carry information
+     * even when they already hold */
+    if (nblk == 0 || done || (factored && max_mismatch(d, nblk) <= tol)) {
       done = 1;
       break;
     }
     if (it == m->opt.max_iter) break;
-    /* Jacobian wrt the error coordinates of x0, rhs = -C + J delta_j */
-    for (int k = 0; k < nblk; k++) {
-      qmb_block *bk = &s->blk[k];
-      for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = -bk->c[i];
-      for (int side = 0; side < 2; side++) {
-        int b = bk->body[side];
-        if (b < 0) continue;
-        const qmb_real *dp = s->delta_prev[b];
-        qmb_real Jl[9];
-        qmb_so3_jl(Jl, dp + 3);
-        for (int i = 0; i < bk->nrow; i++) {
-          qmb_real *Ji = bk->J[side][i];
-          qmb_real t0 = Ji[3], t1 = Ji[4], t2 = Ji[5];
-          Ji[3] = t0 * Jl[0] + t1 * Jl[3] + t2 * Jl[6];
-          Ji[4] = t0 * Jl[1] + t1 * Jl[4] + t2 * Jl[7];
-          Ji[5] = t0 * Jl[2] + t1 * Jl[5] + t2 * Jl[8];
-          for (int c = 0; c < 6; c++) bk->rhs[i] += Ji[c] * dp[c];
+    /* linearise at the start and at the next max_lin - 1 iterates (and
+     * whenever the factor has made way for its inverse) */
+    const int relin = factored && (nlin < m->opt.max_lin || s->inv_from < nrow);
+    if (!factored || relin) {
+      if (linearize(m, d, nblk, nrow) != 0) {
+        /* keep the unconstrained estimate */
+        restore_start(m, d);
+        d->res_pos_after = d->res_pos_before;
+        d->faults |= QMB_FAULT_POS_PROJ;
+        return QMB_WARN_PROJECTION;
+      }
+      nlin++;
+      if (!gated) {
+        /* a foot that slipped: its anchor goes to the foot, and the
+         * projection starts again (once) */
+        unsigned sl = slipped(m, d, nblk, nrow, QMB_KIND_CPOS);
+        gated = 1;
+        if (sl) {
+          reanchor(m, d, sl);
+          save_start(m, d);
+          it = -1;
+          nlin = 0;
+          continue;
         }
       }
+      factored = 1;
+    } else {
+      /* chord: rhs = -C(x_j) + J Sigma J^T lambda_{j-1} */
+      qmb_real jl[QMB_MAX_ROWS];
+      jsj_times(d, nblk, nrow, s->lam, jl);
+      for (int k = 0; k < nblk; k++) {
+        qmb_block *bk = &s->blk[k];
+        for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = jl[bk->row0 + i] - bk->c[i];
+      }
+      if (solve(m, d, nblk, nrow, s->delta, s->dc) != 0) {
+        restore_start(m, d);
+        d->res_pos_after = d->res_pos_before;
+        d->faults |= QMB_FAULT_POS_PROJ;
+        return QMB_WARN_PROJECTION;
+      }
     }
-    if (solve(m, d, nblk, nrow, 0, 0, 0, s->delta) != 0) {
-      /* keep the unconstrained estimate */
-      for (int b = 0; b < m->nbody; b++) d->x[b] = s->x0[b];
-      d->res_pos_after = d->res_pos_before;
-      d->faults |= QMB_FAULT_POS_PROJ;
-      return QMB_WARN_PROJECTION;
-    }
-    factored = 1;
     d->iter++;
     qmb_real change = 0;
     for (int b = 0; b < m->nbody; b++) {
@@ -277,22 +763,27 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
         s->delta_prev[b][i] = s->delta[b][i];
       }
     }
-    apply_pose_delta(m, d, s->delta);
+    for (int i = 0; i < NC; i++) {
+      qmb_real t = QMB_FABS(s->dc[i] - s->dc_prev[i]);
+      if (i >= QMB_CM_ANCHOR(0) && t > change) change = t;
+      s->dc_prev[i] = s->dc[i];
+    }
+    apply_delta(m, d, s->delta, s->dc);
     if (change <= tol) done = 1;
   }
-  /* a Gauss-Newton step may overshoot far from the solution: an iteration
-   * that ends with much larger violations than it started with (soft
-   * constraints may trade a little between rows) is not taken */
+  /* an iteration that ends with much larger violations than it started with
+   * (soft constraints may trade a little between rows) is not taken */
   if (factored && !(d->res_pos_after <= 4 * d->res_pos_before + 10 * tol)) {
-    for (int b = 0; b < m->nbody; b++) d->x[b] = s->x0[b];
+    restore_start(m, d);
     d->res_pos_after = d->res_pos_before;
     d->faults |= QMB_FAULT_POS_PROJ;
     return QMB_WARN_PROJECTION;
   }
-  if (factored && m->opt.cov_project) {
-    /* the factor of the last solve is still in s->A, its blocks were
-     * overwritten by the final residual evaluation only in c */
-    cov_project(m, d, nblk, nrow);
+  if (factored) {
+    /* the factor is still in s->A, G and Gc are the start's: the last
+     * constraint evaluation rewrote only J and c of the blocks */
+    cov_update_bodies(m, d, nblk, nrow);
+    cov_update_common(m, d, nrow);
   }
   if (!done) {
     d->faults |= QMB_FAULT_NOT_CONV;
@@ -301,29 +792,48 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   return QMB_OK;
 }
 
-qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
+/* the motion system of the current blocks, factored and solved; 0 on
+ * success */
+static int motion_solve(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   qmb_scratch *s = &d->scratch;
-  int nrow = 0;
-  int nblk = qmb_constraint_vel(m, d, &nrow);
-  d->nrow_vel = nrow;
-  d->res_vel_before = d->res_vel_after = max_residual(d, nblk);
-  if (nblk == 0) return QMB_OK;
   for (int k = 0; k < nblk; k++) {
     for (int i = 0; i < s->blk[k].nrow; i++) s->blk[k].rhs[i] = -s->blk[k].c[i];
   }
-  /* the mean moves only in (v, w) (eq. 33); the covariance projection needs
-   * the pose rows of G too */
-  if (solve(m, d, nblk, nrow, 6, m->opt.cov_project ? 0 : 6, 6, s->delta) != 0) {
+  compute_G(d, nblk, 6, 0);
+  compute_U(d, nblk, 6, s->dc_prev);
+  compute_Gc(d);
+  assemble(d, nblk, nrow, 6);
+  return factor(m, d, nrow) != 0 || solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1 : 0;
+}
+
+qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
+  qmb_scratch *s = &d->scratch;
+  int nrow = 0;
+  save_start(m, d);
+  int nblk = qmb_constraint_vel(m, d, &nrow, 0);
+  d->res_vel_before = d->res_vel_after = max_residual(d, nblk);
+  d->nrow_vel = nrow;
+  if (nblk == 0) return QMB_OK;
+  int ok = motion_solve(m, d, nblk, nrow) == 0;
+  if (ok) {
+    /* a loaded foot that moves is slipping: no zero-velocity rows for it in
+     * this step, and its anchor follows it */
+    unsigned skip = slipped(m, d, nblk, nrow, QMB_KIND_CVEL);
+    if (skip) {
+      reanchor(m, d, skip);
+      save_start(m, d);
+      nblk = qmb_constraint_vel(m, d, &nrow, skip);
+      d->nrow_vel = nrow;
+      ok = nblk == 0 || motion_solve(m, d, nblk, nrow) == 0;
+      if (nblk == 0) return QMB_OK;
+    }
+  }
+  if (!ok) {
     d->faults |= QMB_FAULT_VEL_PROJ;
     return QMB_WARN_PROJECTION;
   }
-  for (int b = 0; b < m->nbody; b++) {
-    for (int i = 0; i < 3; i++) {
-      d->x[b].v[i] += s->delta[b][6 + i];
-      d->x[b].w[i] += s->delta[b][9 + i];
-    }
-  }
-  if (m->opt.cov_project) cov_project(m, d, nblk, nrow);
+  apply_delta(m, d, s->delta, s->dc);
+  cov_update_common(m, d, nrow);
   /* residual after the solve: the rows are linear in (v, w), so
    * C + J delta = C + J Sigma J^T lambda = -alpha lambda exactly (no second
    * evaluation of the constraints) */

@@ -172,9 +172,14 @@ static void publish(est_node *n, est_filter *f, const est_sample *s, int st, int
     e.res_vel_after = (double)d->res_vel_after;
     e.iter = d->iter;
     e.faults = (int32_t)d->faults;
-    e.has_cov = 1;
+    qmb_real P0[QMB_NX * QMB_NX];
+    e.has_cov = qmb_get_cov(m, d, 0, P0) == QMB_OK;
     for (int r = 0; r < 12; r++)
-      for (int c = 0; c < 12; c++) e.root_cov[r][c] = (double)d->P[0][r * 12 + c];
+      for (int c = 0; c < 12; c++) e.root_cov[r][c] = e.has_cov ? (double)P0[r * 12 + c] : 0;
+    for (int k = 0; k < 3; k++) {
+      e.gyro_bias[k] = (double)d->gyro_bias[k];
+      e.acc_bias[k] = (double)d->acc_bias[k];
+    }
     for (int c = 0; c < m->ncontact; c++) contact[c] = (int8_t)(d->contact_active[c] != 0);
   } else {
     legodo_out o;
