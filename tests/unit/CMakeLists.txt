@@ -1,5 +1,5 @@
 # Check suites, one per library module; run by ctest (label unit).
-set(QMB_UNIT_SUITES la quat kin model ukf common constraint project contact step)
+set(QMB_UNIT_SUITES la quat kin model ukf common constraint project contact step outputs)
 foreach(s ${QMB_UNIT_SUITES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${s}.c)
     add_executable(test_${s} test_${s}.c)
