@@ -180,6 +180,150 @@ START_TEST(test_com_velocity_kinematic_link) {
 }
 END_TEST
 
+/* two position fixes on the torso, 0.2 m apart: they observe its heading.
+ * Started 0.1 rad off in yaw, the estimate must turn to the truth and put
+ * both points where they were measured (the lever-arm column of the fixes'
+ * Jacobian decides which way it turns) */
+START_TEST(test_position_fix_heading) {
+  qmb_model m;
+  one_body(&m);
+  qmb_la_zero(m.imu[0].quat, 4);
+  m.imu[0].quat[0] = 1;
+  m.nposfix = 2;
+  for (int i = 0; i < 2; i++) {
+    memset(&m.posfix[i], 0, sizeof m.posfix[i]);
+    m.posfix[i].body = 0;
+    m.posfix[i].pos[0] = (qmb_real)(i == 0 ? 0.1 : -0.1);
+    m.posfix[i].pos[1] = (qmb_real)0.02;
+    m.posfix[i].axes = 7;
+    m.posfix[i].noise = (qmb_real)0.001;
+  }
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  one_body_reset(&m);
+  /* the truth: at rest, as reset; the estimate turned by 0.1 rad about z */
+  qmb_real fix[2][3], t[3];
+  for (int i = 0; i < 2; i++) {
+    for (int k = 0; k < 3; k++) t[k] = m.posfix[i].pos[k] - m.body[0].ipos[k];
+    qmb_quat_rotate(fix[i], d.x[0].q, t);
+    for (int k = 0; k < 3; k++) fix[i][k] += d.x[0].p[k];
+  }
+  const qmb_real q0[4] = {d.x[0].q[0], d.x[0].q[1], d.x[0].q[2], d.x[0].q[3]};
+  qmb_state x = d.x[0];
+  const qmb_real yaw[3] = {0, 0, (qmb_real)0.1};
+  qmb_quat_boxplus(x.q, yaw);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, NULL), QMB_OK);
+  for (int k = 0; k < 100; k++) {
+    qmb_input in;
+    qmb_input_clear(&in, (qmb_real)0.005);
+    in.imu[0].acc_valid = 1;
+    in.imu[0].acc[2] = (qmb_real)9.81;
+    in.imu[0].gyro_valid = 7;
+    in.posfix_valid = 3;
+    qmb_la_copy(in.posfix[0], fix[0], 3);
+    qmb_la_copy(in.posfix[1], fix[1], 3);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  qmb_real dq[4], e[3];
+  qmb_quat_mul_conj(dq, d.x[0].q, q0);
+  qmb_quat_log(e, dq);
+  ck_assert_msg(qmb_v3_norm(e) < 0.01, "heading error %g rad", (double)qmb_v3_norm(e));
+  for (int i = 0; i < 2; i++) {
+    for (int k = 0; k < 3; k++) t[k] = m.posfix[i].pos[k] - m.body[0].ipos[k];
+    qmb_real r[3];
+    qmb_quat_rotate(r, d.x[0].q, t);
+    for (int k = 0; k < 3; k++)
+      ck_assert_msg(fabs((double)(d.x[0].p[k] + r[k] - fix[i][k])) < 0.003,
+                    "fix %d axis %d off by %g", i, k, (double)(d.x[0].p[k] + r[k] - fix[i][k]));
+  }
+}
+END_TEST
+
+/* one step of a model with only the prediction running (no gyro sample, no
+ * projection); returns the step's status */
+static qmb_status predict_once(const qmb_model *m, qmb_data *x, const qmb_real *enc) {
+  const qmb_real p[3] = {0, 0, (qmb_real)0.3}, q[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(m, x, p, q, enc), QMB_OK);
+  qmb_input in;
+  qmb_input_clear(&in, (qmb_real)0.005);
+  in.enc_n = m->nenc;
+  for (int i = 0; i < m->nenc; i++) {
+    in.enc[i] = enc[i];
+    in.enc_valid[i] = 1;
+  }
+  for (int i = 0; i < m->nimu; i++) {
+    in.imu[i].acc_valid = 1;
+    qmb_quat_rotate_inv(in.imu[i].acc, m->imu[i].quat, (const qmb_real[3]){0, 0, (qmb_real)9.81});
+  }
+  return qmb_step(m, x, &in);
+}
+
+/* the accelerometers' noise is a density: over a step of dt its velocity
+ * variance is noise^2 dt. Two models that differ only in that noise differ
+ * by exactly (s1^2 - s2^2) dt in the predicted velocity variances: the
+ * root's (common mode) and a thigh's with an accelerometer of its own */
+START_TEST(test_acc_noise_density) {
+  static qmb_model m1, m2;
+  static qmb_data d2;
+  tm_biped(&m1);
+  m1.nbody = 2;
+  m1.njoint = 1;
+  m1.ncontact = 0;
+  m1.nfsr = 0;
+  m1.nenc = 3;
+  m1.opt.project_pos = m1.opt.project_vel = 0;
+  m1.nimu = 2;
+  m1.imu[1] = m1.imu[0];
+  m1.imu[1].body = 1;
+  m1.imu[1].gyro_axes = 0;
+  ck_assert_int_eq(qmb_model_check(&m1), QMB_OK);
+  const qmb_real dt = (qmb_real)0.005, s1 = (qmb_real)0.05, s2 = (qmb_real)0.01;
+  const qmb_real enc[3] = {0, 0, (qmb_real)-0.3};
+  for (int imu = 0; imu < 2; imu++) {
+    m2 = m1;
+    m1.imu[imu].acc_noise = s1;
+    m2.imu[imu].acc_noise = s2;
+    ck_assert_int_ge(predict_once(&m1, &d, enc), 0);
+    ck_assert_int_ge(predict_once(&m2, &d2, enc), 0);
+    const double want = (double)((s1 * s1 - s2 * s2) * dt);
+    for (int i = 6; i < 9; i++) {
+      double got = imu == 0 ? (double)(d.Pc[i * QMB_NC + i] - d2.Pc[i * QMB_NC + i])
+                            : (double)(d.N[1][i * QMB_NX + i] - d2.N[1][i * QMB_NX + i]);
+      ck_assert_msg(fabs(got - want) < TOL(1e-3, 1e-2) * want,
+                    "IMU %d: velocity variance %d grows by %g more, want %g", imu, i - 6, got,
+                    want);
+    }
+    m1.imu[imu].acc_noise = m2.imu[imu].acc_noise = (qmb_real)0.01;
+  }
+}
+END_TEST
+
+/* the gyro bias is a random walk: without gyro samples its variance grows
+ * by gyro_bias_walk^2 dt a step, on the axes the gyro has */
+START_TEST(test_gyro_bias_walk) {
+  qmb_model m;
+  one_body(&m);
+  m.imu[0].gyro_axes = 3;
+  m.opt.gyro_bias_walk = (qmb_real)0.01;
+  one_body_reset(&m);
+  const qmb_real dt = (qmb_real)0.005;
+  const int bg = QMB_CM_BG * QMB_NC + QMB_CM_BG;
+  const double v0 = (double)d.Pc[bg];
+  ck_assert(fabs(v0 - (double)(m.opt.gyro_bias_std0 * m.opt.gyro_bias_std0)) < TOL(1e-12, 1e-8));
+  for (int k = 0; k < 40; k++) {
+    qmb_input in;
+    qmb_input_clear(&in, dt);
+    in.imu[0].acc_valid = 1;
+    qmb_quat_rotate_inv(in.imu[0].acc, m.imu[0].quat, (const qmb_real[3]){0, 0, (qmb_real)9.81});
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  const double want = v0 + 40 * (double)(m.opt.gyro_bias_walk * m.opt.gyro_bias_walk * dt);
+  ck_assert_msg(fabs((double)d.Pc[bg] - want) < TOL(1e-6, 1e-3) * want,
+                "gyro bias variance %g, want %g", (double)d.Pc[bg], want);
+  const int bz = (QMB_CM_BG + 2) * QMB_NC + QMB_CM_BG + 2;
+  ck_assert(d.Pc[bz] == 0); /* no z axis: not a state */
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("outputs");
   TCase *tc = tcase_create("outputs");
@@ -187,6 +331,9 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_acc_mount_rotation);
   tcase_add_test(tc, test_gyro_mount_rotation);
   tcase_add_test(tc, test_com_velocity_kinematic_link);
+  tcase_add_test(tc, test_position_fix_heading);
+  tcase_add_test(tc, test_acc_noise_density);
+  tcase_add_test(tc, test_gyro_bias_walk);
   suite_add_tcase(s, tc);
   return s;
 }
