@@ -324,6 +324,110 @@ START_TEST(test_gyro_bias_walk) {
 }
 END_TEST
 
+/* the gyro's noise is a density too: a torso at rest whose gyro reads
+ * white noise of that density (noise / sqrt(dt) a sample) must report an
+ * angular-velocity standard deviation that matches its actual error (a
+ * filter that took the density for a per-sample variance would claim 14x
+ * too little at 5 ms) */
+START_TEST(test_gyro_noise_consistent) {
+  qmb_model m;
+  one_body(&m);
+  m.imu[0].gyro_noise = (qmb_real)0.002;
+  /* a smooth angular velocity and a known bias: the estimate averages the
+   * samples and its variance is set by the gyro's noise */
+  m.body[0].angacc_std = 1;
+  m.opt.gyro_bias_std0 = (qmb_real)1e-4;
+  m.opt.gyro_bias_walk = (qmb_real)1e-6;
+  one_body_reset(&m);
+  const qmb_real dt = (qmb_real)0.005;
+  const double sd = (double)m.imu[0].gyro_noise / sqrt((double)dt);
+  rng_t r = {11};
+  double e2 = 0, v = 0;
+  int n = 0;
+  for (int k = 0; k < 800; k++) {
+    qmb_input in;
+    qmb_input_clear(&in, dt);
+    in.imu[0].acc_valid = 1;
+    qmb_quat_rotate_inv(in.imu[0].acc, m.imu[0].quat, (const qmb_real[3]){0, 0, (qmb_real)9.81});
+    in.imu[0].gyro_valid = 7;
+    for (int a = 0; a < 3; a++) in.imu[0].gyro[a] = (qmb_real)(sd * rng_n(&r));
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    if (k < 200) continue;
+    qmb_body_out o;
+    ck_assert_int_eq(qmb_get_body(&m, &d, 0, &o), QMB_OK);
+    for (int a = 0; a < 3; a++) {
+      e2 += (double)(o.x.w[a] * o.x.w[a]);
+      v += (double)(o.std[9 + a] * o.std[9 + a]);
+      n++;
+    }
+  }
+  const double ratio = sqrt(e2 / v);
+  ck_assert_msg(ratio > 0.4 && ratio < 3,
+                "angular velocity error RMS %g rad/s, reported std %g (ratio %g)", sqrt(e2 / n),
+                sqrt(v / n), ratio);
+}
+END_TEST
+
+/* with nothing to measure, the variances grow until the ceilings
+ * (var_max_pos, var_max_vel) hold them, flagged with QMB_FAULT_COV_CLAMP;
+ * the covariance stays positive definite */
+START_TEST(test_variance_ceiling) {
+  qmb_model m;
+  one_body(&m);
+  m.opt.var_max_pos = (qmb_real)0.01;
+  m.opt.var_max_vel = (qmb_real)0.05;
+  one_body_reset(&m);
+  int clamped = 0;
+  for (int k = 0; k < 600; k++) { /* 3 s without a sensor */
+    qmb_input in;
+    qmb_input_clear(&in, (qmb_real)0.005);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    clamped |= (d.faults & QMB_FAULT_COV_CLAMP) != 0;
+  }
+  ck_assert(clamped);
+  qmb_real P[QMB_NX * QMB_NX];
+  ck_assert_int_eq(qmb_get_cov(&m, &d, 0, P), QMB_OK);
+  for (int i = 0; i < QMB_NX; i++) {
+    const double lim = (double)(i < 6 ? m.opt.var_max_pos : m.opt.var_max_vel);
+    ck_assert_msg((double)P[i * QMB_NX + i] <= lim * (1 + 1e-6), "variance %d is %g > %g", i,
+                  (double)P[i * QMB_NX + i], lim);
+  }
+  ck_assert_int_eq(qmb_la_chol(P, QMB_NX, QMB_NX, NULL), 0);
+}
+END_TEST
+
+/* a near-perfect measurement (a position fix of 1 nm) would take the
+ * position variances to 1e-18 m^2; the floor var_min holds them there
+ * (flagged), so that the covariance stays well conditioned */
+START_TEST(test_variance_floor) {
+  qmb_model m;
+  one_body(&m);
+  m.nposfix = 1;
+  memset(&m.posfix[0], 0, sizeof m.posfix[0]);
+  m.posfix[0].body = 0;
+  qmb_la_copy(m.posfix[0].pos, m.body[0].ipos, 3);
+  m.posfix[0].axes = 7;
+  m.posfix[0].noise = (qmb_real)1e-9;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  one_body_reset(&m);
+  const qmb_real fix[3] = {d.x[0].p[0], d.x[0].p[1], d.x[0].p[2]};
+  for (int k = 0; k < 5; k++) {
+    qmb_input in;
+    qmb_input_clear(&in, (qmb_real)0.005);
+    in.posfix_valid = 1;
+    qmb_la_copy(in.posfix[0], fix, 3);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    ck_assert(d.faults & QMB_FAULT_COV_CLAMP);
+  }
+  for (int i = 0; i < 3; i++) {
+    const double v = (double)d.Pc[i * QMB_NC + i];
+    ck_assert_msg(v >= (double)m.opt.var_min * (1 - 1e-6),
+                  "position variance %d is %g < var_min %g", i, v, (double)m.opt.var_min);
+    ck_assert(v < 1e3 * (double)m.opt.var_min); /* and the fix did reach it */
+  }
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("outputs");
   TCase *tc = tcase_create("outputs");
@@ -334,6 +438,9 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_position_fix_heading);
   tcase_add_test(tc, test_acc_noise_density);
   tcase_add_test(tc, test_gyro_bias_walk);
+  tcase_add_test(tc, test_gyro_noise_consistent);
+  tcase_add_test(tc, test_variance_ceiling);
+  tcase_add_test(tc, test_variance_floor);
   suite_add_tcase(s, tc);
   return s;
 }
