@@ -428,6 +428,118 @@ START_TEST(test_variance_floor) {
 }
 END_TEST
 
+/* a hinge's encoder offset is added to the reading: the kinematics with
+ * reading e and offset o are those with reading e + o and no offset */
+START_TEST(test_hinge_offset) {
+  static qmb_model m, z;
+  tm_biped(&m);
+  z = m;
+  m.joint[1].hinge[0].offset = (qmb_real)0.2;  /* left knee */
+  m.joint[0].hinge[1].offset = (qmb_real)-0.1; /* left hip roll */
+  qmb_real enc[12] = {0}, enc_z[12];
+  enc[3] = (qmb_real)0.5;
+  qmb_la_copy(enc_z, enc, 12);
+  enc_z[3] += (qmb_real)0.2;
+  enc_z[1] += (qmb_real)-0.1;
+  const qmb_real p[3] = {0, 0, (qmb_real)0.3}, q[4] = {1, 0, 0, 0};
+  qmb_real pa[QMB_MAX_BODIES][3], qa[QMB_MAX_BODIES][4], pb[QMB_MAX_BODIES][3],
+      qb[QMB_MAX_BODIES][4];
+  ck_assert_int_eq(qmb_forward_kinematics(&m, p, q, enc, pa, qa), QMB_OK);
+  ck_assert_int_eq(qmb_forward_kinematics(&z, p, q, enc_z, pb, qb), QMB_OK);
+  for (int b = 0; b < m.nbody; b++) {
+    for (int i = 0; i < 3; i++) ck_assert(fabs((double)(pa[b][i] - pb[b][i])) < TOL(1e-12, 1e-6));
+    for (int i = 0; i < 4; i++) ck_assert(fabs((double)(qa[b][i] - qb[b][i])) < TOL(1e-12, 1e-6));
+  }
+  /* and the offsets do move the leg */
+  ck_assert_int_eq(qmb_forward_kinematics(&z, p, q, enc, pb, qb), QMB_OK);
+  ck_assert(fabs((double)(pa[3][0] - pb[3][0])) + fabs((double)(pa[3][1] - pb[3][1])) > 0.01);
+}
+END_TEST
+
+/* a contact's motion rows are the time derivative of its position rows:
+ * the foot moved by (v, w) over a short h changes the position residual by
+ * h times the velocity residual */
+START_TEST(test_contact_velocity_rows) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  for (int k = 0; k < 10; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  ck_assert(d.contact_active[0]);
+  const int f = m.contact[0].body;
+  const qmb_real v[3] = {(qmb_real)0.02, (qmb_real)-0.01, (qmb_real)0.03};
+  const qmb_real w[3] = {(qmb_real)0.4, (qmb_real)-0.3, (qmb_real)0.5};
+  qmb_la_copy(d.x[f].v, v, 3);
+  qmb_la_copy(d.x[f].w, w, 3);
+  int nrow, nb = qmb_constraint_vel(&m, &d, &nrow, 0);
+  qmb_real cv[3] = {0, 0, 0}, c0[3] = {0, 0, 0}, c1[3] = {0, 0, 0};
+  int found = 0;
+  for (int k = 0; k < nb; k++) {
+    const qmb_block *bk = &d.scratch.blk[k];
+    if (bk->kind == QMB_KIND_CVEL && bk->contact == 0) qmb_la_copy(cv, bk->c, 3), found++;
+  }
+  nb = qmb_constraint_pos(&m, &d, &nrow);
+  for (int k = 0; k < nb; k++) {
+    const qmb_block *bk = &d.scratch.blk[k];
+    if (bk->kind == QMB_KIND_CPOS && bk->contact == 0) qmb_la_copy(c0, bk->c, 3), found++;
+  }
+  const qmb_real h = (qmb_real)1e-4;
+  qmb_real hw[3];
+  for (int i = 0; i < 3; i++) {
+    d.x[f].p[i] += h * v[i];
+    hw[i] = h * w[i];
+  }
+  qmb_quat_boxplus(d.x[f].q, hw); /* world-frame rotation */
+  nb = qmb_constraint_pos(&m, &d, &nrow);
+  for (int k = 0; k < nb; k++) {
+    const qmb_block *bk = &d.scratch.blk[k];
+    if (bk->kind == QMB_KIND_CPOS && bk->contact == 0) qmb_la_copy(c1, bk->c, 3), found++;
+  }
+  ck_assert_int_eq(found, 3);
+  for (int i = 0; i < 3; i++) {
+    const double rate = (double)(c1[i] - c0[i]) / (double)h;
+    ck_assert_msg(fabs(rate - (double)cv[i]) < TOL(1e-5, 2e-2),
+                  "axis %d: d C_pos / dt %g, C_vel %g", i, rate, (double)cv[i]);
+  }
+}
+END_TEST
+
+/* a gyro on a limb (not the root) informs that limb's own part as well:
+ * its angular-velocity variances fall below those of the same step without
+ * the sample */
+START_TEST(test_limb_gyro_own_update) {
+  static qmb_model m;
+  static qmb_data d2;
+  tm_biped(&m);
+  m.opt.project_pos = m.opt.project_vel = 0;
+  m.nimu = 2;
+  m.imu[1] = m.imu[0];
+  m.imu[1].body = 2; /* a shank */
+  m.imu[1].has_acc = 0;
+  m.imu[1].gyro_axes = 7;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  d2 = d;
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  in.imu[1].gyro_valid = 7;
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  in.imu[1].gyro_valid = 0;
+  ck_assert_int_ge(qmb_step(&m, &d2, &in), 0);
+  for (int i = 9; i < 12; i++) {
+    const double with = (double)d.N[2][i * QMB_NX + i], without = (double)d2.N[2][i * QMB_NX + i];
+    ck_assert_msg(with < 0.9 * without,
+                  "shank angular velocity variance %d: %g with the gyro, %g without", i - 9, with,
+                  without);
+  }
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("outputs");
   TCase *tc = tcase_create("outputs");
@@ -441,6 +553,9 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_gyro_noise_consistent);
   tcase_add_test(tc, test_variance_ceiling);
   tcase_add_test(tc, test_variance_floor);
+  tcase_add_test(tc, test_hinge_offset);
+  tcase_add_test(tc, test_contact_velocity_rows);
+  tcase_add_test(tc, test_limb_gyro_own_update);
   suite_add_tcase(s, tc);
   return s;
 }
