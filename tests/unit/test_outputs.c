@@ -540,6 +540,68 @@ START_TEST(test_limb_gyro_own_update) {
 }
 END_TEST
 
+/* opt.max_iter bounds the position solves of a step, and a step that does
+ * not reach the tolerance uses every one of them (flagged) */
+START_TEST(test_max_iter_used) {
+  for (int it = 1; it <= 4; it++) {
+    qmb_model m;
+    tm_biped(&m);
+    m.opt.max_iter = it;
+    m.opt.max_lin = 1;
+    m.opt.tol = (qmb_real)1e-300; /* never reached */
+    qmb_real enc[12];
+    tm_biped_stand(&m, &d, enc);
+    qmb_input in;
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    qmb_state x = d.x[2];
+    const qmb_real w[3] = {(qmb_real)0.5, (qmb_real)0.15, 0};
+    qmb_quat_boxplus(x.q, w);
+    ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, NULL), QMB_OK);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_NOT_CONVERGED);
+    ck_assert(d.faults & QMB_FAULT_NOT_CONV);
+    ck_assert_int_eq(d.iter, it);
+    ck_assert_msg(d.res_pos_after < 0.25 * d.res_pos_before, "%d solves: residual %g -> %g", it,
+                  (double)d.res_pos_before, (double)d.res_pos_after);
+  }
+}
+END_TEST
+
+/* the joint velocity rows' compliance carries the encoder rates' variance
+ * on the lever arms of the hinge offsets downstream of each hinge:
+ * comp_joint_vel + sum_j |down_j|^2 var(rate) */
+START_TEST(test_velocity_row_compliance) {
+  qmb_model m;
+  tm_biped(&m);
+  const qmb_real o1[3] = {0, (qmb_real)0.01, (qmb_real)-0.02},
+                 o2[3] = {(qmb_real)0.015, 0, (qmb_real)-0.01};
+  qmb_la_copy(m.joint[0].hinge[1].pos, o1, 3); /* left hip: roll and pitch offsets */
+  qmb_la_copy(m.joint[0].hinge[2].pos, o2, 3);
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc); /* hip yaw and roll 0: the offsets keep their lengths and sum */
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  ck_assert(d.enc_rate_var > 0); /* differenced rates */
+  int nrow, nb = qmb_constraint_vel(&m, &d, &nrow, 0), found = 0;
+  double lever = 0;
+  for (int i = 0; i < 3; i++) {
+    lever += (double)((o1[i] + o2[i]) * (o1[i] + o2[i]) + o2[i] * o2[i]);
+  }
+  const double want = (double)m.opt.comp_joint_vel + lever * (double)d.enc_rate_var;
+  for (int k = 0; k < nb; k++) {
+    const qmb_block *bk = &d.scratch.blk[k];
+    if (bk->kind != QMB_KIND_JVEL || bk->body[1] != 1) continue;
+    found = 1;
+    for (int i = 0; i < bk->nrow; i++)
+      ck_assert_msg(fabs((double)bk->comp[i] - want) < TOL(1e-9, 1e-4) * want,
+                    "compliance %g, want %g", (double)bk->comp[i], want);
+  }
+  ck_assert(found);
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("outputs");
   TCase *tc = tcase_create("outputs");
@@ -556,6 +618,8 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_hinge_offset);
   tcase_add_test(tc, test_contact_velocity_rows);
   tcase_add_test(tc, test_limb_gyro_own_update);
+  tcase_add_test(tc, test_max_iter_used);
+  tcase_add_test(tc, test_velocity_row_compliance);
   suite_add_tcase(s, tc);
   return s;
 }
