@@ -15,13 +15,16 @@ src/ (the snippet must occur exactly once). For each mutant this script
      limit: counted as killed, since the tests noticed).
 
 The worktree's own src/ is never written. Results: WORK/results.json and
-WORK/results.md (one row per mutant, the score). Exit status 1 if a mutant
-marked `kill` in the list survived (or did not build: a mutation that no
-longer compiles must be fixed in the list), 2 on usage errors.
+WORK/results.md (one row per mutant, the score: killed or timed out over the
+mutants that built, those listed as equivalent left out). Exit status 1 if a
+mutant marked `kill` in the list survived (or did not build: a mutation that
+no longer compiles must be fixed in the list), 2 on usage errors. Mutants
+marked `open` (a known gap of the tests, README.md) may survive.
 
 Test stages (the first failing stage stops the mutant, unless --all-stages):
-  unit         ctest -L unit -LE float (the Check suites) and -L fuzz_corpus
-               (the fuzz harnesses' contract on their seeds)
+  unit         ctest -L unit -LE float (the Check suites) and the fuzz_corpus_*
+               replays (the fuzz harnesses' contract on their seeds; not the
+               fuzz_known_* tests, which expect the library's open violations)
   integration  the fast end-to-end checks: mutation_walk_targets,
                mutation_fall_targets, mutation_collision_targets (replays of
                recorded simulator runs through the estimator node with the
@@ -42,7 +45,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 
 STAGES = [
-    ("unit", ["-L", "^(unit|fuzz_corpus)$", "-LE", "float"]),
+    ("unit", ["-L", "^(unit|fuzz_corpus)$", "-LE", "float", "-E", "^fuzz_known_"]),
     ("integration", ["-R", "^(mutation_walk_targets|mutation_fall_targets|"
                      "mutation_collision_targets|hil_estimator_gaps|hil_estimator_hostile)$"]),
 ]
@@ -80,8 +83,8 @@ def read_mutations(path):
                 raise SystemExit(f"{path}:{n}: {len(row)} fields, want 7")
             mid, file, orig, repl, lists, expect, breaks = row
             unesc = lambda s: s.replace("\\n", "\n").replace("\\t", "\t")
-            if expect not in ("kill", "equivalent"):
-                raise SystemExit(f"{path}:{n}: expect must be kill or equivalent, not {expect}")
+            if expect not in ("kill", "equivalent", "open"):
+                raise SystemExit(f"{path}:{n}: expect must be kill, equivalent or open, not {expect}")
             muts.append({"id": mid, "file": file, "orig": unesc(orig), "repl": unesc(repl),
                          "lists": lists.split(","), "expect": expect, "breaks": breaks})
     ids = [m["id"] for m in muts]
@@ -233,7 +236,7 @@ def restore(copy, m, text):
 
 
 def write_results(work, results, listname, elapsed):
-    counted = [r for r in results if r["expect"] == "kill"]
+    counted = [r for r in results if r["expect"] != "equivalent"]
     det = [r for r in counted if r["outcome"] in ("killed", "timeout")]
     scored = [r for r in counted if r["outcome"] in ("killed", "timeout", "survived")]
     summary = {
@@ -244,13 +247,14 @@ def write_results(work, results, listname, elapsed):
         "survived": sum(r["outcome"] == "survived" for r in results),
         "build_error": sum(r["outcome"] == "build-error" for r in results),
         "equivalent_listed": sum(r["expect"] == "equivalent" for r in results),
+        "open_listed": sum(r["expect"] == "open" for r in results),
         "score": f"{len(det)}/{len(scored)}",
         "seconds": round(elapsed, 1),
     }
     with open(os.path.join(work, "results.json"), "w") as f:
         json.dump({"summary": summary, "mutants": results}, f, indent=1)
     lines = [f"# Mutation run ({listname} list)", "",
-             f"score (killed or timed out / scored mutants marked kill): **{summary['score']}**; "
+             f"score (killed or timed out / mutants not listed as equivalent that built): **{summary['score']}**; "
              f"{summary['killed']} killed, {summary['timeout']} timeout, {summary['survived']} survived, "
              f"{summary['build_error']} build errors, {summary['equivalent_listed']} listed as equivalent; "
              f"{summary['seconds']:.0f} s", "",

@@ -602,6 +602,28 @@ START_TEST(test_velocity_row_compliance) {
 }
 END_TEST
 
+/* the twist about an axis is an angle in (-pi, pi], the same for q and -q
+ * (one rotation) */
+START_TEST(test_twist_range) {
+  const qmb_real ax[3] = {0, 1, 0};
+  for (int k = -7; k <= 7; k++) {
+    const qmb_real th = (qmb_real)(0.45 * k);
+    qmb_real q[4], nq[4];
+    qmb_quat_axis_angle(q, ax, th);
+    for (int i = 0; i < 4; i++) nq[i] = -q[i];
+    const double a = (double)qmb_quat_twist(q, ax), b = (double)qmb_quat_twist(nq, ax);
+    const double pi = 3.14159265358979323846;
+    double want = fmod((double)th + pi, 2 * pi);
+    if (want <= 0) want += 2 * pi;
+    want -= pi;
+    ck_assert_msg(a > -pi && a <= pi && b > -pi && b <= pi, "twist of %g: %g and %g", (double)th, a,
+                  b);
+    ck_assert_msg(fabs(a - want) < TOL(1e-12, 1e-5) && fabs(b - want) < TOL(1e-12, 1e-5),
+                  "twist of %g: %g and %g, want %g", (double)th, a, b, want);
+  }
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("outputs");
   TCase *tc = tcase_create("outputs");
@@ -620,6 +642,7 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_limb_gyro_own_update);
   tcase_add_test(tc, test_max_iter_used);
   tcase_add_test(tc, test_velocity_row_compliance);
+  tcase_add_test(tc, test_twist_range);
   suite_add_tcase(s, tc);
   return s;
 }
