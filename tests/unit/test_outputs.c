@@ -1,7 +1,11 @@
-/* test_outputs.c - what qmb_step's outputs must say, checked where the other
- * suites do not look: force-sensor values out of range, an IMU mounted
- * rotated in its body, the centre-of-mass velocity of kinematic links on a
- * turning host (written against survivors of tests/mutation). */
+/* test_outputs.c - what the estimator's outputs must say where the other
+ * suites do not look: force sensors out of range, an IMU mounted turned in
+ * its body, the centre-of-mass velocity of kinematic links, position fixes,
+ * the noise densities and the bias random walk in the covariances, the
+ * variance floor and ceiling, hinge offsets, the motion rows as derivatives
+ * of the position rows, the projection's iteration bound, the twist range.
+ * Each test kills a mutant of tests/mutation that the other suites let
+ * live (tests/mutation/README.md). */
 #include "test_util.h"
 
 static qmb_data d;
