@@ -10,8 +10,34 @@
  *   qmb_reset(&model, &d, p, q, enc);       pose of the root + encoder angles
  *   every control step: fill a qmb_input, qmb_step(&model, &d, &in)
  *
- * Nothing here allocates, prints or exits. Functions returning qmb_status
- * leave their outputs unchanged on an error (< 0).
+ * One qmb_step, in order (src/qmb_step.c):
+ *   1. input: every value checked; a rejected one is skipped and flagged
+ *      (d->faults, QMB_WARN_INPUT); encoder rates differenced if not given
+ *   2. contacts: the feet's loads from the force sensors (zero offsets
+ *      tracked), lift-off with hysteresis; a contact the foot's kinematics
+ *      contradicts for long is flagged (QMB_FAULT_CONTACT)
+ *   3. predict: the root with the common mode (root error, gyro and
+ *      accelerometer bias, contact anchors), the accelerometer as its force
+ *      input; every other body's UKF with an unknown-force input
+ *   4. updates: the gyro on its axes; position fixes; without support
+ *      (lifted, fallen) a zero-velocity / gravity pseudo measurement
+ *   5. position projection: all bodies onto the joint (encoder) and contact
+ *      constraints, weighted by their covariances (eq. 12, 24-31)
+ *   6. motion projection: joint velocities from the encoder rates, loaded
+ *      feet at rest (eq. 35); a contact that fails its chi^2 gate slipped
+ *   7. absurd states repaired from the neighbours' kinematics; touchdowns
+ *      anchor a foot where the step's estimate puts it (the floor rule)
+ *   8. outputs: CoM and its velocity, covariances, counters, status
+ *
+ * Nothing here allocates, prints or exits; no global or static state is
+ * written. Functions returning qmb_status leave their outputs unchanged on
+ * an error (< 0); qmb_default_options, qmb_input_clear and qmb_get_com
+ * cannot fail and return nothing.
+ *
+ * Threads: a qmb_model is read-only after set-up and may be shared by any
+ * number of threads; a qmb_data belongs to one thread at a time (calls on
+ * the same qmb_data must not overlap; different qmb_data objects are
+ * independent).
  */
 #ifndef QMB_H
 #define QMB_H
@@ -95,7 +121,7 @@ qmb_status qmb_reset_(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3
 qmb_status qmb_set_body(const qmb_model *m, qmb_data *d, int body, const qmb_state *x,
                         const qmb_real *cov);
 
-/* one control step: predict, update, contacts, project; see DESIGN sec. 3 */
+/* one control step: the pipeline above */
 qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in);
 
 /* set an input to "nothing measured" with the given dt */

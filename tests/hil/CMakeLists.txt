@@ -69,9 +69,29 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
     string(APPEND _cargs " --sim-arg '${a}'")
   endforeach()
   set(_check "'${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_hil.py'")
-  # limits per filter and metric (check_hil.py --max / --min / --less); the
-  # walk's bounds of the first version; none yet for the other filters
-  set(_walk_limits "--max qmb.com_pos_err_final_m=0.10 --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  # limits per filter and metric (check_hil.py --max / --min / --less /
+  # --gyro-ratio): the figures of the README (seed 1, measured on this
+  # revision) with a margin of 1.5x, rounded up; the claims of the README as
+  # comparisons. A run is deterministic for a seed, so a limit fails only
+  # when the behaviour changed: update the README's figure with it.
+  #   ideal twin walk: QMB 5.6 mm end, 3.2 mm RMS, yaw 0.47 deg, tilt 0.19 deg RMS,
+  #   CoM velocity 9.0 mm/s, angular velocity 0.025 rad/s, on the gyro axes
+  #   0.98 / 0.93 x the raw gyro, NEES orientation 0.49, velocity 3.15;
+  #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m
+  set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.05 --max qmb.nees.orientation.mean=1.5 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  #   ideal twin collision: QMB 47 mm end, tilt 0.33 deg RMS, 12 mm/s;
+  #   leg odometry 38 mm, tilt 0.76 deg
+  set(_coll_limits "--max qmb.com_pos_err_final_m=0.071 --max qmb.tilt_err_rms_rad=0.0086 --max qmb.com_vel_err_rms_mps=0.019 --max leg_odometry.com_pos_err_final_m=0.057 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
+  #   twin with model mismatch: QMB 21 mm end, tilt 1.69 deg RMS (leg
+  #   odometry's IMU tilt is better here: 0.77 deg), 23 mm/s; leg odometry 31 mm
+  set(_mis_limits "--max qmb.com_pos_err_final_m=0.032 --max qmb.tilt_err_rms_rad=0.045 --max qmb.com_vel_err_rms_mps=0.035 --max leg_odometry.com_pos_err_final_m=0.046 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  #   realistic walk: QMB 138 mm end, 70 mm RMS, yaw 4.0 deg, tilt 0.75 deg RMS,
+  #   21.6 mm/s, 0.119 rad/s, on the gyro axes 1.02 / 1.07 x the raw gyro;
+  #   leg odometry 45 mm, tilt 1.23 deg, 45 mm/s
+  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=1.12 --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  #   realistic collision: QMB 87 mm end, tilt 0.68 deg RMS, 20 mm/s;
+  #   leg odometry 42 mm, tilt 1.25 deg, 46 mm/s
+  set(_rcoll_limits "--max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=1.12 --max leg_odometry.com_pos_err_final_m=0.064 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
   # experiment 1: walk 20 s at 0.07 m/s (these bounds are for the estimator's twin, qmb-sim
   # --profile ideal; the realistic robot is the scenario suite's)
   add_test(NAME hil_walk
@@ -85,7 +105,7 @@ ${_check} walk '${_hil}/walk' --filters ${QMB_HIL_FILTERS} ${_walk_limits}")
     COMMAND sh -c "rm -rf '${_hil}/collision' && '${QMB_HIL_RUNNER}' --experiment collision \
 --out '${_hil}/collision' --seed ${QMB_HIL_TEST_SEED} --duration 20 --impact-time ${QMB_HIL_TEST_IMPACT} --sim-arg --profile=ideal${_cargs} && \
 ${_check} collision '${_hil}/collision' --walk '${_hil}/walk' --impact ${QMB_HIL_TEST_IMPACT} \
---filters ${QMB_HIL_FILTERS}")
+--filters ${QMB_HIL_FILTERS} ${_coll_limits}")
   set_tests_properties(hil_collision PROPERTIES LABELS integration TIMEOUT 240
     FIXTURES_REQUIRED hil_walk_run RUN_SERIAL TRUE)
   # the estimator not on its own twin: the simulated robot's masses (+-10 %),
@@ -95,8 +115,17 @@ ${_check} collision '${_hil}/collision' --walk '${_hil}/walk' --impact ${QMB_HIL
     COMMAND sh -c "rm -rf '${_hil}/mismatch' && '${QMB_HIL_RUNNER}' --experiment walk --out '${_hil}/mismatch' \
 --seed ${QMB_HIL_TEST_SEED} --duration 20 --no-plots --sim-arg --profile=ideal --sim-arg --mismatch-mass --sim-arg 0.1 \
 --sim-arg --mismatch-length --sim-arg 0.02 --sim-arg --enc-offset --sim-arg 0.005 && \
-${_check} walk '${_hil}/mismatch' --filters ${QMB_HIL_FILTERS} ${_walk_limits}")
+${_check} walk '${_hil}/mismatch' --filters ${QMB_HIL_FILTERS} ${_mis_limits}")
   set_tests_properties(hil_walk_mismatch PROPERTIES LABELS integration TIMEOUT 240 RUN_SERIAL TRUE)
+  # both experiments on the default, realistic profile (the README's headline)
+  add_test(NAME hil_walk_realistic
+    COMMAND sh -c "rm -rf '${_hil}/rwalk' && '${QMB_HIL_RUNNER}' --experiment walk --out '${_hil}/rwalk' --seed ${QMB_HIL_TEST_SEED} --duration 20 --no-plots && ${_check} walk '${_hil}/rwalk' --filters ${QMB_HIL_FILTERS} ${_rwalk_limits}")
+  set_tests_properties(hil_walk_realistic PROPERTIES LABELS integration TIMEOUT 240
+    FIXTURES_SETUP hil_rwalk_run RUN_SERIAL TRUE)
+  add_test(NAME hil_collision_realistic
+    COMMAND sh -c "rm -rf '${_hil}/rcollision' && '${QMB_HIL_RUNNER}' --experiment collision --out '${_hil}/rcollision' --seed ${QMB_HIL_TEST_SEED} --duration 20 --impact-time ${QMB_HIL_TEST_IMPACT} --no-plots && ${_check} collision '${_hil}/rcollision' --walk '${_hil}/rwalk' --impact ${QMB_HIL_TEST_IMPACT} --filters ${QMB_HIL_FILTERS} ${_rcoll_limits}")
+  set_tests_properties(hil_collision_realistic PROPERTIES LABELS integration TIMEOUT 240
+    FIXTURES_REQUIRED hil_rwalk_run RUN_SERIAL TRUE)
   # the fallback without network namespaces: replay of the simulator's own log
   add_test(NAME hil_replay_fallback
     COMMAND sh -c "rm -rf '${_hil}/replay' && '${QMB_HIL_RUNNER}' --experiment walk --mode replay \

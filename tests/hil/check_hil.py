@@ -116,6 +116,27 @@ def less_problems(rep, pairs):
     return fails
 
 
+def gyro_ratio_problems(rep, ratios):
+    fails = []
+    ref = rep.get("sensor_reference") or {}
+    for f, limit in ratios:
+        got = ((ref.get("gyro_vs_filters") or {}).get(f) or {}).get("ratio_to_gyro")
+        axes = ref.get("gyro_axes") or []
+        if not got or not axes:
+            fails.append("--gyro-ratio %s: no gyro reference in report.json" % f)
+            continue
+        for ax in axes:
+            v = got.get(ax)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                fails.append("--gyro-ratio %s: axis %s has no ratio (%r)" % (f, ax, v))
+            elif not v <= limit:
+                fails.append("%s: angular-velocity error on gyro axis %s is %.3f x the raw "
+                             "gyro's, above %.3f (--gyro-ratio)" % (f, ax, v, limit))
+            else:
+                print("  ok: %s on gyro axis %s: %.3f x the raw gyro (<= %.3f)" % (f, ax, v, limit))
+    return fails
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description="checks of a qmb-hil run")
     ap.add_argument("experiment", choices=("walk", "collision"))
@@ -129,9 +150,13 @@ def main(argv):
     ap.add_argument("--max", action="append", default=[], metavar="FILTER.METRIC=V")
     ap.add_argument("--min", action="append", default=[], metavar="FILTER.METRIC=V")
     ap.add_argument("--less", action="append", default=[], metavar="A,B")
+    ap.add_argument("--gyro-ratio", action="append", default=[], metavar="FILTER=V",
+                    help="the filter's torso angular-velocity error on every gyro axis at "
+                         "most V times the raw gyro's (sensor_reference)")
     a = ap.parse_args(argv[1:])
     try:
         maxima = [hil_report.parse_limit(x) for x in a.max]
+        ratios = [hil_report.parse_limit(x) for x in a.gyro_ratio]
         minima = [hil_report.parse_limit(x) for x in a.min]
     except ValueError as e:
         ap.error(str(e))
@@ -155,6 +180,7 @@ def main(argv):
         fails += hil_report.coverage_problems(rep, filters, len(rows))
         fails += hil_report.limit_problems(rep, maxima, minima)
         fails += less_problems(rep, a.less)
+        fails += gyro_ratio_problems(rep, ratios)
         if a.experiment == "collision":
             recovery(rows, a.walk, a.impact, a.slip_extra, fails)
     if fails:
