@@ -19,6 +19,35 @@ import hil_report  # noqa: E402
 fails = []
 
 
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+
+
+def _rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
+
+
+def _mul(A, B):
+    return [[sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+
+def _tmulv(A, v):
+    return [sum(A[k][i] * v[k] for k in range(3)) for i in range(3)]
+
+
+def leg_torso_err(t):
+    """the synthetic leg odometry's torso angular-velocity error in body axes
+    at time t (hil_synth_log.c): R_est^T w_est - R_true^T w_true"""
+    rt = _rz(0.1 * t)
+    re = _mul(_rx(0.01), rt)
+    wt = [0.0, 0.0, 0.1]
+    we = [0.02, 0.0, 0.1]
+    a, b = _tmulv(re, we), _tmulv(rt, wt)
+    return [a[i] - b[i] for i in range(3)]
+
 def near(name, got, want, tol=1e-6):
     if got is None or not math.isclose(got, want, rel_tol=tol, abs_tol=tol):
         fails.append("%s: got %r, want %r" % (name, got, want))
@@ -75,13 +104,14 @@ def main(argv):
         near("leg tilt_err_rms_rad", o["tilt_err_rms_rad"], 0.01)
         near("leg yaw_err_rms_rad", o["yaw_err_rms_rad"], 0.0)
         near("leg ang_vel_err_rms_radps", o["ang_vel_err_rms_radps"], 0.02)
-        # a world-x error seen in the torso axes of a torso yawed by 0.1 t
-        cx = 0.02 * math.sqrt(sum(math.cos(0.1 * t) ** 2 for t in ts) / len(ts))
-        cy = 0.02 * math.sqrt(sum(math.sin(0.1 * t) ** 2 for t in ts) / len(ts))
+        # body-frame error: the estimate (world error (0.02, 0, 0), torso
+        # rolled by 0.01 rad about world x) in its own axes, less the truth
+        # in the true axes of a torso yawed by 0.1 t
+        ex = [leg_torso_err(t) for t in ts]
         ax = o["ang_vel_err_rms_axes_radps"]
-        near("leg ang vel x (torso)", ax["x"], cx)
-        near("leg ang vel y (torso)", ax["y"], cy)
-        near("leg ang vel z (torso)", ax["z"], 0.0)
+        for i, name in enumerate("xyz"):
+            near("leg ang vel %s (torso)" % name, ax[name],
+                 math.sqrt(sum(e[i] ** 2 for e in ex) / len(ex)))
         near("leg step_ns_median", o["step_ns_median"], 500)
         if o["nees"]["has_cov"] is not False:
             fails.append("leg odometry: nees.has_cov %r" % o["nees"]["has_cov"])
@@ -136,7 +166,7 @@ def main(argv):
     near("gyro vs qmb x", g["gyro_vs_filters"]["qmb"]["ang_vel_err_rms_radps"]["x"], 0.0)
     if absent != "leg_odometry":
         near("gyro vs leg x", g["gyro_vs_filters"]["leg_odometry"]["ratio_to_gyro"]["x"],
-             cx / 0.003)
+             math.sqrt(sum(leg_torso_err(t)[0] ** 2 for t in ts) / len(ts)) / 0.003)
 
     rows = list(csv.DictReader(open(os.path.join(d, "errors.csv"))))
     if len(rows) != 1001:
@@ -154,7 +184,7 @@ def main(argv):
             fails.append("csv gyro_err_z %r, want empty" % rows[10]["gyro_err_z"])
         if absent != "leg_odometry":
             near("csv leg torso x", float(rows[200]["leg_odometry_angvel_err_tx"]),
-                 0.02 * math.cos(0.1))
+                 leg_torso_err(1.0)[0])
             if rows[10]["leg_odometry_nees_pos"] != "":
                 fails.append("csv leg_odometry_nees_pos %r, want empty" %
                              rows[10]["leg_odometry_nees_pos"])

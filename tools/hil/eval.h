@@ -119,7 +119,7 @@ typedef struct eval_err_ {
   double tilt;              /* angle between estimated and true torso z axis */
   double vel[3], vel_n;     /* CoM velocity, world */
   double w[3], w_n;         /* torso angular velocity, world */
-  double w_torso[3];        /* the same in the true torso axes */
+  double w_torso[3];        /* torso angular velocity in its own axes, estimate less truth */
   double nees[EVAL_NBLOCK]; /* NaN without a usable covariance */
 } eval_err;
 

@@ -56,7 +56,17 @@ static void compute_err(eval_err *o, const eval_truth *t, const eval_body *tb, c
   o->rot = qt_quat_angle(qerr);
   qt_quat_to_rpy(qerr, &o->rpy[0], &o->rpy[1], &o->rpy[2]);
   o->tilt = qt_tilt_between(qe, qt);
-  qt_quat_rotate_inv(o->w_torso, qt, o->w);
+  /* the torso's angular velocity in its own axes, the estimate's in the
+   * estimated axes, the truth's in the true ones: what a body-mounted gyro
+   * measures, and so the figure to hold against the raw gyro (a heading
+   * error, which no 2-axis gyro can see, turns the world-frame vector but
+   * not this one; o->w keeps the world-frame error) */
+  {
+    double we[3], wt[3];
+    qt_quat_rotate_inv(we, qe, e->root.angvel);
+    qt_quat_rotate_inv(wt, qt, tb->angvel);
+    sub3(o->w_torso, we, wt);
+  }
   for (int b = 0; b < EVAL_NBLOCK; b++) o->nees[b] = QNAN;
   if (e->has_cov) {
     double d[EVAL_NBLOCK][3];
