@@ -1,5 +1,7 @@
 # check_no_heap.cmake - fail if any archive in FILES refers to a heap
-# allocator (or to stdio / exit, which a real-time library must not call).
+# allocator (or to stdio / exit, which a real-time library must not call),
+# or defines writable static data (nm types b, B, d, D, C: state shared
+# between qmb_data objects, which the threading rule of qmb.h excludes).
 #   cmake -DNM=nm -DFILES="libqmb.a;libqmb_port.a" -P check_no_heap.cmake
 set(heap malloc calloc realloc reallocarray free aligned_alloc posix_memalign memalign
     valloc pvalloc strdup strndup __libc_malloc __libc_calloc __libc_free
@@ -23,6 +25,10 @@ foreach(f ${FILES})
     message(FATAL_ERROR "${f} refers to: ${found}")
   endif()
   execute_process(COMMAND ${NM} --defined-only ${f} OUTPUT_VARIABLE def)
+  string(REGEX MATCHALL "[0-9a-f]+ [bBdDC] [^\n]+" wr "${def}")
+  if(wr)
+    message(FATAL_ERROR "${f} has writable static data: ${wr}")
+  endif()
   string(REGEX MATCHALL " [TDRBC] [^\n]+" defs "${def}")
   string(REGEX REPLACE " [TDRBC] " "" defs "${defs}")
   string(REPLACE "U " "" syms "${syms}")
