@@ -8,6 +8,11 @@ foreach(s ${QMB_UNIT_SUITES})
     # test code compares against double references on purpose
     target_compile_options(test_${s} PRIVATE ${QMB_WARNINGS} -Wno-missing-prototypes -Wno-double-promotion)
     add_test(NAME unit_${s} COMMAND test_${s})
-    set_tests_properties(unit_${s} PROPERTIES LABELS unit TIMEOUT 120)
+    # under an emulator (the Geode build runs them in qemu-i386) ~5x slower
+    if(CMAKE_CROSSCOMPILING)
+      set_tests_properties(unit_${s} PROPERTIES LABELS unit TIMEOUT 600)
+    else()
+      set_tests_properties(unit_${s} PROPERTIES LABELS unit TIMEOUT 120)
+    endif()
   endif()
 endforeach()

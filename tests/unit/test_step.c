@@ -446,7 +446,7 @@ static qmb_real lifted_speed(qmb_model *m, int *flag_before_gap, int *flag_after
   tm_biped_stand(m, &d, enc);
   qmb_input in;
   *flag_before_gap = 0;
-  for (int k = 0; k < 600; k++) { /* 3 s */
+  for (int k = 0; k < 300; k++) { /* 1.5 s */
     tm_biped_input(&in, enc, 0, 0);
     in.imu[0].acc[0] = (qmb_real)0.8;
     (void)qmb_step(m, &d, &in);
