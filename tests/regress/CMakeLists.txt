@@ -21,6 +21,11 @@ if(TARGET qmb-replay)
     list(APPEND _regress_update
       COMMAND ${QMB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare.py ${_one} --update)
   endforeach()
+  # the comparison itself: changed copies of the references must fail, with the field and step
+  add_test(NAME regress_selftest
+    COMMAND ${QMB_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/selftest.py
+            ${CMAKE_CURRENT_SOURCE_DIR}/ref walk)
+  set_tests_properties(regress_selftest PROPERTIES LABELS regress TIMEOUT 60)
   add_custom_target(regress_update ${_regress_update}
     DEPENDS qmb-replay qmb-regress-dump qmb-estimator qmb-eval
     COMMENT "replay regression: rewriting tests/regress/ref" VERBATIM)

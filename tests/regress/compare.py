@@ -191,6 +191,35 @@ def compare_figures(ref, new, scale, problems):
                             f" (tolerance {'identical' if exact else f'{scale * FIG_ABS:g} + {scale * FIG_REL:g}*|old|'})")
 
 
+def compare_dirs(ref, new, name, scale):
+    """Compares new/NAME_*.csv with ref/NAME_*.csv. Returns the problems, the
+    largest difference within tolerance per unit, the number of references."""
+    made = sorted(f for f in os.listdir(new) if f.startswith(name + "_"))
+    problems, stats = [], {}
+    refs = sorted(f for f in os.listdir(ref) if f.startswith(name + "_") and f.endswith(".csv"))
+    if not refs:
+        problems.append(f"no reference files {name}_*.csv in {ref}")
+    for f in refs:
+        if f not in made:
+            problems.append(f"{f}: in the reference, not written now")
+    for f in made:
+        if f not in refs:
+            problems.append(f"{f}: written now, not in the reference")
+    # the estimates first, the figures (derived from them) last
+    for f in sorted(refs, key=lambda f: (f.endswith("_figures.csv"), f)):
+        if f not in made:
+            continue
+        r, n = os.path.join(ref, f), os.path.join(new, f)
+        try:
+            if f.endswith("_figures.csv"):
+                compare_figures(r, n, scale, problems)
+            else:
+                compare_table(r, n, scale, problems, stats)
+        except ValueError as e:
+            problems.append(str(e))
+    return problems, stats, len(refs)
+
+
 def run(cmd, log):
     with open(log, "w") as f:
         p = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT)
@@ -243,28 +272,7 @@ def main():
         print(f"compare.py: {o.name}: wrote {len(made)} reference files to {o.ref}: {' '.join(made)}")
         return 0
 
-    problems, stats = [], {}
-    refs = sorted(f for f in os.listdir(o.ref) if f.startswith(o.name + "_") and f.endswith(".csv"))
-    if not refs:
-        problems.append(f"no reference files {o.name}_*.csv in {o.ref}")
-    for f in refs:
-        if f not in made:
-            problems.append(f"{f}: in the reference, not written now")
-    for f in made:
-        if f not in refs:
-            problems.append(f"{f}: written now, not in the reference")
-    # the estimates first, the figures (derived from them) last
-    for f in sorted(refs, key=lambda f: (f.endswith("_figures.csv"), f)):
-        if f not in made:
-            continue
-        r, n = os.path.join(o.ref, f), os.path.join(new, f)
-        try:
-            if f.endswith("_figures.csv"):
-                compare_figures(r, n, o.tol_scale, problems)
-            else:
-                compare_table(r, n, o.tol_scale, problems, stats)
-        except ValueError as e:
-            problems.append(str(e))
+    problems, stats, nref = compare_dirs(o.ref, new, o.name, o.tol_scale)
     secs = time.monotonic() - t0
     if problems:
         print(f"compare.py: {o.name}: the estimates moved ({len(problems)} problems):")
@@ -277,7 +285,7 @@ def main():
         print("  and review and commit tests/regress/ref (git diff --stat tests/regress/ref)")
         return 1
     big = ", ".join(f"{u} {v:.3g}" for u, v in sorted(stats.items()))
-    print(f"compare.py: {o.name}: {len(refs)} files equal to the reference within tolerance"
+    print(f"compare.py: {o.name}: {nref} files equal to the reference within tolerance"
           f" (largest differences: {big or 'none'}); {secs:.2f} s")
     return 0
 
