@@ -5,12 +5,15 @@ recorded log and compares its outputs with the stored references.
   compare.py --name NAME --log LOG[.gz] --replay QMB_REPLAY --dump REGRESS_DUMP
              --work DIR --ref REFDIR [--every N] [--tol-scale K] [--update]
              [--regen TEXT]
+  compare.py --name NAME --log DUMP --step "CMD" --start-pose-file FILE ... (the same)
 
 Steps: LOG (gzip-compressed if it ends in .gz) is decompressed into DIR;
 qmb-replay --no-plots runs the estimator node on it (LCM input path);
 qmb-regress-dump writes every filter's estimates (NAME_<filter>.csv, every
 N-th step; NAME_<filter>_steps.csv, every step); report.json (the figures
-against the ground truth) is flattened into NAME_figures.csv. With --update
+against the ground truth) is flattened into NAME_figures.csv. With --step,
+CMD (qmb-regress-step, maybe under an emulator) runs on the sensor dump DUMP
+instead and writes NAME_qmb.csv and NAME_qmb_steps.csv. With --update
 these files replace REFDIR/NAME_*; otherwise each is compared with its
 reference field by field with the tolerances of TOLERANCES (times K), and
 every field out of tolerance is reported with the step, the old and the new
@@ -24,6 +27,7 @@ import json
 import math
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -233,8 +237,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--name", required=True)
     ap.add_argument("--log", required=True)
-    ap.add_argument("--replay", required=True, help="qmb-replay")
-    ap.add_argument("--dump", required=True, help="qmb-regress-dump")
+    ap.add_argument("--replay", help="qmb-replay")
+    ap.add_argument("--dump", help="qmb-regress-dump")
+    ap.add_argument("--step", help="instead of --replay/--dump: the qmb-regress-step command "
+                    "(LOG is then a sensor dump)")
+    ap.add_argument("--start-pose-file", help="with --step: the file holding X,Y,Z,QW,QX,QY,QZ")
     ap.add_argument("--work", required=True)
     ap.add_argument("--ref", required=True)
     ap.add_argument("--every", type=int, default=10)
@@ -244,6 +251,8 @@ def main():
     o = ap.parse_args()
     if not re.match(r"^[a-z0-9_]+$", o.name):
         ap.error("--name: lower-case letters, digits and _ only")
+    if not (o.step and o.start_pose_file) and not (o.replay and o.dump):
+        ap.error("give --replay and --dump, or --step and --start-pose-file")
     if o.every < 1 or not (math.isfinite(o.tol_scale) and o.tol_scale > 0):
         ap.error("--every must be >= 1, --tol-scale finite and > 0")
     t0 = time.monotonic()
@@ -255,11 +264,17 @@ def main():
     opener = gzip.open if o.log.endswith(".gz") else open
     with opener(o.log, "rb") as fi, open(log, "wb") as fo:
         shutil.copyfileobj(fi, fo)
-    out = os.path.join(work, "out")
-    run([o.replay, "--no-plots", "--out", out, log], os.path.join(work, "replay.out"))
-    run([o.dump, "--every", str(o.every), os.path.join(out, "run.lcmlog"), new, o.name],
-        os.path.join(work, "dump.out"))
-    write_figures(os.path.join(out, "report.json"), os.path.join(new, o.name + "_figures.csv"))
+    if o.step:
+        with open(o.start_pose_file) as f:
+            pose = f.read().strip()
+        run(shlex.split(o.step) + ["--every", str(o.every), "--start-pose", pose, log, new, o.name],
+            os.path.join(work, "step.out"))
+    else:
+        out = os.path.join(work, "out")
+        run([o.replay, "--no-plots", "--out", out, log], os.path.join(work, "replay.out"))
+        run([o.dump, "--every", str(o.every), os.path.join(out, "run.lcmlog"), new, o.name],
+            os.path.join(work, "dump.out"))
+        write_figures(os.path.join(out, "report.json"), os.path.join(new, o.name + "_figures.csv"))
     made = sorted(f for f in os.listdir(new) if f.startswith(o.name + "_"))
 
     if o.update:
@@ -286,7 +301,7 @@ def main():
         return 1
     big = ", ".join(f"{u} {v:.3g}" for u, v in sorted(stats.items()))
     print(f"compare.py: {o.name}: {nref} files equal to the reference within tolerance"
-          f" (largest differences: {big or 'none'}); {secs:.2f} s")
+          f" (largest absolute differences by tolerance class: {big or 'none'}); {secs:.2f} s")
     return 0
 
 

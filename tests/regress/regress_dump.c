@@ -27,6 +27,7 @@
 
 #include "qmb_lcm_check.h"
 #include "qmb_tool.h"
+#include "regress_csv.h"
 
 #define MAX_FILTERS 8
 
@@ -46,64 +47,32 @@ static FILE *open_csv(const char *dir, const char *name, const char *filt, const
   return fp;
 }
 
-static void header(filter *f, const qmb_estimate_t *e) {
-  static const char *const ax = "xyz", *const qa = "wxyz";
-  static const char *const var[4] = {"dp", "dth", "dv", "dw"};
-  FILE *fp = f->every;
-  fputs("seq,utime", fp);
-  for (int b = 0; b < e->nbody; b++) {
-    for (int k = 0; k < 3; k++) fprintf(fp, ",%s.pos_%c", e->body_name[b], ax[k]);
-    for (int k = 0; k < 4; k++) fprintf(fp, ",%s.quat_%c", e->body_name[b], qa[k]);
-    if (b == 0) {
-      for (int k = 0; k < 3; k++) fprintf(fp, ",%s.vel_%c", e->body_name[b], ax[k]);
-      for (int k = 0; k < 3; k++) fprintf(fp, ",%s.angvel_%c", e->body_name[b], ax[k]);
-      for (int g = 0; g < 4; g++)
-        for (int k = 0; k < 3; k++) fprintf(fp, ",%s.var_%s_%c", e->body_name[b], var[g], ax[k]);
-    }
-  }
-  fputs(",com_x,com_y,com_z,com_vel_x,com_vel_y,com_vel_z,has_cov", fp);
-  for (int c = 0; c < e->ncontact; c++) fprintf(fp, ",contact_%d", c);
-  fputs(",status,faults,iter,res_pos_before,res_pos_after,res_vel_before,res_vel_after", fp);
-  fputs(",gyro_bias_x,gyro_bias_y,gyro_bias_z,acc_bias_x,acc_bias_y,acc_bias_z\n", fp);
-  fputs("seq", f->steps);
-  for (int c = 0; c < e->ncontact; c++) fprintf(f->steps, ",contact_%d", c);
-  fputs(",status,faults,iter\n", f->steps);
-}
-
-static void put(FILE *fp, const double *v, int n) {
-  for (int k = 0; k < n; k++) fprintf(fp, ",%.17g", v[k]);
-}
-
-static void row(filter *f, const qmb_estimate_t *e, int every) {
-  if (e->seq % every == 0) {
-    FILE *fp = f->every;
-    fprintf(fp, "%lld,%lld", (long long)e->seq, (long long)e->utime);
-    for (int b = 0; b < e->nbody; b++) {
-      put(fp, e->pos[b], 3);
-      put(fp, e->quat[b], 4);
-      if (b == 0) {
-        put(fp, e->vel[b], 3);
-        put(fp, e->angvel[b], 3);
-        put(fp, e->cov_diag[b], 12);
-      }
-    }
-    put(fp, e->com, 3);
-    put(fp, e->com_vel, 3);
-    fprintf(fp, ",%d", e->has_cov ? 1 : 0);
-    for (int c = 0; c < e->ncontact; c++) fprintf(fp, ",%d", e->contact[c] ? 1 : 0);
-    fprintf(fp, ",%d,%d,%d", e->status, e->faults, e->iter);
-    const double res[4] = {e->res_pos_before, e->res_pos_after, e->res_vel_before,
-                           e->res_vel_after};
-    put(fp, res, 4);
-    put(fp, e->gyro_bias, 3);
-    put(fp, e->acc_bias, 3);
-    fputc('\n', fp);
-    f->rows++;
-  }
-  fprintf(f->steps, "%lld", (long long)e->seq);
-  for (int c = 0; c < e->ncontact; c++) fprintf(f->steps, ",%d", e->contact[c] ? 1 : 0);
-  fprintf(f->steps, ",%d,%d,%d\n", e->status, e->faults, e->iter);
-  f->steps_rows++;
+/* the estimate as the tables' row; nothing is copied (pointers into e) */
+static void to_row(const qmb_estimate_t *e, regress_est *r) {
+  memset(r, 0, sizeof *r);
+  r->seq = e->seq;
+  r->utime = e->utime;
+  r->nbody = e->nbody;
+  r->body_name = (const char *const *)e->body_name;
+  r->pos = (const double *const *)e->pos;
+  r->quat = (const double *const *)e->quat;
+  r->vel = e->vel[0];
+  r->angvel = e->angvel[0];
+  r->var = e->cov_diag[0];
+  memcpy(r->com, e->com, sizeof r->com);
+  memcpy(r->com_vel, e->com_vel, sizeof r->com_vel);
+  r->has_cov = e->has_cov ? 1 : 0;
+  r->ncontact = e->ncontact;
+  for (int c = 0; c < e->ncontact; c++) r->contact[c] = e->contact[c] ? 1 : 0;
+  r->status = e->status;
+  r->faults = e->faults;
+  r->iter = e->iter;
+  r->res[0] = e->res_pos_before;
+  r->res[1] = e->res_pos_after;
+  r->res[2] = e->res_vel_before;
+  r->res[3] = e->res_vel_after;
+  memcpy(r->gyro_bias, e->gyro_bias, sizeof r->gyro_bias);
+  memcpy(r->acc_bias, e->acc_bias, sizeof r->acc_bias);
 }
 
 int main(int argc, char **argv) {
@@ -146,15 +115,22 @@ int main(int argc, char **argv) {
           qt_strlcpy(f[i].name, e.filter, sizeof f[i].name);
           f[i].nbody = e.nbody;
           f[i].ncontact = e.ncontact;
+          if (e.nbody < 1 || e.ncontact > REGRESS_MAX_CONTACTS)
+            qt_die("%s: filter %s: %d bodies, %d contacts", runlog, e.filter, e.nbody, e.ncontact);
           f[i].every = open_csv(dir, name, e.filter, "");
           f[i].steps = open_csv(dir, name, e.filter, "_steps");
-          header(&f[i], &e);
+          regress_est r;
+          to_row(&e, &r);
+          regress_csv_header(f[i].every, f[i].steps, &r);
           nf++;
         }
         if (e.nbody != f[i].nbody || e.ncontact != f[i].ncontact)
           qt_die("%s: filter %s: %d bodies, %d contacts at seq %lld; %d, %d before", runlog,
                  f[i].name, e.nbody, e.ncontact, (long long)e.seq, f[i].nbody, f[i].ncontact);
-        row(&f[i], &e, every);
+        regress_est r;
+        to_row(&e, &r);
+        f[i].rows += regress_csv_row(f[i].every, f[i].steps, &r, every);
+        f[i].steps_rows++;
         qmb_estimate_t_decode_cleanup(&e);
       }
     }

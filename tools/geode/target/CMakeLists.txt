@@ -18,6 +18,9 @@ add_subdirectory(${QMB_ROOT} qmb)
 # the benchmark's replay programs, static and non-PIE
 include(${QMB_ROOT}/tools/bench/bench_targets.cmake)
 qmb_bench_add_runners(STATIC)
+# the replay regression's step program (tests/regress), static and non-PIE
+include(${QMB_ROOT}/tests/regress/regress_step.cmake)
+qmb_regress_add_step(STATIC)
 
 # no SSE instruction in the library (objdump); the unit tests run under
 # qemu-i386 -cpu pentium2, which traps any SSE instruction executed
