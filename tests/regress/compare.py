@@ -61,6 +61,11 @@ def tolerance(col):
     return None
 
 
+def only_in(a, b):
+    """the items of a that are not in b, in a's order"""
+    return [x for x in a if x not in b]
+
+
 def flatten(obj, prefix, out):
     if isinstance(obj, dict):
         for k, v in obj.items():
@@ -134,9 +139,8 @@ def compare_table(ref, new, scale, problems, stats):
     rh, rr = read_csv(ref)
     nh, nr = read_csv(new)
     if rh != nh:
-        gone = [c for c in rh if c not in nh]
-        extra = [c for c in nh if c not in rh]
-        problems.append(f"{name}: columns differ (missing: {gone or '-'}; new: {extra or '-'})")
+        problems.append(f"{name}: columns differ (missing: {only_in(rh, nh) or '-'};"
+                        f" new: {only_in(nh, rh) or '-'})")
         return
     tols = []
     for c in rh:
@@ -179,12 +183,8 @@ def compare_figures(ref, new, scale, problems):
         old = dict(list(csv.reader(f))[1:])
     with open(new, newline="") as f:
         cur = dict(list(csv.reader(f))[1:])
-    for k in old:
-        if k not in cur:
-            problems.append(f"{name}: figure {k} missing now")
-    for k in cur:
-        if k not in old:
-            problems.append(f"{name}: figure {k} new (not in the reference)")
+    problems += [f"{name}: figure {k} missing now" for k in only_in(old, cur)]
+    problems += [f"{name}: figure {k} new (not in the reference)" for k in only_in(cur, old)]
     for k, v in old.items():
         if k not in cur or cur[k] == v:
             continue
@@ -200,15 +200,13 @@ def compare_dirs(ref, new, name, scale):
     largest difference within tolerance per unit, the number of references."""
     made = sorted(f for f in os.listdir(new) if f.startswith(name + "_"))
     problems, stats = [], {}
+    if not os.path.isdir(ref):
+        return [f"no reference folder {ref}"], stats, 0
     refs = sorted(f for f in os.listdir(ref) if f.startswith(name + "_") and f.endswith(".csv"))
     if not refs:
         problems.append(f"no reference files {name}_*.csv in {ref}")
-    for f in refs:
-        if f not in made:
-            problems.append(f"{f}: in the reference, not written now")
-    for f in made:
-        if f not in refs:
-            problems.append(f"{f}: written now, not in the reference")
+    problems += [f"{f}: in the reference, not written now" for f in only_in(refs, made)]
+    problems += [f"{f}: written now, not in the reference" for f in only_in(made, refs)]
     # the estimates first, the figures (derived from them) last
     for f in sorted(refs, key=lambda f: (f.endswith("_figures.csv"), f)):
         if f not in made:
