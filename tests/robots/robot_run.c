@@ -64,7 +64,9 @@ typedef struct {
 /* MuJoCo's humanoid: knee bent by 2a with hip and ankle pitch -a each (foot
  * flat); sway: both legs lean as a parallelogram (hip_x against ankle_x; the
  * ankle_x axis is tilted (1, 0, .5), hip_z takes back its yaw to first
- * order); abdomen twist; arms swing. */
+ * order); abdomen twist; arms swing. The weight shift of the step is
+ * limited by the hips' 5 degree abduction range; the humanoid falls after
+ * the lift (it rocks over its stance foot): its tests stop at 7 s. */
 static const script_joint humanoid_joints[] = {
     {"right_hip_y", -0.15, -0.3, 0, 0, 0, 0},   {"right_knee", -0.3, -0.6, 0, 0, 0, 0},
     {"right_ankle_y", -0.15, -0.3, 0, 0, 0, 0}, {"left_hip_y", -0.15, -0.3, 0, 0, 0, -0.2},
@@ -81,13 +83,14 @@ static const script humanoid_script = {"humanoid",
                                        60,
                                        0,
                                        0,
-                                       4,
+                                       3,
                                        humanoid_joints,
                                        (int)(sizeof humanoid_joints / sizeof humanoid_joints[0])};
 
 /* the OP3-like URDF: pitch chain per leg (left axes +y, right -y: mirrored
  * signs), sway by hip roll = ankle roll (exact parallelogram: both roll
- * axes are x), head and arms swing. */
+ * axes are x), head and arms swing. (At kp 40 N m/rad it falls after the
+ * lift; at 100 it steps.) */
 static const script_joint op3_joints[] = {
     {"l_hip_pitch", -0.3, -0.3, 0, 0, 0, -0.3},
     {"l_knee", 0.6, 0.6, 0, 0, 0, 0.6},
@@ -109,7 +112,7 @@ static const script_joint op3_joints[] = {
     {"r_el", 0, 0, 0, -0.4, 0, 0},
 };
 static const script op3_script = {
-    "op3", 40, 1.0, 0.002, 1, 1.67, op3_joints, (int)(sizeof op3_joints / sizeof op3_joints[0])};
+    "op3", 100, 2, 0.002, 1, 2.6, op3_joints, (int)(sizeof op3_joints / sizeof op3_joints[0])};
 
 /* the script of a table: by its name */
 static const script *const scripts[] = {&humanoid_script, &op3_script};
@@ -145,9 +148,9 @@ static void motion_profiles(double t, double p[NPROF]) {
       p[PR_TWIST] = sin(2 * PI * u);
       break;
     case PH_SHIFT: p[PR_SWAY] = -0.5 * (1 - cos(PI * u)); break;
-    case PH_LIFT:
+    case PH_LIFT: /* the foot is off the floor in the middle two thirds */
       p[PR_SWAY] = -1;
-      p[PR_LIFT] = 0.5 * (1 - cos(2 * PI * u));
+      if (u > 1.0 / 6 && u < 5.0 / 6) p[PR_LIFT] = 0.5 * (1 - cos(2 * PI * (u - 1.0 / 6) * 1.5));
       break;
     case PH_BACK: p[PR_SWAY] = -0.5 * (1 + cos(PI * u)); break;
     default: break;
@@ -435,7 +438,7 @@ int main(int argc, char **argv) {
   static qmb_data est;
   static double tstep[MAX_STEPS];
   const char *model = NULL, *csv_path = NULL;
-  double duration = 7, max_pos = 0.01, max_tilt = 1, max_yaw = 1, max_com = 0.01;
+  double duration = 12.5, max_pos = 0.01, max_tilt = 1, max_yaw = 1, max_com = 0.01;
   double fsr_scale[QMB_MAX_CONTACTS], upper_factor = 1, max_single = 0.05, enc_gain = 1;
   double acc_bias = 0, gyro_bias = 0;
   int flip = -1, bad_dt = -1, nstep, c;
