@@ -59,4 +59,10 @@ if(TARGET qmb_model_op3)
   qmb_robot_run(NAME op3 MODEL ${QMB_GENERATED_MODEL_DIR}/qmb_model_op3_prepared.urdf KNEE 8
     ARGS --max-pos-err 0.006 --single-pos-err 0.007 --max-tilt-err 0.5 --max-yaw-err 1.0
          --max-com-err 0.007)
+  # the step: a left sole that reads 5 N more than it carries keeps its
+  # contact in the air (until the estimator sees the kinematics contradict it)
+  add_test(NAME robots_op3_fsroffset COMMAND qmb-robot-op3
+    --model ${QMB_GENERATED_MODEL_DIR}/qmb_model_op3_prepared.urdf --fsr-offset 0:5)
+  set_tests_properties(robots_op3_fsroffset PROPERTIES LABELS robots TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "FAILED.* contact-in-the-air-steps=")
 endif()

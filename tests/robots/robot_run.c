@@ -350,7 +350,7 @@ static void first_pose(sim *S, double *ref) {
 
 /* the sensors at the state mj_forward evaluated (+ mj_rnePostConstraint) */
 static void sensors(const sim *S, qmb_input *in, const double fsr_scale[QMB_MAX_CONTACTS],
-                    double force[QMB_MAX_CONTACTS]) {
+                    const double fsr_offset[QMB_MAX_CONTACTS], double force[QMB_MAX_CONTACTS]) {
   const mjModel *m = S->m;
   const mjData *d = S->d;
   const qmb_imu *imu = &TABLE.imu[0];
@@ -387,7 +387,7 @@ static void sensors(const sim *S, qmb_input *in, const double fsr_scale[QMB_MAX_
     }
     /* one normal force per foot (the table's contacts have one sensor) */
     force[c] = f;
-    in->fsr[TABLE.contact[c].fsr[0]] = f * fsr_scale[c];
+    in->fsr[TABLE.contact[c].fsr[0]] = f * fsr_scale[c] + fsr_offset[c];
     in->fsr_valid[TABLE.contact[c].fsr[0]] = 1;
   }
 }
@@ -430,6 +430,7 @@ static void usage(FILE *f) {
       "  --acc-bias B        add B (m/s^2) to every accelerometer axis\n"
       "  --gyro-bias B       add B (rad/s) to every gyro axis\n"
       "  --fsr-scale C:S     scale contact C's force reading by S\n"
+      "  --fsr-offset C:N    add N newtons to contact C's force reading\n"
       "  --bad-dt-step K     give step K dt = 0 (the library must refuse it)\n",
       qt_prog());
 }
@@ -439,24 +440,35 @@ int main(int argc, char **argv) {
   static double tstep[MAX_STEPS];
   const char *model = NULL, *csv_path = NULL;
   double duration = 12.5, max_pos = 0.01, max_tilt = 1, max_yaw = 1, max_com = 0.01;
-  double fsr_scale[QMB_MAX_CONTACTS], upper_factor = 1, max_single = 0.05, enc_gain = 1;
+  double fsr_scale[QMB_MAX_CONTACTS], fsr_offset[QMB_MAX_CONTACTS], upper_factor = 1,
+                                                                    max_single = 0.05, enc_gain = 1;
   double acc_bias = 0, gyro_bias = 0;
   int flip = -1, bad_dt = -1, nstep, c;
   const script *sc = NULL;
-  static const struct option lo[] = {{"model", 1, 0, 'm'},        {"duration", 1, 0, 'd'},
-                                     {"max-pos-err", 1, 0, 'p'},  {"max-tilt-err", 1, 0, 't'},
-                                     {"max-yaw-err", 1, 0, 'y'},  {"max-com-err", 1, 0, 'c'},
-                                     {"csv", 1, 0, 'o'},          {"flip-encoder", 1, 0, 'f'},
-                                     {"fsr-scale", 1, 0, 's'},    {"bad-dt-step", 1, 0, 'b'},
-                                     {"arm-scale", 1, 0, 'a'},    {"enc-gain", 1, 0, 'e'},
-                                     {"acc-bias", 1, 0, 'A'},     {"gyro-bias", 1, 0, 'G'},
-                                     {"upper-factor", 1, 0, 'u'}, {"single-pos-err", 1, 0, 'g'},
-                                     {"help", 0, 0, 'h'},         {0, 0, 0, 0}};
+  static const struct option lo[] = {{"model", 1, 0, 'm'},
+                                     {"duration", 1, 0, 'd'},
+                                     {"max-pos-err", 1, 0, 'p'},
+                                     {"max-tilt-err", 1, 0, 't'},
+                                     {"max-yaw-err", 1, 0, 'y'},
+                                     {"max-com-err", 1, 0, 'c'},
+                                     {"csv", 1, 0, 'o'},
+                                     {"flip-encoder", 1, 0, 'f'},
+                                     {"fsr-scale", 1, 0, 's'},
+                                     {"fsr-offset", 1, 0, 'F'},
+                                     {"bad-dt-step", 1, 0, 'b'},
+                                     {"arm-scale", 1, 0, 'a'},
+                                     {"enc-gain", 1, 0, 'e'},
+                                     {"acc-bias", 1, 0, 'A'},
+                                     {"gyro-bias", 1, 0, 'G'},
+                                     {"upper-factor", 1, 0, 'u'},
+                                     {"single-pos-err", 1, 0, 'g'},
+                                     {"help", 0, 0, 'h'},
+                                     {0, 0, 0, 0}};
   qt_set_prog(argv[0]);
   for (size_t i = 0; i < sizeof scripts / sizeof scripts[0]; i++)
     if (strcmp(scripts[i]->label, TABLE.name) == 0) sc = scripts[i];
   if (!sc) qt_die("no motion script for the table %s", TABLE.name);
-  for (c = 0; c < QMB_MAX_CONTACTS; c++) fsr_scale[c] = 1;
+  for (c = 0; c < QMB_MAX_CONTACTS; c++) fsr_scale[c] = 1, fsr_offset[c] = 0;
   while ((c = getopt_long(argc, argv, "", lo, NULL)) != -1) {
     switch (c) {
       case 'm': model = optarg; break;
@@ -474,13 +486,18 @@ int main(int argc, char **argv) {
       case 'a': arm_scale = qt_opt_double("--arm-scale", optarg, 0, 10); break;
       case 'f': flip = qt_opt_int("--flip-encoder", optarg, 0, TABLE.nenc - 1); break;
       case 'b': bad_dt = qt_opt_int("--bad-dt-step", optarg, 0, MAX_STEPS - 1); break;
-      case 's': {
+      case 's':
+      case 'F': {
+        const char *opt = c == 's' ? "--fsr-scale" : "--fsr-offset";
         char *colon = strchr(optarg, ':');
         int ci;
-        if (!colon) qt_usage_error("--fsr-scale: expected C:S, got '%s'", optarg);
+        if (!colon) qt_usage_error("%s: expected C:V, got '%s'", opt, optarg);
         *colon = 0;
-        ci = qt_opt_int("--fsr-scale", optarg, 0, TABLE.ncontact - 1);
-        fsr_scale[ci] = qt_opt_double("--fsr-scale", colon + 1, 0, 100);
+        ci = qt_opt_int(opt, optarg, 0, TABLE.ncontact - 1);
+        if (c == 's')
+          fsr_scale[ci] = qt_opt_double(opt, colon + 1, 0, 100);
+        else
+          fsr_offset[ci] = qt_opt_double(opt, colon + 1, -1000, 1000);
         break;
       }
       case 'h': usage(stdout); return 0;
@@ -516,7 +533,8 @@ int main(int argc, char **argv) {
   if (warnings_total(d)) qt_die("MuJoCo warnings while settling: unstable");
 
   /* the estimate */
-  int nbad_status = 0, nnonfinite = 0, nboth = 0, nsingle = 0, nboth_noncontact = 0;
+  int nbad_status = 0, nnonfinite = 0, nboth = 0, nsingle = 0, nboth_noncontact = 0,
+      nair_contact = 0;
   int first_bad = -1;
   /* per phase: max root position error with both feet loaded, in single
    * support, tilt, yaw, CoM error */
@@ -532,7 +550,7 @@ int main(int argc, char **argv) {
     mj_forward(m, d);
     mj_rnePostConstraint(m, d);
     qmb_input_clear(&in, k == bad_dt ? 0 : DT);
-    sensors(&S, &in, fsr_scale, force);
+    sensors(&S, &in, fsr_scale, fsr_offset, force);
     if (flip >= 0) in.enc[flip] = -in.enc[flip];
     for (int i = 0; i < TABLE.nenc; i++) in.enc[i] *= enc_gain;
     for (int i = 0; i < 3; i++) {
@@ -598,6 +616,9 @@ int main(int argc, char **argv) {
         }
     } else if (nloaded == 1) {
       nsingle++;
+      /* a foot in the air (MuJoCo: no contact force) is not a contact */
+      for (int cc = 0; cc < TABLE.ncontact; cc++)
+        nair_contact += force[cc] == 0 && est.contact_active[cc];
       if (ep > e[ph][1]) e[ph][1] = ep;
     }
     if (etilt > e[ph][2]) e[ph][2] = etilt;
@@ -657,6 +678,7 @@ int main(int argc, char **argv) {
       if (e[ph][i] > all[i]) all[i] = e[ph][i];
   }
   if (nboth_noncontact) FAIL(" loaded-without-contact-steps=%d", nboth_noncontact);
+  if (nair_contact) FAIL(" contact-in-the-air-steps=%d", nair_contact);
   printf(
       "%s %s: %d steps (%d both feet loaded, %d single), max errors: root pos %.3g mm (both "
       "loaded) %.3g mm (single), tilt %.3g deg, yaw %.3g deg, CoM %.3g mm; per phase "
