@@ -4,7 +4,7 @@ pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
 
 add_subdirectory(unit)
 if(QMB_BUILD_TOOLS)
-  foreach(t install sim gen hil replay regress robots budget fuzz sanitize coverage mutation)
+  foreach(t install sim gen hil replay regress robots budget fuzz sanitize coverage mutation style)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}/CMakeLists.txt)
       add_subdirectory(${t})
     endif()

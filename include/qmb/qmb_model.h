@@ -156,10 +156,10 @@ typedef struct qmb_options_ {
   qmb_real slip_yaw;         /* rad/sqrt(s): about the vertical */
   qmb_real acc_bias_learn_acc;  /* m/s^2: | |acc| - g | above which the acc bias is frozen */
   qmb_real acc_bias_learn_time; /* s it stays frozen after that */
-  qmb_real support_gap;      /* s without any contact after which the robot is not walking */
-  qmb_real no_support_vel;   /* m/s: then its root velocity is 0 within this (0: off) */
-  qmb_real no_support_acc;   /* m/s^2: and its specific force is gravity within this (0: off) */
-  qmb_real fall_tilt;        /* rad: a quasi-static root tilted more has fallen (0: off) */
+  qmb_real support_gap;         /* s without any contact after which the robot is not walking */
+  qmb_real no_support_vel;      /* m/s: then its root velocity is 0 within this (0: off) */
+  qmb_real no_support_acc;      /* m/s^2: and its specific force is gravity within this (0: off) */
+  qmb_real fall_tilt;           /* rad: a quasi-static root tilted more has fallen (0: off) */
   qmb_real floor_tilt_std;      /* rad: a new foothold's tilt against the other foot's (0: free) */
   qmb_real floor_height_std;    /* m: its height against the other foot's (0: free) */
   qmb_real slip_gate;           /* chi^2 (3 dof) of a contact block above which it slipped */

@@ -1,0 +1,25 @@
+# check_format.cmake - fail if any C source or header of the project differs
+# from what clang-format (the repository's .clang-format) makes of it.
+#   cmake -DCLANG_FORMAT=clang-format -DROOT=<source dir> -P check_format.cmake
+set(files)
+foreach(d src include port tools tests lcm_types)
+  file(GLOB_RECURSE f "${ROOT}/${d}/*.c" "${ROOT}/${d}/*.h")
+  list(APPEND files ${f})
+endforeach()
+list(FILTER files EXCLUDE REGEX "/tests/fuzz/corpus/")
+list(LENGTH files n)
+set(bad)
+foreach(f ${files})
+  execute_process(COMMAND ${CLANG_FORMAT} --dry-run --Werror --style=file ${f}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    file(RELATIVE_PATH r "${ROOT}" "${f}")
+    list(APPEND bad ${r})
+  endif()
+endforeach()
+if(bad)
+  list(LENGTH bad nb)
+  string(REPLACE ";" "\n  " bad "${bad}")
+  message(FATAL_ERROR "${nb} of ${n} files are not formatted (clang-format -i FILE):\n  ${bad}")
+endif()
+message(STATUS "all ${n} C files formatted")
