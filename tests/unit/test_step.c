@@ -457,6 +457,21 @@ static qmb_real lifted_speed(qmb_model *m, int *flag_before_gap, int *flag_after
   return qmb_v3_norm(d.x[0].v);
 }
 
+/* four steps of a loaded biped whose accelerometer says it lies on its
+ * back: flagged as without support? */
+static int lying_flagged(const qmb_model *m) {
+  qmb_real enc[12];
+  qmb_input in;
+  tm_biped_stand(m, &d, enc);
+  for (int k = 0; k < 4; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[0] = (qmb_real)9.81;
+    in.imu[0].acc[2] = 0;
+    (void)qmb_step(m, &d, &in);
+  }
+  return (d.faults & QMB_FAULT_NO_SUPPORT) != 0;
+}
+
 START_TEST(test_no_support) {
   qmb_model m;
   tm_biped(&m);
@@ -485,25 +500,11 @@ START_TEST(test_no_support) {
   }
   ck_assert(released);
   /* lying: gravity along the torso's x axis */
-  tm_biped_stand(&m, &d, enc);
-  for (int k = 0; k < 4; k++) {
-    tm_biped_input(&in, enc, 30, 30);
-    in.imu[0].acc[0] = (qmb_real)9.81;
-    in.imu[0].acc[2] = 0;
-    qmb_step(&m, &d, &in);
-  }
-  ck_assert(d.faults & QMB_FAULT_NO_SUPPORT);
+  ck_assert(lying_flagged(&m));
   ck_assert(all_finite(&m, &d));
   /* off */
   m.opt.fall_tilt = 0;
-  tm_biped_stand(&m, &d, enc);
-  for (int k = 0; k < 4; k++) {
-    tm_biped_input(&in, enc, 30, 30);
-    in.imu[0].acc[0] = (qmb_real)9.81;
-    in.imu[0].acc[2] = 0;
-    qmb_step(&m, &d, &in);
-  }
-  ck_assert(!(d.faults & QMB_FAULT_NO_SUPPORT));
+  ck_assert(!lying_flagged(&m));
 }
 END_TEST
 
