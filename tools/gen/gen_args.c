@@ -176,7 +176,13 @@ static void args_default(gen_args *a) {
   /* the default NAO sensor model of tools/sim at dt = 5 ms (the library
    * uses sigma_sample = density / sqrt(dt)): acc sigma 0.15 m/s^2 + LSB
    * 0.17 m/s^2 + bias 0.05 -> 0.165 m/s^2 -> 0.012; gyro sigma 0.0087 rad/s
-   * + LSB + bias 0.01 -> 0.013 rad/s -> 0.001 */
+   * + LSB + bias 0.01 -> 0.013 rad/s -> 0.001. The gyro's bias is a state
+   * of the filter (opt.gyro_bias_*); its white noise and LSB alone would be
+   * 0.00062. Measured with that: the realistic walk's gyro-axis error 1.01x
+   * the raw gyro's instead of 1.03x, but the twin's CoM 6.0 mm instead of
+   * 5.6 and the stock humanoid's twist yaw 1.4 deg instead of 0.9 (robots
+   * tests): the larger value also covers the unmodelled scale (5 %) and
+   * misalignment of a real gyro, so it stays. */
   num_default(&a->acc_noise, 0.012);
   num_default(&a->gyro_noise, 0.001);
   num_default(&a->acc_range, 2.0 * 9.80665);                           /* 2 g */
