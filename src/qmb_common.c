@@ -444,32 +444,8 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
   }
   /* sigma points: input at the start of the step, rotation relative to the
    * propagated centre */
-  qmb_real q0[4], dth[3];
-  qmb_la_copy(q0, x->q, 4);
-  for (int i = 0; i < 3; i++) dth[i] = dt * x->w[i];
-  qmb_quat_boxplus_raw(q0, dth);
-  qmb_real dz[13][6], e[13][3], a[13][3], em[3] = {0, 0, 0}, am[3] = {0, 0, 0};
-  for (int k = 0; k < 13; k++) {
-    qmb_sigma_column(Lz, 6, k, dz[k]);
-    qmb_real q[4], w[3];
-    qmb_la_copy(q, x->q, 4);
-    qmb_quat_boxplus_raw(q, dz[k]);
-    for (int i = 0; i < 3; i++) w[i] = x->w[i] + dz[k][3 + i];
-    qmb_real wt = (k == 0) ? w0 : wi;
-    qmb_la_zero(a[k], 3);
-    if (acc) {
-      qmb_acc_input(m, q, w, acc_b, r_imu, a[k]);
-      for (int i = 0; i < 3; i++) am[i] += wt * a[k][i];
-    }
-    qmb_la_zero(e[k], 3);
-    if (k == 0) continue;
-    qmb_real dq[4];
-    for (int i = 0; i < 3; i++) dth[i] = dt * w[i];
-    qmb_quat_boxplus_raw(q, dth);
-    qmb_quat_mul_conj(dq, q, q0);
-    qmb_quat_log(e[k], dq);
-    for (int i = 0; i < 3; i++) em[i] += wi * e[k][i];
-  }
+  qmb_real q0[4], dz[13][6], e[13][3], a[13][3], em[3], am[3];
+  qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
   /* deviations of (z', a) and their covariance S */
   qmb_real Z[13][9], S[81];
   const int nf = acc ? 9 : 6;

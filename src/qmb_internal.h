@@ -50,6 +50,11 @@ qmb_status qmb_ekf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt);
 /* sigma-point deviation k (0: the centre, 1..n: +column k-1 of L, n+1..2n:
  * -column) of the n x n factor L */
 void qmb_sigma_column(const qmb_real *L, int n, int k, qmb_real *dz);
+/* the rotational sigma points of a body propagated over dt (qmb_ukf.c) */
+void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L[36], qmb_real dt,
+                        qmb_real w0, qmb_real wi, const qmb_real *acc_b, const qmb_real r_imu[3],
+                        qmb_real q0[4], qmb_real dz[13][6], qmb_real e[13][3], qmb_real a[13][3],
+                        qmb_real em[3], qmb_real am[3]);
 /* the mean acceleration input of eq. 2 at orientation q, angular velocity
  * w: a = R(q) acc_b + g - w x (w x R(q) r_imu) */
 void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],

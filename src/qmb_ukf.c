@@ -122,6 +122,44 @@ void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
 static const int ZI[6] = {3, 4, 5, 9, 10, 11}; /* z = (dtheta, dw) */
 static const int YI[6] = {0, 1, 2, 6, 7, 8};   /* y = (dp, dv) */
 
+/* The 13 sigma points of the rotational error z = (dtheta, dw) (L: the
+ * factor of lam * P_zz) propagated over dt: the input at the start of the
+ * step (acc_b: the accelerometer in body axes, NULL: none; a[k], mean am),
+ * the rotation relative to the propagated centre q0 (e[k], mean em). Shared
+ * by the bodies' UKF and the root's (qmb_common.c). */
+void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L[36], qmb_real dt,
+                        qmb_real w0, qmb_real wi, const qmb_real *acc_b, const qmb_real r_imu[3],
+                        qmb_real q0[4], qmb_real dz[13][6], qmb_real e[13][3], qmb_real a[13][3],
+                        qmb_real em[3], qmb_real am[3]) {
+  qmb_real dth[3];
+  qmb_la_copy(q0, x->q, 4);
+  for (int i = 0; i < 3; i++) dth[i] = dt * x->w[i];
+  qmb_quat_boxplus_raw(q0, dth);
+  qmb_la_zero(em, 3);
+  qmb_la_zero(am, 3);
+  for (int k = 0; k < 13; k++) {
+    qmb_sigma_column(L, 6, k, dz[k]);
+    qmb_real q[4], w[3];
+    qmb_la_copy(q, x->q, 4);
+    qmb_quat_boxplus_raw(q, dz[k]);
+    for (int i = 0; i < 3; i++) w[i] = x->w[i] + dz[k][3 + i];
+    qmb_real wt = (k == 0) ? w0 : wi;
+    qmb_la_zero(a[k], 3);
+    if (acc_b) {
+      qmb_acc_input(m, q, w, acc_b, r_imu, a[k]);
+      for (int i = 0; i < 3; i++) am[i] += wt * a[k][i];
+    }
+    qmb_la_zero(e[k], 3);
+    if (k == 0) continue;
+    qmb_real dq[4];
+    for (int i = 0; i < 3; i++) dth[i] = dt * w[i];
+    qmb_quat_boxplus_raw(q, dth);
+    qmb_quat_mul_conj(dq, q, q0);
+    qmb_quat_log(e[k], dq);
+    for (int i = 0; i < 3; i++) em[i] += wi * e[k][i];
+  }
+}
+
 qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, const qmb_imu *imu,
                            const qmb_real *acc) {
   const qmb_body *bd = &m->body[b];
@@ -146,32 +184,8 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, 
   }
   /* propagate the points: input at the start of the step, rotation relative
    * to the propagated centre */
-  qmb_real q0[4], dth[3];
-  qmb_la_copy(q0, x->q, 4);
-  for (int i = 0; i < 3; i++) dth[i] = dt * x->w[i];
-  qmb_quat_boxplus_raw(q0, dth);
-  qmb_real dz[13][6], e[13][3], a[13][3], em[3] = {0, 0, 0}, am[3] = {0, 0, 0};
-  for (int k = 0; k < ns; k++) {
-    qmb_sigma_column(Lz, 6, k, dz[k]);
-    qmb_real q[4], w[3];
-    qmb_la_copy(q, x->q, 4);
-    qmb_quat_boxplus_raw(q, dz[k]);
-    for (int i = 0; i < 3; i++) w[i] = x->w[i] + dz[k][3 + i];
-    qmb_real wt = (k == 0) ? w0 : wi;
-    qmb_la_zero(a[k], 3);
-    if (acc) {
-      qmb_acc_input(m, q, w, acc_b, r_imu, a[k]);
-      for (int i = 0; i < 3; i++) am[i] += wt * a[k][i];
-    }
-    qmb_la_zero(e[k], 3);
-    if (k == 0) continue;
-    qmb_real dq[4];
-    for (int i = 0; i < 3; i++) dth[i] = dt * w[i];
-    qmb_quat_boxplus_raw(q, dth);
-    qmb_quat_mul_conj(dq, q, q0);
-    qmb_quat_log(e[k], dq);
-    for (int i = 0; i < 3; i++) em[i] += wi * e[k][i];
-  }
+  qmb_real q0[4], dz[13][6], e[13][3], a[13][3], em[3], am[3];
+  qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
   /* deviations of z' (w' = w: its deviations are the points' own, mean 0)
    * and of the input */
   qmb_real Z[13][9]; /* z' (6), then a (3) */
