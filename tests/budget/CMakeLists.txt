@@ -1,14 +1,40 @@
 # tests/budget: the step, memory and stack budgets (README, "Budgets on the Geode") as ctest assertions.
 #   label budget  - Geode LX estimate of the worst step of the default NAO
 #                   model over the recorded walk <= 5 ms (deterministic:
-#                   instruction counts under QEMU x cost table)
+#                   instruction counts under QEMU x cost table); the figures
+#                   that bound what the estimate ignores (forced iterations,
+#                   cold caches, mispredicted branches), the full-body model
+#                   and the realistic walk and collision: held at their
+#                   measured values + 10 % where the 5 ms target is missed
+#                   (tools/bench/README.md has the figures)
 #   label timing  - host wall-clock per step, generous margins, best of
-#                   several repetitions
+#                   several repetitions; qmb's host step time as a ratio to
+#                   the leg odometry and to the one-body UKF
 #   label memory  - no heap symbol in the library; sizeof(qmb_data) and the
 #                   deepest stack use of qmb_step (Geode build) under limits
 # Limits (cache variables, so a board or a CI runner can tune them):
 set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step (ms)")
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
+# missed targets, held at the measured value + 10 % (recorded walk unless named):
+# nao forced-iteration bound 6.85 ms, cold caches 5.34, all branches
+# mispredicted 7.17, all three at once 7.58
+set(QMB_BUDGET_GEODE_BOUND_MS 7.55 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
+set(QMB_BUDGET_GEODE_COLD_MS 5.9 CACHE STRING "nao: worst step, caches cold (ms)")
+set(QMB_BUDGET_GEODE_BRANCH_MS 7.9 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
+set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 8.35 CACHE STRING "nao: worst step, all of the above (ms)")
+# nao_full: worst 6.59 ms, bound 9.36, cold 7.13
+set(QMB_BUDGET_FULL_WORST_MS 7.25 CACHE STRING "nao_full: worst step (ms)")
+set(QMB_BUDGET_FULL_BOUND_MS 10.3 CACHE STRING "nao_full: forced-iteration bound (ms)")
+set(QMB_BUDGET_FULL_COLD_MS 7.85 CACHE STRING "nao_full: worst step, caches cold (ms)")
+# nao on the realistic walk (regress_walk) and the collision (bench_collision):
+# worst 7.07 / 7.06 ms, bound 8.19 / 8.19, cold 7.49 / 7.47
+set(QMB_BUDGET_REAL_WORST_MS 7.8 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
+set(QMB_BUDGET_REAL_BOUND_MS 9.05 CACHE STRING "nao, realistic walk and collision: bound (ms)")
+set(QMB_BUDGET_REAL_COLD_MS 8.25 CACHE STRING "nao, realistic walk and collision: cold (ms)")
+# host: nao's median step over the leg odometry's (measured 11.4) and over
+# the one-body UKF's (6.2); wall-clock, so generous
+set(QMB_BUDGET_RATIO_LEGODO 20 CACHE STRING "nao: host median / leg odometry's")
+set(QMB_BUDGET_RATIO_UKF 12 CACHE STRING "nao: host median / one-body UKF's")
 set(QMB_BUDGET_DATA_BYTES 65536 CACHE STRING "nao: sizeof(qmb_data), 32-bit build")
 set(QMB_BUDGET_STACK_BYTES 8192 CACHE STRING "every model: deepest stack of qmb_step")
 
@@ -27,23 +53,53 @@ if(QMB_BENCH)
   add_test(NAME timing_host_nao
     COMMAND ${QMB_BENCH} --models nao,baseline --no-geode --reps 7
             --check-models nao --check-host-median-ns ${QMB_BUDGET_HOST_MEDIAN_NS})
-  set_tests_properties(timing_host_nao PROPERTIES LABELS timing TIMEOUT 300 RUN_SERIAL ON)
+  add_test(NAME timing_host_ratio_nao
+    COMMAND ${QMB_BENCH} --models nao --no-geode --reps 7 --check-models nao
+            --check host_ratio_legodo=${QMB_BUDGET_RATIO_LEGODO}
+            --check host_ratio_ukf=${QMB_BUDGET_RATIO_UKF})
+  set_tests_properties(timing_host_nao timing_host_ratio_nao PROPERTIES
+                       LABELS timing TIMEOUT 300 RUN_SERIAL ON)
 endif()
 
 if(QMB_BENCH AND QMB_GEODE_RUN)
+  # the target: warm caches, the recorded walk, the worst step and its x87
+  # latency range (add/mul 3/4 .. 6/11 cycles: the high end)
   add_test(NAME budget_geode_nao_worst
-    COMMAND ${QMB_BENCH} --models nao --no-host
-            --check-models nao --check-geode-worst-ms ${QMB_BUDGET_GEODE_WORST_MS})
-  set_tests_properties(budget_geode_nao_worst PROPERTIES LABELS budget TIMEOUT 900)
+    COMMAND ${QMB_BENCH} --models nao --no-host --no-forced
+            --check-models nao --check-geode-worst-ms ${QMB_BUDGET_GEODE_WORST_MS}
+            --check geode_ms_range=${QMB_BUDGET_GEODE_WORST_MS})
+  # what the estimate ignores, bounded (missed: held at measured + 10 %)
+  add_test(NAME budget_geode_nao_bounds
+    COMMAND ${QMB_BENCH} --models nao --no-host --quiet --check-models nao
+            --check geode_ms_bound=${QMB_BUDGET_GEODE_BOUND_MS}
+            --check geode_ms_worst_cold=${QMB_BUDGET_GEODE_COLD_MS}
+            --check geode_ms_worst_branch=${QMB_BUDGET_GEODE_BRANCH_MS}
+            --check geode_ms_worst_pessimistic=${QMB_BUDGET_GEODE_PESSIMISTIC_MS})
+  add_test(NAME budget_geode_nao_full
+    COMMAND ${QMB_BENCH} --models nao_full --no-host --quiet --check-models nao_full
+            --check geode_ms_worst=${QMB_BUDGET_FULL_WORST_MS}
+            --check geode_ms_bound=${QMB_BUDGET_FULL_BOUND_MS}
+            --check geode_ms_worst_cold=${QMB_BUDGET_FULL_COLD_MS})
+  foreach(w regress_walk bench_collision)
+    add_test(NAME budget_geode_nao_${w}
+      COMMAND ${QMB_BENCH} --models nao --no-host --quiet --check-models nao
+              --walk ${PROJECT_SOURCE_DIR}/tests/data/${w}.qmbsdmp
+              --check geode_ms_worst=${QMB_BUDGET_REAL_WORST_MS}
+              --check geode_ms_bound=${QMB_BUDGET_REAL_BOUND_MS}
+              --check geode_ms_worst_cold=${QMB_BUDGET_REAL_COLD_MS})
+  endforeach()
+  set_tests_properties(budget_geode_nao_worst budget_geode_nao_bounds budget_geode_nao_full
+                       budget_geode_nao_regress_walk budget_geode_nao_bench_collision
+                       PROPERTIES LABELS budget TIMEOUT 900)
 
   # sizes and stack depth are those of the 32-bit Geode build (stack: the
   # deepest qmb_step over the recorded walk, measured on a painted stack)
   add_test(NAME memory_data_nao
-    COMMAND ${QMB_BENCH} --models nao --no-host --quiet
+    COMMAND ${QMB_BENCH} --models nao --no-host --no-forced --quiet
             --check-models nao --check-data-bytes ${QMB_BUDGET_DATA_BYTES}
             --check-stack-bytes ${QMB_BUDGET_STACK_BYTES})
   add_test(NAME memory_stack_all
-    COMMAND ${QMB_BENCH} --models nao_full,baseline --no-host --quiet
+    COMMAND ${QMB_BENCH} --models nao_full,baseline --no-host --no-forced --quiet
             --check-models nao_full,baseline --check-stack-bytes ${QMB_BUDGET_STACK_BYTES})
   set_tests_properties(memory_data_nao memory_stack_all PROPERTIES LABELS memory TIMEOUT 600)
 else()

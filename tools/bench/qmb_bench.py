@@ -11,18 +11,28 @@ legs; baseline: the torso-only "classic UKF") it reports
     QEMU is the counter),
   - sizeof(qmb_data) and the deepest stack use of qmb_step, both of the Geode
     (32-bit) build when it is there (else of the host build); the stack is
-    measured by running the replay on a painted stack.
+    measured by running the replay on a painted stack;
+  - what the Geode estimate ignores, bounded (tools/geode/README.md):
+    geode_ms_bound, the worst step when every step runs all opt.max_iter
+    position iterations (a second replay with --forced); geode_ms_range,
+    the worst step re-weighted with x87 add/multiply at 3/4 and at 6/11
+    cycles; geode_ms_worst_cold, every 32-byte line a step touches charged
+    one miss to DDR (MISS_CYCLES); geode_ms_worst_branch, every conditional
+    branch mispredicted (BRANCH_PENALTY);
+  - the host step time as a ratio to the leg odometry (tools/legodo, timed
+    in the same replay) and to the one-body UKF (model baseline).
 
   qmb-bench [--models nao,nao_full,baseline] [--walk FILE | --synthetic SECONDS]
-            [--reps N] [--no-host] [--no-geode] [--json FILE] [--details FILE]
-            [--check-geode-worst-ms MS] [--check-host-median-ns NS]
-            [--check-data-bytes B] [--check-stack-bytes B] [--check-models LIST]
+            [--reps N] [--no-host] [--no-geode] [--no-forced] [--json FILE]
+            [--details FILE] [--check-models LIST] [--check-geode-worst-ms MS]
+            [--check-host-median-ns NS] [--check-data-bytes B]
+            [--check-stack-bytes B] [--check KEY=LIMIT ...]
 
---json writes {"models": {NAME: {geode_ms_median, geode_ms_worst, instr_median,
-instr_worst, host_ns_median, host_ns_p99, host_ns_max, data_bytes,
-stack_bytes}}}; a figure that was not measured is null. The --check-* options
-turn the run into a test: exit status 1 if a figure of a model in
---check-models (default: nao) is above its limit.
+--json writes {"models": {NAME: {KEY: value}}} with the keys of KEYS below; a
+figure that was not measured is null. The --check-* options turn the run
+into a test: exit status 1 if a figure of a model in --check-models
+(default: nao) is above its limit (--check KEY=LIMIT for any key;
+geode_ms_range checks its high end).
 """
 import argparse
 import json
@@ -38,8 +48,17 @@ REGIONS = ("qmb_ukf_predict", "qmb_ukf_update_gyro", "qmb_ukf_update_posfix",
            "qmb_contact_update", "qmb_kin_update", "qmb_com_update", "qmb_project_pos",
            "qmb_project_vel", "qmb_constraint_pos", "qmb_constraint_vel", "solve", "cov_update_bodies", "cov_update_common", "qmb_cm_predict", "qmb_cm_update",
            "qmb_la_chol_env", "qmb_la_chol", "qmb_la_chol_solve_env", "qmb_la_fwd_subst_env")
-KEYS = ("geode_ms_median", "geode_ms_worst", "instr_median", "instr_worst", "host_ns_median",
-        "host_ns_p99", "host_ns_max", "data_bytes", "stack_bytes")
+KEYS = ("geode_ms_median", "geode_ms_worst", "geode_ms_bound", "geode_ms_worst_cold",
+        "geode_ms_range", "geode_ms_worst_branch", "geode_ms_worst_pessimistic",
+        "instr_median", "instr_worst", "instr_bound", "host_ns_median", "host_ns_p99",
+        "host_ns_max", "legodo_ns_median", "host_ratio_legodo", "host_ratio_ukf",
+        "data_bytes", "stack_bytes")
+# what the cost table ignores (tools/geode/README.md, "What the estimate ignores")
+FP_ADD = r"fi?(add|sub|subr)[slp]?"  # the rows of geode_cost.tsv for x87 add and multiply
+FP_MUL = r"fi?mul[slp]?"
+FP_RANGE = (("fp_3_4", 3, 4), ("fp_6_11", 6, 11))  # add/mul cycles: low, high
+MISS_CYCLES = 60  # one 32-byte line from DDR: 25 cycles + 70 ns (7-cpu.com, Geode LX 800)
+BRANCH_PENALTY = 8  # cycles per mispredicted branch (7-cpu.com; 5-8 wiki.laptop.org)
 
 
 def kv(text):
@@ -69,6 +88,50 @@ def walk_args(a):
     return ["--walk", a.walk]
 
 
+def geode_estimate(cfg, a, m, geode, forced):
+    """the estimator's JSON for one replay of model m under QEMU"""
+    with tempfile.TemporaryDirectory(prefix="qmb-bench-") as tmp:
+        js = os.path.join(tmp, "est.json")
+        cmd = [sys.executable, cfg["geode_estimate"], "--plugin", cfg["plugin"],
+               "--cost-table", cfg["cost_table"], "--json", js, "--quiet",
+               "--top", str(a.top), "--lines", "--miss-cycles", str(MISS_CYCLES),
+               "--branch-penalty", str(BRANCH_PENALTY)]
+        for label, add, mul in FP_RANGE:
+            cmd += ["--alt-cost", "%s=%s:%d;%s:%d" % (label, FP_ADD, add, FP_MUL, mul)]
+        lib = cfg.get("geode_lib_full" if m == "nao_full" else "geode_lib")
+        if lib and os.path.exists(lib) and not forced:
+            cmd += ["--archive", lib]
+        for rg in REGIONS if not forced else ():
+            cmd += ["--region", rg]
+        cmd += [geode, m] + walk_args(a) + ["--no-timing"] + (["--forced"] if forced else [])
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode != 0:
+            sys.stderr.write(p.stdout + p.stderr)
+            raise SystemExit("qmb-bench: Geode estimate of %s%s failed"
+                             % (m, " (forced)" if forced else ""))
+        with open(js) as f:
+            g = json.load(f)
+    g.pop("per_step_cycles", None)
+    g.pop("per_step_instr", None)
+    return g
+
+
+def host_replay(cfg, a, m, legodo):
+    host = runner_for(cfg, m, False)
+    if not host or not os.path.exists(host):
+        raise SystemExit("qmb-bench: no host replay program for %s" % m)
+    p = subprocess.run([host, m] + walk_args(a) + ["--reps", str(a.reps)]
+                       + (["--legodo"] if legodo else []), capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.stderr.write(p.stdout + p.stderr)
+        raise SystemExit("qmb-bench: host replay of %s failed" % m)
+    return kv(p.stdout)
+
+
+def ratio(x, y):
+    return x / y if x is not None and y else None
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="qmb-bench", description=__doc__.splitlines()[0])
     ap.add_argument("--config", required=True, help=argparse.SUPPRESS)
@@ -78,6 +141,8 @@ def main(argv):
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--no-host", action="store_true")
     ap.add_argument("--no-geode", action="store_true")
+    ap.add_argument("--no-forced", action="store_true",
+                    help="skip the forced-iteration replay (no geode_ms_bound)")
     ap.add_argument("--json")
     ap.add_argument("--details", help="write everything measured (incl. per-function cycles)")
     ap.add_argument("--top", type=int, default=12)
@@ -87,7 +152,19 @@ def main(argv):
     ap.add_argument("--check-host-median-ns", type=float)
     ap.add_argument("--check-data-bytes", type=int)
     ap.add_argument("--check-stack-bytes", type=int)
+    ap.add_argument("--check", action="append", default=[], metavar="KEY=LIMIT",
+                    help="fail if KEY (any --json key) is above LIMIT; repeatable")
     a = ap.parse_args(argv)
+    extra_checks = []
+    for c in a.check:
+        k, eq, lim = c.partition("=")
+        try:
+            lim = float(lim)
+        except ValueError:
+            lim = float("nan")
+        if not eq or k not in KEYS or lim != lim or lim in (float("inf"), float("-inf")):
+            ap.error("bad --check %r (KEY=LIMIT, KEY one of %s)" % (c, ", ".join(KEYS)))
+        extra_checks.append((k, lim))
     with open(a.config) as f:
         cfg = json.load(f)
     if not a.walk and not a.synthetic:
@@ -104,47 +181,37 @@ def main(argv):
     for m in models:
         r = {k: None for k in KEYS}
         d = {}
-        host = runner_for(cfg, m, False)
         if not a.no_host:
-            if not host or not os.path.exists(host):
-                raise SystemExit("qmb-bench: no host replay program for %s" % m)
-            p = subprocess.run([host, m] + walk_args(a) + ["--reps", str(a.reps)],
-                               capture_output=True, text=True)
-            if p.returncode != 0:
-                sys.stderr.write(p.stdout + p.stderr)
-                raise SystemExit("qmb-bench: host replay of %s failed" % m)
-            h = kv(p.stdout)
+            h = host_replay(cfg, a, m, legodo=True)
             d["host"] = h
-            for k in ("host_ns_median", "host_ns_p99", "host_ns_max", "data_bytes",
-                      "stack_bytes"):
+            for k in ("host_ns_median", "host_ns_p99", "host_ns_max", "legodo_ns_median",
+                      "data_bytes", "stack_bytes"):
                 r[k] = h.get(k)
+            r["host_ratio_legodo"] = ratio(r["host_ns_median"], r["legodo_ns_median"])
         geode = runner_for(cfg, m, True)
         if not a.no_geode:
             if not geode or not os.path.exists(geode):
                 raise SystemExit("qmb-bench: no Geode replay program for %s "
                                  "(configure with the Geode sub-build)" % m)
-            with tempfile.TemporaryDirectory(prefix="qmb-bench-") as tmp:
-                js = os.path.join(tmp, "est.json")
-                cmd = [sys.executable, cfg["geode_estimate"], "--plugin", cfg["plugin"],
-                       "--cost-table", cfg["cost_table"], "--json", js, "--quiet",
-                       "--top", str(a.top)]
-                lib = cfg.get("geode_lib_full" if m == "nao_full" else "geode_lib")
-                if lib and os.path.exists(lib):
-                    cmd += ["--archive", lib]
-                for rg in REGIONS:
-                    cmd += ["--region", rg]
-                cmd += [geode, m] + walk_args(a) + ["--no-timing"]
-                p = subprocess.run(cmd, capture_output=True, text=True)
-                if p.returncode != 0:
-                    sys.stderr.write(p.stdout + p.stderr)
-                    raise SystemExit("qmb-bench: Geode estimate of %s failed" % m)
-                with open(js) as f:
-                    g = json.load(f)
-            g.pop("per_step_cycles", None)
-            g.pop("per_step_instr", None)
+            g = geode_estimate(cfg, a, m, geode, forced=False)
             d["geode"] = g
             for k in ("geode_ms_median", "geode_ms_worst", "instr_median", "instr_worst"):
                 r[k] = g[k]
+            r["geode_ms_range"] = [g["alt_costs"][lb]["geode_ms_worst"] for lb, _, _ in FP_RANGE]
+            r["geode_ms_worst_cold"] = g["lines"]["geode_ms_worst"]
+            r["geode_ms_worst_branch"] = g["branches"]["geode_ms_worst"]
+            r["geode_ms_worst_pessimistic"] = g["pessimistic"]["geode_ms_worst"]
+            if not a.no_forced:
+                f = geode_estimate(cfg, a, m, geode, forced=True)
+                fw = f.get("workload_out", {})
+                if fw.get("steps_below_max_iter", 1) != 0:
+                    raise SystemExit("qmb-bench: forced replay of %s: %s steps stopped before "
+                                     "max_iter" % (m, fw.get("steps_below_max_iter")))
+                d["geode_forced"] = f
+                # the forced replay follows its own trajectory: the bound is
+                # the larger of its worst step and the plain replay's
+                r["geode_ms_bound"] = max(f["geode_ms_worst"], g["geode_ms_worst"])
+                r["instr_bound"] = max(f["instr_worst"], g["instr_worst"])
             w = g.get("workload_out", {})
             r["data_bytes"] = w.get("data_bytes", r["data_bytes"])
             r["stack_bytes"] = w.get("stack_bytes", r["stack_bytes"])
@@ -162,6 +229,13 @@ def main(argv):
                             d["stack_static"] = json.load(f)
         results[m] = r
         details[m] = d
+
+    # the one-body UKF's host time (run it when it is not among the models)
+    if not a.no_host:
+        ukf = results["baseline"]["host_ns_median"] if "baseline" in results else \
+            host_replay(cfg, a, "baseline", legodo=False).get("host_ns_median")
+        for m, r in results.items():
+            r["host_ratio_ukf"] = ratio(r["host_ns_median"], ukf)
 
     if a.json:
         with open(a.json, "w") as f:
@@ -196,6 +270,18 @@ def main(argv):
                 fmt(r["host_ns_median"], 1e-3, "%.1f"), fmt(r["host_ns_p99"], 1e-3, "%.1f"),
                 fmt(r["host_ns_max"], 1e-3, "%.1f"), fmt(r["data_bytes"]),
                 fmt(r["stack_bytes"])))
+        print("\nwhat the estimate ignores, bounded (worst step, ms; README of tools/geode):")
+        print("%-9s %9s %15s %9s %9s %9s | host ratio to %6s %6s" % (
+            "model", "forced", "fp 3/4..6/11", "cold", "branches", "all", "legodo", "ukf"))
+        for m, r in results.items():
+            rg = r["geode_ms_range"]
+            print("%-9s %9s %15s %9s %9s %9s | %20s %6s" % (
+                m, fmt(r["geode_ms_bound"], spec="%.3f"),
+                "-" if rg is None else "%.3f..%.3f" % tuple(rg),
+                fmt(r["geode_ms_worst_cold"], spec="%.3f"),
+                fmt(r["geode_ms_worst_branch"], spec="%.3f"),
+                fmt(r["geode_ms_worst_pessimistic"], spec="%.3f"),
+                fmt(r["host_ratio_legodo"], spec="%.2f"), fmt(r["host_ratio_ukf"], spec="%.2f")))
         for m, d in details.items():
             g = d.get("geode")
             if not g:
@@ -225,13 +311,17 @@ def main(argv):
     fails = []
     checks = [("geode_ms_worst", a.check_geode_worst_ms), ("host_ns_median", a.check_host_median_ns),
               ("data_bytes", a.check_data_bytes), ("stack_bytes", a.check_stack_bytes)]
+    checks += extra_checks
     for m in [x for x in a.check_models.split(",") if x]:
         if m not in results:
+            fails.append("%s not measured (not in --models)" % m)
             continue
         for k, lim in checks:
             if lim is None:
                 continue
             v = results[m][k]
+            if isinstance(v, list):
+                v = v[-1]  # a range: its high end
             if v is None:
                 fails.append("%s %s not measured" % (m, k))
             elif v > lim:

@@ -1,7 +1,7 @@
 /* qmb_bench_run.c - replay a walk through qmb_step for one model.
  *
  *   qmb-bench-run[-VARIANT] MODEL (--walk FILE | --synthetic SECONDS)
- *                 [--reps N] [--no-timing]
+ *                 [--reps N] [--no-timing] [--forced] [--legodo]
  *
  * Prints "key value" lines: the model, the walk, sizeof(qmb_data), the
  * deepest stack use of qmb_step (measured: the replay runs once on a painted
@@ -10,10 +10,20 @@
  * Every qmb_step of the first (painted) replay is bracketed by the marker
  * functions qmb_geode_step_begin / qmb_geode_step_end, where the Geode
  * instruction counter (tools/geode) splits its counts into steps.
+ * --forced: the model's position-projection tolerance is set to the smallest
+ * positive value (qmb_model_check refuses 0), so that every step with
+ * constraints runs all opt.max_iter iterations (opt.max_lin of them
+ * linearised): the iteration limit's worst case; iter_min / steps_below_max
+ * say whether some step still stopped early.
+ * --legodo (host build with the leg odometry, BENCH_HAVE_LEGODO): the timed
+ * repetitions also replay the walk through legodo_step with the same model
+ * and inputs (legodo_ns_*: the kinematic baseline's cost per step).
  * The same source builds for the host and, statically, for the Geode. */
 #define _GNU_SOURCE
 #include <qmb/qmb.h>
 #include <qmb_port.h>
+#include <float.h>
+#include <getopt.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,6 +32,10 @@
 #include <ucontext.h>
 
 #include "bench_walk.h"
+#include "qmb_tool.h"
+#ifdef BENCH_HAVE_LEGODO
+#include "legodo.h"
+#endif
 
 void qmb_geode_step_begin(void);
 void qmb_geode_step_end(void);
@@ -40,7 +54,8 @@ static const qmb_model *g_model;
 static const bench_walk *g_walk;
 static uintptr_t g_sp_before;  /* stack address just above qmb_step's frame */
 static int g_status_count[16]; /* statuses 0..4 and errors (index 5 + -s) */
-static long g_iter_total, g_iter_max, g_nrow_pos_max, g_nrow_vel_max;
+static long g_iter_total, g_iter_max, g_iter_min = -1, g_below_max, g_nrow_pos_max, g_nrow_vel_max;
+static qmb_model g_forced_model; /* --forced: a copy with the tolerance at its minimum */
 static qmb_status g_reset_status;
 
 static void count_status(qmb_status s) {
@@ -101,12 +116,18 @@ static void start_pose(const qmb_model *m, const bench_sample *s, const qmb_real
   p[2] = -minz;
 }
 
-static qmb_status reset(const qmb_model *m, const bench_walk *w) {
-  qmb_real p[3], q[4], enc[QMB_MAX_ENCODERS];
+/* the start pose and encoder angles of a replay (qmb's and legodo's) */
+static void start_of(const qmb_model *m, const bench_walk *w, qmb_real p[3], qmb_real q[4],
+                     qmb_real enc[QMB_MAX_ENCODERS]) {
   const bench_sample *s = &w->s[0];
-  memset(enc, 0, sizeof enc);
+  memset(enc, 0, QMB_MAX_ENCODERS * sizeof *enc);
   for (int i = 0; i < s->nenc && i < QMB_MAX_ENCODERS; i++) enc[i] = (qmb_real)s->enc[i];
   start_pose(m, s, enc, p, q);
+}
+
+static qmb_status reset(const qmb_model *m, const bench_walk *w) {
+  qmb_real p[3], q[4], enc[QMB_MAX_ENCODERS];
+  start_of(m, w, p, q, enc);
   return qmb_reset(m, &data, p, q, enc);
 }
 
@@ -123,6 +144,8 @@ static void replay_painted(void) {
       count_status(s);
       g_iter_total += data.iter;
       if (data.iter > g_iter_max) g_iter_max = data.iter;
+      if (g_iter_min < 0 || data.iter < g_iter_min) g_iter_min = data.iter;
+      if (data.nrow_pos > 0 && data.iter < g_model->opt.max_iter) g_below_max++;
       if (data.nrow_pos > g_nrow_pos_max) g_nrow_pos_max = data.nrow_pos;
       if (data.nrow_vel > g_nrow_vel_max) g_nrow_vel_max = data.nrow_vel;
     }
@@ -171,69 +194,83 @@ static int cmp_u64(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
+static void usage(const char *prog) {
+  fprintf(stderr,
+          "usage: %s MODEL (--walk FILE | --synthetic SECONDS) [--reps N] [--no-timing] "
+          "[--forced] [--legodo]\n",
+          prog);
+}
+
+/* best median, p99 and max over the repetitions (ns is sorted in place) */
+typedef struct {
+  uint64_t med, p99, max;
+} bench_best;
+
+static void best_update(bench_best *b, uint64_t *ns, int n) {
+  qsort(ns, (size_t)n, sizeof *ns, cmp_u64);
+  uint64_t med = ns[(n - 1) / 2], p99 = ns[(size_t)((n - 1) * 0.99)], mx = ns[n - 1];
+  if (med < b->med) b->med = med;
+  if (p99 < b->p99) b->p99 = p99;
+  if (mx < b->max) b->max = mx;
+}
+
 int main(int argc, char **argv) {
   const char *model = NULL, *walk_path = NULL;
   double synth_s = 0;
-  int reps = 5, timing = 1;
-  for (int i = 1; i < argc; i++) {
-    if (!strcmp(argv[i], "--walk") && i + 1 < argc)
-      walk_path = argv[++i];
-    else if (!strcmp(argv[i], "--synthetic") && i + 1 < argc)
-      synth_s = atof(argv[++i]);
-    else if (!strcmp(argv[i], "--reps") && i + 1 < argc)
-      reps = atoi(argv[++i]);
-    else if (!strcmp(argv[i], "--no-timing"))
-      timing = 0;
-    else if (argv[i][0] != '-' && !model)
-      model = argv[i];
-    else {
-      fprintf(stderr,
-              "usage: %s MODEL (--walk FILE | --synthetic SECONDS) [--reps N] [--no-timing]\n",
-              argv[0]);
-      return 2;
+  int reps = 5, timing = 1, forced = 0, with_legodo = 0;
+  enum { OPT_WALK = 256, OPT_SYNTH, OPT_REPS, OPT_NO_TIMING, OPT_FORCED, OPT_LEGODO };
+  static const struct option longopts[] = {{"walk", required_argument, NULL, OPT_WALK},
+                                           {"synthetic", required_argument, NULL, OPT_SYNTH},
+                                           {"reps", required_argument, NULL, OPT_REPS},
+                                           {"no-timing", no_argument, NULL, OPT_NO_TIMING},
+                                           {"forced", no_argument, NULL, OPT_FORCED},
+                                           {"legodo", no_argument, NULL, OPT_LEGODO},
+                                           {"help", no_argument, NULL, 'h'},
+                                           {NULL, 0, NULL, 0}};
+  qt_set_prog(argv[0]);
+  for (int c; (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1;) {
+    switch (c) {
+      case OPT_WALK: walk_path = optarg; break;
+      case OPT_SYNTH: synth_s = qt_opt_double("--synthetic", optarg, 0.01, 3600); break;
+      case OPT_REPS: reps = qt_opt_int("--reps", optarg, 1, 1000); break;
+      case OPT_NO_TIMING: timing = 0; break;
+      case OPT_FORCED: forced = 1; break;
+      case OPT_LEGODO: with_legodo = 1; break;
+      case 'h': usage(argv[0]); return 0;
+      default: usage(argv[0]); return 2;
     }
   }
-  if (!model || (!walk_path && !(synth_s > 0))) {
-    fprintf(stderr, "%s: need a model and a walk\n", argv[0]);
-    return 2;
-  }
+  if (optind < argc) model = argv[optind++];
+  if (optind < argc) qt_usage_error("unexpected argument %s", argv[optind]);
+  if (!model || (!walk_path && !(synth_s > 0)) || (walk_path && synth_s > 0))
+    qt_usage_error("need a model and one walk (--walk FILE or --synthetic SECONDS)");
+#ifndef BENCH_HAVE_LEGODO
+  if (with_legodo) qt_usage_error("--legodo: this build has no leg odometry");
+#endif
   const qmb_model *m = bench_model(model);
-  if (!m) {
-    fprintf(stderr, "%s: model %s is not in this build\n", argv[0], model);
-    return 2;
+  if (!m) qt_usage_error("model %s is not in this build", model);
+  if (forced) {
+    g_forced_model = *m;
+    g_forced_model.opt.tol = (qmb_real)FLT_MIN;
+    m = &g_forced_model;
   }
   qmb_status ms = qmb_model_check(m);
-  if (ms != QMB_OK) {
-    fprintf(stderr, "%s: model %s: %s\n", argv[0], model, qmb_status_str(ms));
-    return 1;
-  }
+  if (ms != QMB_OK) qt_die("model %s: %s", model, qmb_status_str(ms));
   bench_walk w;
   if (walk_path) {
-    if (bench_walk_read(walk_path, &w)) {
-      fprintf(stderr, "%s: cannot read walk %s\n", argv[0], walk_path);
-      return 1;
-    }
+    if (bench_walk_read(walk_path, &w)) qt_die("cannot read walk %s", walk_path);
   } else {
     bench_walk_synthetic(&w, synth_s);
   }
-  if (w.n < 2) {
-    fprintf(stderr, "%s: walk too short\n", argv[0]);
-    return 1;
-  }
+  if (w.n < 2) qt_die("walk too short");
   g_model = m;
   g_walk = &w;
 
   /* pass 1: qmb_step on the painted stack (stack depth; Geode markers) */
   g_reset_status = reset(m, &w);
   long stack_bytes = run_painted();
-  if (stack_bytes < 0) {
-    fprintf(stderr, "%s: swapcontext failed\n", argv[0]);
-    return 1;
-  }
-  if (g_reset_status < 0) {
-    fprintf(stderr, "%s: qmb_reset: %s\n", argv[0], qmb_status_str(g_reset_status));
-    return 1;
-  }
+  if (stack_bytes < 0) qt_die("swapcontext failed");
+  if (g_reset_status < 0) qt_die("qmb_reset: %s", qmb_status_str(g_reset_status));
 
   printf("model %s\n", model);
   printf("model_source %s\n", bench_model_source());
@@ -249,6 +286,11 @@ int main(int argc, char **argv) {
   printf("pointer_bits %d\n", (int)(8 * sizeof(void *)));
   printf("iter_mean %.3f\n", (double)g_iter_total / (w.n - 1));
   printf("iter_max %ld\n", g_iter_max);
+  printf("iter_min %ld\n", g_iter_min);
+  printf("forced %d\n", forced);
+  printf("opt_max_iter %d\n", m->opt.max_iter);
+  printf("opt_max_lin %d\n", m->opt.max_lin);
+  printf("steps_below_max_iter %ld\n", g_below_max);
   printf("nrow_pos_max %ld\n", g_nrow_pos_max);
   printf("nrow_vel_max %ld\n", g_nrow_vel_max);
   {
@@ -270,12 +312,20 @@ int main(int argc, char **argv) {
 
   if (timing) {
     int n = w.n - 1;
-    uint64_t *ns = malloc((size_t)n * sizeof *ns);
-    uint64_t best_med = UINT64_MAX, best_p99 = UINT64_MAX, best_max = UINT64_MAX;
-    if (!ns) return 1;
-    if (reps < 1) reps = 1;
+    uint64_t *ns = qt_calloc((size_t)n, sizeof *ns);
+    bench_best q = {UINT64_MAX, UINT64_MAX, UINT64_MAX}, lo_best = q;
+#ifdef BENCH_HAVE_LEGODO
+    static legodo lo;
+    if (with_legodo) {
+      qmb_status ls = legodo_init(&lo, m, NULL);
+      if (ls != QMB_OK) {
+        printf("legodo_status %s\n", qmb_status_str(ls));
+        with_legodo = 0;
+      }
+    }
+#endif
     for (int r = 0; r < reps; r++) {
-      if (reset(m, &w) < 0) return 1;
+      if (reset(m, &w) < 0) qt_die("qmb_reset failed");
       for (int k = 1; k < w.n; k++) {
         bench_walk_input(&w, k, m, &input);
         uint64_t t0 = qmb_port_now_ns();
@@ -283,16 +333,32 @@ int main(int argc, char **argv) {
         uint64_t t1 = qmb_port_now_ns();
         ns[k - 1] = t1 - t0;
       }
-      qsort(ns, (size_t)n, sizeof *ns, cmp_u64);
-      uint64_t med = ns[(n - 1) / 2], p99 = ns[(size_t)((n - 1) * 0.99)], mx = ns[n - 1];
-      if (med < best_med) best_med = med;
-      if (p99 < best_p99) best_p99 = p99;
-      if (mx < best_max) best_max = mx;
+      best_update(&q, ns, n);
+#ifdef BENCH_HAVE_LEGODO
+      if (with_legodo) {
+        qmb_real p[3], qq[4], enc[QMB_MAX_ENCODERS];
+        start_of(m, &w, p, qq, enc);
+        if (legodo_reset(&lo, p, qq, enc) != QMB_OK) qt_die("legodo_reset failed");
+        for (int k = 1; k < w.n; k++) {
+          bench_walk_input(&w, k, m, &input);
+          uint64_t t0 = qmb_port_now_ns();
+          (void)legodo_step(&lo, &input);
+          uint64_t t1 = qmb_port_now_ns();
+          ns[k - 1] = t1 - t0;
+        }
+        best_update(&lo_best, ns, n);
+      }
+#endif
     }
     printf("reps %d\n", reps);
-    printf("host_ns_median %llu\n", (unsigned long long)best_med);
-    printf("host_ns_p99 %llu\n", (unsigned long long)best_p99);
-    printf("host_ns_max %llu\n", (unsigned long long)best_max);
+    printf("host_ns_median %llu\n", (unsigned long long)q.med);
+    printf("host_ns_p99 %llu\n", (unsigned long long)q.p99);
+    printf("host_ns_max %llu\n", (unsigned long long)q.max);
+    if (with_legodo) {
+      printf("legodo_ns_median %llu\n", (unsigned long long)lo_best.med);
+      printf("legodo_ns_p99 %llu\n", (unsigned long long)lo_best.p99);
+      printf("legodo_ns_max %llu\n", (unsigned long long)lo_best.max);
+    }
     free(ns);
   }
   bench_walk_free(&w);

@@ -17,6 +17,16 @@ instructions and cycles, the median and the worst step, milliseconds at
 
 The workload's own stdout lines of the form "key value" (numbers) are
 collected into the JSON under "workload".
+
+What the cost table ignores, bounded from the same run:
+  --alt-cost LABEL=PATTERN:CYCLES[;PATTERN:CYCLES...]  (repeatable) re-weights
+      the same counts with these rows put before the table (e.g. x87 add and
+      multiply at other latencies): "alt_costs" {LABEL: median, worst};
+  --branch-penalty C: every executed conditional branch charged C more
+      cycles, as if all were mispredicted: "branches";
+  --lines with --miss-cycles C: the plugin records the distinct 32-byte code
+      and data lines each step touches, and every one is charged C cycles, as
+      if the caches were flushed before each step: "lines" (cold figure).
 """
 import argparse
 import json
@@ -31,6 +41,8 @@ PREFIXES = {"rep", "repz", "repe", "repnz", "repne", "lock", "data16", "data32",
             "addr32", "cs", "ds", "es", "ss", "fs", "gs", "notrack", "bnd", "xacquire",
             "xrelease"}
 WAIT_FORMS = {"fstcw", "fstsw", "fstenv", "fsave", "fclex", "finit"}
+# conditional branches (AT&T mnemonics as objdump prints them)
+COND_BRANCH = re.compile(r"(j(?!mp)[a-z]+|loop[a-z]*)\Z")
 
 
 def load_cost_table(path):
@@ -45,6 +57,23 @@ def load_cost_table(path):
                 raise SystemExit("%s: bad row %r" % (path, line))
             rows.append((re.compile(parts[0] + r"\Z"), int(parts[1]), parts[0]))
     return rows
+
+
+def parse_alt_cost(spec):
+    """LABEL=PATTERN:CYCLES[;PATTERN:CYCLES...] -> (label, rows)"""
+    label, eq, body = spec.partition("=")
+    if not eq or not label or not body:
+        raise ValueError("bad --alt-cost %r (LABEL=PATTERN:CYCLES;...)" % spec)
+    rows = []
+    for item in body.split(";"):
+        pat, colon, cyc = item.rpartition(":")
+        if not colon or not pat or not re.fullmatch(r"[0-9]+", cyc):
+            raise ValueError("bad --alt-cost row %r (PATTERN:CYCLES)" % item)
+        try:
+            rows.append((re.compile(pat + r"\Z"), int(cyc), pat))
+        except re.error as e:
+            raise ValueError("bad --alt-cost pattern %r: %s" % (pat, e))
+    return label, rows
 
 
 def cost_of(rows, mnem):
@@ -191,11 +220,27 @@ def main(argv):
     ap.add_argument("--archive", action="append", default=[],
                     help="group functions by the member of this archive that defines them "
                          "(e.g. libqmb.a: per source file); repeatable")
+    ap.add_argument("--alt-cost", action="append", default=[],
+                    help="LABEL=PATTERN:CYCLES[;...]: re-weight the counts with these rows first")
+    ap.add_argument("--branch-penalty", type=int, default=0,
+                    help="cycles charged per conditional branch (all mispredicted)")
+    ap.add_argument("--lines", action="store_true",
+                    help="count the distinct 32-byte code and data lines per step")
+    ap.add_argument("--miss-cycles", type=int, default=0,
+                    help="with --lines: cycles charged per line touched in a step (cold caches)")
     ap.add_argument("workload")
     ap.add_argument("args", nargs=argparse.REMAINDER)
     a = ap.parse_args(argv)
 
     rows = load_cost_table(a.cost_table)
+    try:
+        alts = [parse_alt_cost(x) for x in a.alt_cost]
+    except ValueError as e:
+        ap.error(str(e))
+    if a.branch_penalty < 0 or a.miss_cycles < 0:
+        ap.error("--branch-penalty and --miss-cycles must be >= 0")
+    if a.miss_cycles and not a.lines:
+        ap.error("--miss-cycles needs --lines")
     syms = symbols(a.workload, [a.begin, a.end])
     insns, calls, jmps = disassemble(a.workload)
     warnings = []
@@ -217,19 +262,24 @@ def main(argv):
             os.path.abspath(a.plugin), mpath, syms[a.begin], syms[a.end], opath)
         if reg_args:
             plug += "," + ",".join(reg_args)
+        if a.lines:
+            plug += ",lines=1"
         cmd = [a.qemu, "-cpu", a.cpu, "-plugin", plug, a.workload] + a.args
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode != 0:
             sys.stderr.write(run.stderr)
             raise SystemExit("geode_estimate: workload failed (%d): %s" %
                              (run.returncode, " ".join(cmd)))
-        steps, addrs, names, step_regions = [], [], {}, []
+        steps, addrs, names, step_regions, step_lines = [], [], {}, [], []
         with open(opath) as f:
             for line in f:
                 p = line.split()
                 if p[0] == "step":
-                    cls, reg = {}, {}
+                    cls, reg, ln = {}, {}, [0, 0]
                     for kv in p[6:]:
+                        if kv.startswith("LI:") or kv.startswith("LD:"):
+                            ln[kv[1] == "D"] = int(kv[3:])
+                            continue
                         if kv[0] == "R":
                             k, c, n, calls_ = kv[1:].split(":")
                             reg[int(k)] = (int(c), int(n), int(calls_))
@@ -238,6 +288,7 @@ def main(argv):
                         cls[int(k)] = int(v)
                     steps.append((int(p[3]), int(p[5]), cls))
                     step_regions.append(reg)
+                    step_lines.append(ln)
                 elif p[0] == "addr":
                     addrs.append((int(p[1], 16), int(p[2]), int(p[3]), int(p[4])))
                 elif p[0] == "class":
@@ -245,6 +296,7 @@ def main(argv):
     if a.skip:
         steps = steps[a.skip:]
         step_regions = step_regions[a.skip:]
+        step_lines = step_lines[a.skip:]
     if not steps:
         raise SystemExit("geode_estimate: the workload closed no step")
     unknown = len(classes)  # the plugin's extra class
@@ -337,6 +389,43 @@ def main(argv):
                  "cycles_mean": v[1] / nstep, "share": v[1] / max(1, sum(per_cycles))}
                 for k, v in sorted(mclass.items(), key=lambda kv: -kv[1][1])]
 
+    # what the table ignores: other latencies, mispredictions, cold caches
+    def ms(c):
+        return c / hz * 1e3
+
+    def summary(cyc):
+        w = max(range(nstep), key=lambda i: (cyc[i], -i))
+        return {"cycles_median": median_low(cyc), "cycles_worst": cyc[w], "worst_step": w + a.skip,
+                "geode_ms_median": ms(median_low(cyc)), "geode_ms_worst": ms(cyc[w])}
+
+    alt_res = {}
+    for label, extra in alts:
+        acost = [cost_of(extra + rows, mn) for mn in classes]
+        cyc = [sum(n * (acost[k] if k < unknown else 1) for k, n in cls.items())
+               for _, _, cls in steps]
+        alt_res[label] = dict(summary(cyc), rows={r[2]: r[1] for r in extra})
+    cond = {k for k, mn in enumerate(classes) if COND_BRANCH.match(mn)}
+    nbr = [sum(n for k, n in cls.items() if k in cond) for _, _, cls in steps]
+    extra_cyc = [a.branch_penalty * b for b in nbr]
+    branches = dict(summary([c + e for c, e in zip(per_cycles, extra_cyc)]),
+                    penalty=a.branch_penalty, cond_branches_median=median_low(nbr),
+                    cond_branches_max=max(nbr), cond_branches_worst_step=nbr[worst_i])
+    lines = None
+    if a.lines:
+        if len(step_lines) != nstep:
+            raise SystemExit("geode_estimate: the plugin reported no lines")
+        nl = [li + ld for li, ld in step_lines]
+        cold = [c + a.miss_cycles * n for c, n in zip(per_cycles, nl)]
+        lines = dict(summary(cold), miss_cycles=a.miss_cycles, line_bytes=32,
+                     ilines_max=max(li for li, _ in step_lines),
+                     dlines_max=max(ld for _, ld in step_lines),
+                     lines_median=median_low(nl), lines_max=max(nl),
+                     ilines_worst_step=step_lines[worst_i][0],
+                     dlines_worst_step=step_lines[worst_i][1])
+        extra_cyc = [e + a.miss_cycles * n for e, n in zip(extra_cyc, nl)]
+    # everything ignored at once: the sum of the bounds above, per step
+    pessimistic = summary([c + e for c, e in zip(per_cycles, extra_cyc)])
+
     workload = {}
     for line in run.stdout.splitlines():
         p = line.split()
@@ -361,6 +450,7 @@ def main(argv):
         "per_step_cycles": per_cycles, "per_step_instr": per_insn,
         "functions": breakdown[:max(a.top, 0) or None], "mnemonics": mn_break[:40],
         "modules": modules, "regions": regions, "warnings": warnings,
+        "alt_costs": alt_res, "branches": branches, "lines": lines, "pessimistic": pessimistic,
         "workload_out": workload,
     }
     if a.json:
@@ -398,6 +488,19 @@ def main(argv):
         for b in mn_break[:12]:
             print("    %-10s x%-4d %9.0f instr %9.0f cyc %5.1f%%" % (
                 b["mnemonic"], b["cost"], b["instr_mean"], b["cycles_mean"], 100 * b["share"]))
+        for label, r in alt_res.items():
+            print("  re-weighted %-12s median %8.3f ms  worst %8.3f ms  (%s)" % (
+                label, r["geode_ms_median"], r["geode_ms_worst"],
+                ", ".join("%s %d" % kv for kv in r["rows"].items())))
+        if a.branch_penalty:
+            print("  all %d..%d conditional branches mispredicted (+%d cyc): worst %.3f ms" % (
+                min(nbr), max(nbr), a.branch_penalty, branches["geode_ms_worst"]))
+        if lines:
+            print("  cold caches: %d..%d lines/step (code <= %d, data <= %d) x %d cyc: "
+                  "worst %.3f ms" % (min(nl), max(nl), lines["ilines_max"], lines["dlines_max"],
+                                     a.miss_cycles, lines["geode_ms_worst"]))
+        if a.branch_penalty or lines:
+            print("  all of these at once: worst %.3f ms" % pessimistic["geode_ms_worst"])
         if unknown_insn:
             print("  warning: %d executed instructions outside the disassembly" % unknown_insn)
     return 0

@@ -27,6 +27,13 @@
  *     R<index>:<cycles>:<instructions>:<calls>
  * for every region entered in the step: inclusive figures, from running
  * totals of cycles and instructions (two more inline adds per instruction).
+ *
+ * Cache lines (optional, lines=1): each step line then also carries
+ *     LI:<n> LD:<n>
+ * the number of distinct 32-byte lines of code (instruction bytes executed)
+ * and of data (every load and store, from a memory callback on each guest
+ * instruction) the step touched. The per-step line sets are kept in one
+ * hash set with a step stamp, so nothing is cleared between steps.
  * Deterministic: the guest runs single-threaded
  * and the counts do not depend on how QEMU chains or retranslates blocks
  * (every translation of one address shares one counter).
@@ -55,6 +62,10 @@ enum qemu_plugin_op { QEMU_PLUGIN_INLINE_ADD_U64 };
 typedef void (*qemu_plugin_udata_cb_t)(qemu_plugin_id_t id, void *userdata);
 typedef void (*qemu_plugin_vcpu_udata_cb_t)(unsigned int vcpu_index, void *userdata);
 typedef void (*qemu_plugin_vcpu_tb_trans_cb_t)(qemu_plugin_id_t id, struct qemu_plugin_tb *tb);
+typedef uint32_t qemu_plugin_meminfo_t;
+enum qemu_plugin_mem_rw { QEMU_PLUGIN_MEM_R = 1, QEMU_PLUGIN_MEM_W, QEMU_PLUGIN_MEM_RW };
+typedef void (*qemu_plugin_vcpu_mem_cb_t)(unsigned int vcpu_index, qemu_plugin_meminfo_t info,
+                                          uint64_t vaddr, void *userdata);
 
 QEMU_PLUGIN_EXPORT extern int qemu_plugin_version;
 QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qemu_info_t *info,
@@ -68,6 +79,11 @@ void qemu_plugin_register_vcpu_insn_exec_inline(struct qemu_plugin_insn *insn,
 size_t qemu_plugin_tb_n_insns(const struct qemu_plugin_tb *tb);
 struct qemu_plugin_insn *qemu_plugin_tb_get_insn(const struct qemu_plugin_tb *tb, size_t idx);
 uint64_t qemu_plugin_insn_vaddr(const struct qemu_plugin_insn *insn);
+size_t qemu_plugin_insn_size(const struct qemu_plugin_insn *insn);
+void qemu_plugin_register_vcpu_mem_cb(struct qemu_plugin_insn *insn, qemu_plugin_vcpu_mem_cb_t cb,
+                                      enum qemu_plugin_cb_flags flags, enum qemu_plugin_mem_rw rw,
+                                      void *userdata);
+unsigned int qemu_plugin_mem_size_shift(qemu_plugin_meminfo_t info);
 void qemu_plugin_register_atexit_cb(qemu_plugin_id_t id, qemu_plugin_udata_cb_t cb, void *userdata);
 void qemu_plugin_outs(const char *string);
 /* -------------------------------------------------------------------------- */
@@ -80,6 +96,7 @@ typedef struct slot_ {
   uint64_t total; /* summed over closed steps */
   uint64_t worst; /* in the costliest step */
   int cls;
+  int size; /* bytes of the instruction */
 } slot;
 
 #define CHUNK 4096
@@ -131,6 +148,19 @@ static struct {
 } rstack[MAX_REGIONS * 4];
 static int rdepth;
 
+/* cache lines touched per step (lines=1) */
+#define LINE_SHIFT 5 /* 32-byte lines (Geode LX L1 and L2) */
+#define ILINE_TAG (1ull << 63)
+static int want_lines;
+static uint64_t step_stamp = 1; /* the step whose lines are being collected */
+static uint64_t nline_i, nline_d;
+typedef struct {
+  uint64_t key; /* line number, ILINE_TAG for code; 0 = empty */
+  uint64_t stamp;
+} lineent;
+static lineent *lines;
+static size_t lines_cap, lines_used;
+
 static void die(const char *msg) {
   char buf[512];
   snprintf(buf, sizeof buf, "qmb_icount: %s\n", msg);
@@ -154,6 +184,50 @@ static void table_grow(void) {
   free(table);
   table = t;
   table_cap = cap;
+}
+
+static void lines_grow(void);
+
+/* count line key once per step */
+static void line_touch(uint64_t key) {
+  if (2 * (lines_used + 1) > lines_cap) lines_grow();
+  size_t h = hash(key) & (lines_cap - 1);
+  while (lines[h].key && lines[h].key != key) h = (h + 1) & (lines_cap - 1);
+  if (!lines[h].key) {
+    lines[h].key = key;
+    lines_used++;
+  } else if (lines[h].stamp == step_stamp) {
+    return;
+  }
+  lines[h].stamp = step_stamp;
+  if (key & ILINE_TAG)
+    nline_i++;
+  else
+    nline_d++;
+}
+
+static void lines_grow(void) {
+  size_t cap = lines_cap ? lines_cap * 2 : 1u << 16;
+  lineent *t = calloc(cap, sizeof *t);
+  if (!t) die("out of memory");
+  for (size_t i = 0; i < lines_cap; i++) {
+    if (!lines[i].key) continue;
+    size_t h = hash(lines[i].key) & (cap - 1);
+    while (t[h].key) h = (h + 1) & (cap - 1);
+    t[h] = lines[i];
+  }
+  free(lines);
+  lines = t;
+  lines_cap = cap;
+}
+
+static void on_mem(unsigned int vcpu, qemu_plugin_meminfo_t info, uint64_t vaddr, void *ud) {
+  (void)vcpu;
+  (void)ud;
+  if (!in_step) return;
+  uint64_t last = vaddr + (1u << qemu_plugin_mem_size_shift(info)) - 1;
+  /* +1: line 0 would read as an empty entry */
+  for (uint64_t l = vaddr >> LINE_SHIFT; l <= last >> LINE_SHIFT; l++) line_touch(l + 1);
 }
 
 static int map_lookup(uint64_t addr) {
@@ -197,6 +271,8 @@ static void on_begin(unsigned int vcpu, void *ud) {
     for (int i = 0; i < c->n; i++) c->s[i].count = 0;
   for (int r = 0; r < nregion; r++) regions[r].cyc = regions[r].insn = regions[r].calls = 0;
   rdepth = 0;
+  step_stamp++;
+  nline_i = nline_d = 0;
   in_step = 1;
 }
 
@@ -240,6 +316,11 @@ static void on_end(unsigned int vcpu, void *ud) {
       cls_count[s->cls] += s->count;
       s->total += s->count;
       insn += s->count;
+      if (want_lines) {
+        uint64_t last = s->addr + (uint64_t)(s->size > 0 ? s->size : 1) - 1;
+        for (uint64_t l = s->addr >> LINE_SHIFT; l <= last >> LINE_SHIFT; l++)
+          line_touch((l + 1) | ILINE_TAG);
+      }
     }
   for (int k = 0; k < nclass; k++) cycles += cls_count[k] * cls_cost[k];
   fprintf(out, "step %ld insn %" PRIu64 " cycles %" PRIu64, nstep, insn, cycles);
@@ -249,6 +330,7 @@ static void on_end(unsigned int vcpu, void *ud) {
     if (regions[r].calls)
       fprintf(out, " R%d:%" PRIu64 ":%" PRIu64 ":%" PRIu64, r, regions[r].cyc, regions[r].insn,
               regions[r].calls);
+  if (want_lines) fprintf(out, " LI:%" PRIu64 " LD:%" PRIu64, nline_i, nline_d);
   fputc('\n', out);
   if (worst_step < 0 || cycles > worst_cycles) {
     worst_cycles = cycles;
@@ -266,7 +348,11 @@ static void on_trans(qemu_plugin_id_t id, struct qemu_plugin_tb *tb) {
     struct qemu_plugin_insn *insn = qemu_plugin_tb_get_insn(tb, i);
     uint64_t a = qemu_plugin_insn_vaddr(insn);
     slot *s = get_slot(a);
+    s->size = (int)qemu_plugin_insn_size(insn);
     qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &s->count, 1);
+    if (want_lines)
+      qemu_plugin_register_vcpu_mem_cb(insn, on_mem, QEMU_PLUGIN_CB_NO_REGS, QEMU_PLUGIN_MEM_RW,
+                                       NULL);
     if (nregion) {
       qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &g_cycles,
                                                  cls_cost[s->cls]);
@@ -377,6 +463,10 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qem
     } else if (!strncmp(a, "end=", 4)) {
       end_addr = strtoull(a + 4, NULL, 0);
       have_end = 1;
+    } else if (!strcmp(a, "lines=1")) {
+      want_lines = 1;
+    } else if (!strcmp(a, "lines=0")) {
+      want_lines = 0;
     } else if (!strncmp(a, "region=", 7)) {
       if (nregion == MAX_REGIONS) die("too many regions");
       region *g = &regions[nregion];
@@ -393,7 +483,7 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qem
       if (*end) die("bad region=NAME@ENTRY@RET...");
       nregion++;
     } else {
-      die("unknown argument (map=, out=, begin=, end=, region=)");
+      die("unknown argument (map=, out=, begin=, end=, region=, lines=)");
     }
   }
   if (!out_path || !have_begin || !have_end) die("need out=FILE begin=ADDR end=ADDR");
