@@ -401,7 +401,7 @@ START_TEST(test_variance_ceiling) {
 END_TEST
 
 /* a near-perfect measurement (a position fix of 1 nm) would take the
- * position variances to 1e-18 m^2; the floor var_min holds them there
+ * position variances to 1e-4 var_min; the floor var_min holds them there
  * (flagged), so that the covariance stays well conditioned */
 START_TEST(test_variance_floor) {
   qmb_model m;
@@ -411,7 +411,7 @@ START_TEST(test_variance_floor) {
   m.posfix[0].body = 0;
   qmb_la_copy(m.posfix[0].pos, m.body[0].ipos, 3);
   m.posfix[0].axes = 7;
-  m.posfix[0].noise = (qmb_real)1e-9;
+  m.posfix[0].noise = (qmb_real)(1e-2 * sqrt((double)m.opt.var_min)); /* 1 nm (float: 0.1 um) */
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   one_body_reset(&m);
   const qmb_real fix[3] = {d.x[0].p[0], d.x[0].p[1], d.x[0].p[2]};
@@ -552,7 +552,7 @@ START_TEST(test_max_iter_used) {
     tm_biped(&m);
     m.opt.max_iter = it;
     m.opt.max_lin = 1;
-    m.opt.tol = (qmb_real)1e-300; /* never reached */
+    m.opt.tol = (qmb_real)1e-30; /* never reached */
     qmb_real enc[12];
     tm_biped_stand(&m, &d, enc);
     qmb_input in;
