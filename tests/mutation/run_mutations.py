@@ -14,8 +14,8 @@ src/ (the snippet must occur exactly once). For each mutant this script
      compile or a build step rejects it), timeout (a stage ran over its
      limit: counted as killed, since the tests noticed).
 
-The worktree's own src/ is never written. Results: WORK/results.json and
-WORK/results.md (one row per mutant, the score: killed or timed out over the
+The worktree's own src/ is never written. Results: WORK/results-LIST.json
+and WORK/results-LIST.md (LIST: full, short or only; one row per mutant, the score: killed or timed out over the
 mutants that built, those listed as equivalent left out). Exit status 1 if a
 mutant marked `kill` in the list survived (or did not build: a mutation that
 no longer compiles must be fixed in the list), 2 on usage errors. Mutants
@@ -251,7 +251,7 @@ def write_results(work, results, listname, elapsed):
         "score": f"{len(det)}/{len(scored)}",
         "seconds": round(elapsed, 1),
     }
-    with open(os.path.join(work, "results.json"), "w") as f:
+    with open(os.path.join(work, f"results-{listname}.json"), "w") as f:
         json.dump({"summary": summary, "mutants": results}, f, indent=1)
     lines = [f"# Mutation run ({listname} list)", "",
              f"score (killed or timed out / mutants not listed as equivalent that built): **{summary['score']}**; "
@@ -263,7 +263,7 @@ def write_results(work, results, listname, elapsed):
     for r in results:
         lines.append(f"| {r['id']} | {r['file']} | {r['expect']} | {r['outcome']} | {r['stage']} | "
                      f"{', '.join(r['killers'])} | {r['build_s']} | {sum(r['test_s'].values()):.1f} |")
-    with open(os.path.join(work, "results.md"), "w") as f:
+    with open(os.path.join(work, f"results-{listname}.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     return summary
 
@@ -352,7 +352,7 @@ def main():
     summary = write_results(work, results, a.list if not a.only else "only", time.time() - t_start)
     log(f"score {summary['score']}; {summary['killed']} killed, {summary['timeout']} timeout, "
         f"{summary['survived']} survived, {summary['build_error']} build errors "
-        f"({summary['seconds']:.0f} s); {os.path.join(work, 'results.md')}")
+        f"({summary['seconds']:.0f} s); {os.path.join(work, 'results-' + summary['list'] + '.md')}")
     bad = [r for r in results if r["expect"] == "kill" and r["outcome"] in ("survived", "build-error")]
     for r in bad:
         log(f"run_mutations: {r['id']} must be killed but {r['outcome']} ({r['breaks']})")
