@@ -15,8 +15,9 @@ src/ (the snippet must occur exactly once). For each mutant this script
      limit: counted as killed, since the tests noticed).
 
 The worktree's own src/ is never written. Results: WORK/results-LIST.json
-and WORK/results-LIST.md (LIST: full, short or only; one row per mutant, the score: killed or timed out over the
-mutants that built, those listed as equivalent left out). Exit status 1 if a
+and WORK/results-LIST.md (LIST: full, short or only): one row per mutant,
+and the score: killed or timed out over the mutants that built, those
+listed as equivalent left out. Exit status 1 if a
 mutant marked `kill` in the list survived (or did not build: a mutation that
 no longer compiles must be fixed in the list), 2 on usage errors. Mutants
 marked `open` (a known gap of the tests, README.md) may survive.

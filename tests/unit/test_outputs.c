@@ -10,11 +10,12 @@
 
 static qmb_data d;
 
-/* a torso alone (the one-body filter): no joints, contacts or encoders; the
- * IMU mounted turned by 90 degrees about the body's x axis, with a 3-axis
- * gyro (a 2-axis one would leave the body's y rate unobserved in that mount,
- * and the tilt uncertainty alone would take the mean of gravity down) */
-static void one_body(qmb_model *m) {
+/* a torso alone (the one-body filter): no joints, contacts or encoders; its
+ * IMU, if turned, mounted turned by 90 degrees about the body's x axis, with
+ * a 3-axis gyro (a 2-axis one would leave the body's y rate unobserved in
+ * that mount, and the tilt uncertainty alone would take the mean of gravity
+ * down) */
+static void one_body(qmb_model *m, int turned) {
   tm_biped(m);
   m->nbody = 1;
   m->njoint = 0;
@@ -22,7 +23,7 @@ static void one_body(qmb_model *m) {
   m->nfsr = 0;
   m->nenc = 0;
   const qmb_real ax[3] = {1, 0, 0};
-  qmb_quat_axis_angle(m->imu[0].quat, ax, (qmb_real)1.5707963267948966);
+  if (turned) qmb_quat_axis_angle(m->imu[0].quat, ax, (qmb_real)1.5707963267948966);
   m->imu[0].gyro_axes = 7;
   ck_assert_int_eq(qmb_model_check(m), QMB_OK);
 }
@@ -74,7 +75,7 @@ END_TEST
  * ignored the mount would see 9.81 m/s^2 sideways) */
 START_TEST(test_acc_mount_rotation) {
   qmb_model m;
-  one_body(&m);
+  one_body(&m, 1);
   one_body_reset(&m);
   const qmb_real up[3] = {0, 0, (qmb_real)9.81};
   qmb_real a[3];
@@ -101,7 +102,7 @@ END_TEST
  * velocity must follow the turn, not the raw axes */
 START_TEST(test_gyro_mount_rotation) {
   qmb_model m;
-  one_body(&m);
+  one_body(&m, 1);
   one_body_reset(&m);
   const qmb_real w[3] = {0, 0, (qmb_real)0.4};
   qmb_state x = d.x[0];
@@ -130,9 +131,7 @@ END_TEST
  * steps k-1, k+1 */
 START_TEST(test_com_velocity_kinematic_link) {
   qmb_model m;
-  one_body(&m);
-  qmb_la_zero(m.imu[0].quat, 4);
-  m.imu[0].quat[0] = 1;
+  one_body(&m, 0);
   m.nenc = 1;
   m.nkin = 1;
   qmb_kin *l = &m.kin[0];
@@ -190,9 +189,7 @@ END_TEST
  * Jacobian decides which way it turns) */
 START_TEST(test_position_fix_heading) {
   qmb_model m;
-  one_body(&m);
-  qmb_la_zero(m.imu[0].quat, 4);
-  m.imu[0].quat[0] = 1;
+  one_body(&m, 0);
   m.nposfix = 2;
   for (int i = 0; i < 2; i++) {
     memset(&m.posfix[i], 0, sizeof m.posfix[i]);
@@ -305,7 +302,7 @@ END_TEST
  * by gyro_bias_walk^2 dt a step, on the axes the gyro has */
 START_TEST(test_gyro_bias_walk) {
   qmb_model m;
-  one_body(&m);
+  one_body(&m, 1);
   m.imu[0].gyro_axes = 3;
   m.opt.gyro_bias_walk = (qmb_real)0.01;
   one_body_reset(&m);
@@ -335,7 +332,7 @@ END_TEST
  * too little at 5 ms) */
 START_TEST(test_gyro_noise_consistent) {
   qmb_model m;
-  one_body(&m);
+  one_body(&m, 1);
   m.imu[0].gyro_noise = (qmb_real)0.002;
   /* a smooth angular velocity and a known bias: the estimate averages the
    * samples and its variance is set by the gyro's noise */
@@ -377,7 +374,7 @@ END_TEST
  * the covariance stays positive definite */
 START_TEST(test_variance_ceiling) {
   qmb_model m;
-  one_body(&m);
+  one_body(&m, 1);
   m.opt.var_max_pos = (qmb_real)0.01;
   m.opt.var_max_vel = (qmb_real)0.05;
   one_body_reset(&m);
@@ -405,7 +402,7 @@ END_TEST
  * (flagged), so that the covariance stays well conditioned */
 START_TEST(test_variance_floor) {
   qmb_model m;
-  one_body(&m);
+  one_body(&m, 1);
   m.nposfix = 1;
   memset(&m.posfix[0], 0, sizeof m.posfix[0]);
   m.posfix[0].body = 0;
