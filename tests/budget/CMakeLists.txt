@@ -16,9 +16,12 @@
 set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step (ms)")
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
 # missed targets, held at the measured value + 10 % (recorded walk unless named):
-# nao forced-iteration bound 6.85 ms, cold caches 5.34, all branches
-# mispredicted 7.17, all three at once 7.58
+# nao forced-iteration bound 6.85 ms (9.04 with the slip restart on every
+# step), cold caches 5.34, all branches mispredicted 7.17 (a bimodal
+# predictor's mispredictions 5.28), cold and all mispredicted at once 7.58
 set(QMB_BUDGET_GEODE_BOUND_MS 7.55 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
+set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 9.95 CACHE STRING "nao: the same and every foot slipped (ms)")
+set(QMB_BUDGET_GEODE_BPRED_MS 5.85 CACHE STRING "nao: worst step, bimodal predictor's misses (ms)")
 set(QMB_BUDGET_GEODE_COLD_MS 5.9 CACHE STRING "nao: worst step, caches cold (ms)")
 set(QMB_BUDGET_GEODE_BRANCH_MS 7.9 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
 set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 8.35 CACHE STRING "nao: worst step, all of the above (ms)")
@@ -27,9 +30,10 @@ set(QMB_BUDGET_FULL_WORST_MS 7.25 CACHE STRING "nao_full: worst step (ms)")
 set(QMB_BUDGET_FULL_BOUND_MS 10.3 CACHE STRING "nao_full: forced-iteration bound (ms)")
 set(QMB_BUDGET_FULL_COLD_MS 7.85 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
-# worst 7.07 / 7.06 ms, bound 8.19 / 8.19, cold 7.49 / 7.47
+# worst 7.07 / 7.06 ms, bound 8.19 / 8.19 (9.04 / 9.04 with slips), cold 7.49 / 7.47
 set(QMB_BUDGET_REAL_WORST_MS 7.8 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 9.05 CACHE STRING "nao, realistic walk and collision: bound (ms)")
+set(QMB_BUDGET_REAL_BOUND_SLIP_MS 9.95 CACHE STRING "nao, realistic walk and collision: with slips")
 set(QMB_BUDGET_REAL_COLD_MS 8.25 CACHE STRING "nao, realistic walk and collision: cold (ms)")
 # host: nao's median step over the leg odometry's (measured 11.4) and over
 # the one-body UKF's (6.2); wall-clock, so generous
@@ -72,8 +76,10 @@ if(QMB_BENCH AND QMB_GEODE_RUN)
   add_test(NAME budget_geode_nao_bounds
     COMMAND ${QMB_BENCH} --models nao --no-host --quiet --check-models nao
             --check geode_ms_bound=${QMB_BUDGET_GEODE_BOUND_MS}
+            --check geode_ms_bound_slip=${QMB_BUDGET_GEODE_BOUND_SLIP_MS}
             --check geode_ms_worst_cold=${QMB_BUDGET_GEODE_COLD_MS}
             --check geode_ms_worst_branch=${QMB_BUDGET_GEODE_BRANCH_MS}
+            --check geode_ms_worst_bpred=${QMB_BUDGET_GEODE_BPRED_MS}
             --check geode_ms_worst_pessimistic=${QMB_BUDGET_GEODE_PESSIMISTIC_MS})
   add_test(NAME budget_geode_nao_full
     COMMAND ${QMB_BENCH} --models nao_full --no-host --quiet --check-models nao_full
@@ -86,6 +92,7 @@ if(QMB_BENCH AND QMB_GEODE_RUN)
               --walk ${PROJECT_SOURCE_DIR}/tests/data/${w}.qmbsdmp
               --check geode_ms_worst=${QMB_BUDGET_REAL_WORST_MS}
               --check geode_ms_bound=${QMB_BUDGET_REAL_BOUND_MS}
+              --check geode_ms_bound_slip=${QMB_BUDGET_REAL_BOUND_SLIP_MS}
               --check geode_ms_worst_cold=${QMB_BUDGET_REAL_COLD_MS})
   endforeach()
   set_tests_properties(budget_geode_nao_worst budget_geode_nao_bounds budget_geode_nao_full

@@ -14,11 +14,14 @@ legs; baseline: the torso-only "classic UKF") it reports
     measured by running the replay on a painted stack;
   - what the Geode estimate ignores, bounded (tools/geode/README.md):
     geode_ms_bound, the worst step when every step runs all opt.max_iter
-    position iterations (a second replay with --forced); geode_ms_range,
+    position iterations (a second replay with --forced); geode_ms_bound_slip,
+    the same with every loaded foot read as slipped (the projection's
+    restart on every step, --forced-slip); geode_ms_range,
     the worst step re-weighted with x87 add/multiply at 3/4 and at 6/11
     cycles; geode_ms_worst_cold, every 32-byte line a step touches charged
     one miss to DDR (MISS_CYCLES); geode_ms_worst_branch, every conditional
-    branch mispredicted (BRANCH_PENALTY);
+    branch mispredicted (BRANCH_PENALTY); geode_ms_worst_bpred, the
+    mispredictions of a simulated bimodal predictor (an estimate);
   - the host step time as a ratio to the leg odometry (tools/legodo, timed
     in the same replay) and to the one-body UKF (model baseline).
 
@@ -48,8 +51,10 @@ REGIONS = ("qmb_ukf_predict", "qmb_ukf_update_gyro", "qmb_ukf_update_posfix",
            "qmb_contact_update", "qmb_kin_update", "qmb_com_update", "qmb_project_pos",
            "qmb_project_vel", "qmb_constraint_pos", "qmb_constraint_vel", "solve", "cov_update_bodies", "cov_update_common", "qmb_cm_predict", "qmb_cm_update",
            "qmb_la_chol_env", "qmb_la_chol", "qmb_la_chol_solve_env", "qmb_la_fwd_subst_env")
-KEYS = ("geode_ms_median", "geode_ms_worst", "geode_ms_bound", "geode_ms_worst_cold",
-        "geode_ms_range", "geode_ms_worst_branch", "geode_ms_worst_pessimistic",
+KEYS = ("geode_ms_median", "geode_ms_worst", "geode_ms_bound", "geode_ms_bound_slip",
+        "geode_ms_worst_cold",
+        "geode_ms_range", "geode_ms_worst_branch", "geode_ms_worst_bpred",
+        "geode_ms_worst_pessimistic",
         "instr_median", "instr_worst", "instr_bound", "host_ns_median", "host_ns_p99",
         "host_ns_max", "legodo_ns_median", "host_ratio_legodo", "host_ratio_ukf",
         "data_bytes", "stack_bytes")
@@ -88,14 +93,15 @@ def walk_args(a):
     return ["--walk", a.walk]
 
 
-def geode_estimate(cfg, a, m, geode, forced):
-    """the estimator's JSON for one replay of model m under QEMU"""
+def geode_estimate(cfg, a, m, geode, forced=None):
+    """the estimator's JSON for one replay of model m under QEMU (forced:
+    None, "--forced" or "--forced-slip", options of the replay program)"""
     with tempfile.TemporaryDirectory(prefix="qmb-bench-") as tmp:
         js = os.path.join(tmp, "est.json")
         cmd = [sys.executable, cfg["geode_estimate"], "--plugin", cfg["plugin"],
                "--cost-table", cfg["cost_table"], "--json", js, "--quiet",
                "--top", str(a.top), "--lines", "--miss-cycles", str(MISS_CYCLES),
-               "--branch-penalty", str(BRANCH_PENALTY)]
+               "--branch-penalty", str(BRANCH_PENALTY), "--bpred"]
         for label, add, mul in FP_RANGE:
             cmd += ["--alt-cost", "%s=%s:%d;%s:%d" % (label, FP_ADD, add, FP_MUL, mul)]
         lib = cfg.get("geode_lib_full" if m == "nao_full" else "geode_lib")
@@ -103,16 +109,15 @@ def geode_estimate(cfg, a, m, geode, forced):
             cmd += ["--archive", lib]
         for rg in REGIONS if not forced else ():
             cmd += ["--region", rg]
-        cmd += [geode, m] + walk_args(a) + ["--no-timing"] + (["--forced"] if forced else [])
+        cmd += [geode, m] + walk_args(a) + ["--no-timing"] + ([forced] if forced else [])
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode != 0:
             sys.stderr.write(p.stdout + p.stderr)
-            raise SystemExit("qmb-bench: Geode estimate of %s%s failed"
-                             % (m, " (forced)" if forced else ""))
+            raise SystemExit("qmb-bench: Geode estimate of %s %s failed" % (m, forced or ""))
         with open(js) as f:
             g = json.load(f)
-    g.pop("per_step_cycles", None)
-    g.pop("per_step_instr", None)
+    for k in ("per_step_cycles", "per_step_instr", "per_step_mispredicted", "per_step_lines"):
+        g.pop(k, None)
     return g
 
 
@@ -193,25 +198,29 @@ def main(argv):
             if not geode or not os.path.exists(geode):
                 raise SystemExit("qmb-bench: no Geode replay program for %s "
                                  "(configure with the Geode sub-build)" % m)
-            g = geode_estimate(cfg, a, m, geode, forced=False)
+            g = geode_estimate(cfg, a, m, geode)
             d["geode"] = g
             for k in ("geode_ms_median", "geode_ms_worst", "instr_median", "instr_worst"):
                 r[k] = g[k]
             r["geode_ms_range"] = [g["alt_costs"][lb]["geode_ms_worst"] for lb, _, _ in FP_RANGE]
             r["geode_ms_worst_cold"] = g["lines"]["geode_ms_worst"]
             r["geode_ms_worst_branch"] = g["branches"]["geode_ms_worst"]
+            r["geode_ms_worst_bpred"] = g["bpred"]["geode_ms_worst"]
             r["geode_ms_worst_pessimistic"] = g["pessimistic"]["geode_ms_worst"]
             if not a.no_forced:
-                f = geode_estimate(cfg, a, m, geode, forced=True)
-                fw = f.get("workload_out", {})
-                if fw.get("steps_below_max_iter", 1) != 0:
-                    raise SystemExit("qmb-bench: forced replay of %s: %s steps stopped before "
-                                     "max_iter" % (m, fw.get("steps_below_max_iter")))
-                d["geode_forced"] = f
-                # the forced replay follows its own trajectory: the bound is
-                # the larger of its worst step and the plain replay's
-                r["geode_ms_bound"] = max(f["geode_ms_worst"], g["geode_ms_worst"])
-                r["instr_bound"] = max(f["instr_worst"], g["instr_worst"])
+                # the forced replays follow their own trajectories: a bound
+                # is the larger of their worst step and the plain replay's
+                for opt, key in (("--forced", "geode_ms_bound"),
+                                 ("--forced-slip", "geode_ms_bound_slip")):
+                    f = geode_estimate(cfg, a, m, geode, opt)
+                    fw = f.get("workload_out", {})
+                    if fw.get("steps_below_max_iter", 1) != 0:
+                        raise SystemExit("qmb-bench: %s replay of %s: %s steps stopped before "
+                                         "max_iter" % (opt, m, fw.get("steps_below_max_iter")))
+                    d["geode" + opt.replace("--", "_").replace("-", "_")] = f
+                    r[key] = max(f["geode_ms_worst"], g["geode_ms_worst"])
+                    if opt == "--forced":
+                        r["instr_bound"] = max(f["instr_worst"], g["instr_worst"])
             w = g.get("workload_out", {})
             r["data_bytes"] = w.get("data_bytes", r["data_bytes"])
             r["stack_bytes"] = w.get("stack_bytes", r["stack_bytes"])
@@ -271,15 +280,18 @@ def main(argv):
                 fmt(r["host_ns_max"], 1e-3, "%.1f"), fmt(r["data_bytes"]),
                 fmt(r["stack_bytes"])))
         print("\nwhat the estimate ignores, bounded (worst step, ms; README of tools/geode):")
-        print("%-9s %9s %15s %9s %9s %9s | host ratio to %6s %6s" % (
-            "model", "forced", "fp 3/4..6/11", "cold", "branches", "all", "legodo", "ukf"))
+        print("%-9s %9s %9s %15s %9s %9s %9s %9s | host ratio to %6s %6s" % (
+            "model", "forced", "+slip", "fp 3/4..6/11", "cold", "branches", "bimodal", "all",
+            "legodo", "ukf"))
         for m, r in results.items():
             rg = r["geode_ms_range"]
-            print("%-9s %9s %15s %9s %9s %9s | %20s %6s" % (
+            print("%-9s %9s %9s %15s %9s %9s %9s %9s | %20s %6s" % (
                 m, fmt(r["geode_ms_bound"], spec="%.3f"),
+                fmt(r["geode_ms_bound_slip"], spec="%.3f"),
                 "-" if rg is None else "%.3f..%.3f" % tuple(rg),
                 fmt(r["geode_ms_worst_cold"], spec="%.3f"),
                 fmt(r["geode_ms_worst_branch"], spec="%.3f"),
+                fmt(r["geode_ms_worst_bpred"], spec="%.3f"),
                 fmt(r["geode_ms_worst_pessimistic"], spec="%.3f"),
                 fmt(r["host_ratio_legodo"], spec="%.2f"), fmt(r["host_ratio_ukf"], spec="%.2f")))
         for m, d in details.items():

@@ -1,7 +1,7 @@
 /* qmb_bench_run.c - replay a walk through qmb_step for one model.
  *
  *   qmb-bench-run[-VARIANT] MODEL (--walk FILE | --synthetic SECONDS)
- *                 [--reps N] [--no-timing] [--forced] [--legodo]
+ *                 [--reps N] [--no-timing] [--forced] [--forced-slip] [--legodo]
  *
  * Prints "key value" lines: the model, the walk, sizeof(qmb_data), the
  * deepest stack use of qmb_step (measured: the replay runs once on a painted
@@ -14,7 +14,10 @@
  * positive value (qmb_model_check refuses 0), so that every step with
  * constraints runs all opt.max_iter iterations (opt.max_lin of them
  * linearised): the iteration limit's worst case; iter_min / steps_below_max
- * say whether some step still stopped early.
+ * say whether some step still stopped early. --forced-slip in addition sets
+ * the slip gate to its minimum: every loaded foot reads as slipped, so
+ * every step with a contact takes the projection's one restart (an extra
+ * linearisation) as well.
  * --legodo (host build with the leg odometry, BENCH_HAVE_LEGODO): the timed
  * repetitions also replay the walk through legodo_step with the same model
  * and inputs (legodo_ns_*: the kinematic baseline's cost per step).
@@ -197,7 +200,7 @@ static int cmp_u64(const void *a, const void *b) {
 static void usage(const char *prog) {
   fprintf(stderr,
           "usage: %s MODEL (--walk FILE | --synthetic SECONDS) [--reps N] [--no-timing] "
-          "[--forced] [--legodo]\n",
+          "[--forced] [--forced-slip] [--legodo]\n",
           prog);
 }
 
@@ -218,12 +221,13 @@ int main(int argc, char **argv) {
   const char *model = NULL, *walk_path = NULL;
   double synth_s = 0;
   int reps = 5, timing = 1, forced = 0, with_legodo = 0;
-  enum { OPT_WALK = 256, OPT_SYNTH, OPT_REPS, OPT_NO_TIMING, OPT_FORCED, OPT_LEGODO };
+  enum { OPT_WALK = 256, OPT_SYNTH, OPT_REPS, OPT_NO_TIMING, OPT_FORCED, OPT_SLIP, OPT_LEGODO };
   static const struct option longopts[] = {{"walk", required_argument, NULL, OPT_WALK},
                                            {"synthetic", required_argument, NULL, OPT_SYNTH},
                                            {"reps", required_argument, NULL, OPT_REPS},
                                            {"no-timing", no_argument, NULL, OPT_NO_TIMING},
                                            {"forced", no_argument, NULL, OPT_FORCED},
+                                           {"forced-slip", no_argument, NULL, OPT_SLIP},
                                            {"legodo", no_argument, NULL, OPT_LEGODO},
                                            {"help", no_argument, NULL, 'h'},
                                            {NULL, 0, NULL, 0}};
@@ -234,7 +238,8 @@ int main(int argc, char **argv) {
       case OPT_SYNTH: synth_s = qt_opt_double("--synthetic", optarg, 0.01, 3600); break;
       case OPT_REPS: reps = qt_opt_int("--reps", optarg, 1, 1000); break;
       case OPT_NO_TIMING: timing = 0; break;
-      case OPT_FORCED: forced = 1; break;
+      case OPT_FORCED: forced |= 1; break;
+      case OPT_SLIP: forced |= 3; break;
       case OPT_LEGODO: with_legodo = 1; break;
       case 'h': usage(argv[0]); return 0;
       default: usage(argv[0]); return 2;
@@ -252,6 +257,7 @@ int main(int argc, char **argv) {
   if (forced) {
     g_forced_model = *m;
     g_forced_model.opt.tol = (qmb_real)FLT_MIN;
+    if (forced & 2) g_forced_model.opt.slip_gate = (qmb_real)FLT_MIN;
     m = &g_forced_model;
   }
   qmb_status ms = qmb_model_check(m);
@@ -302,6 +308,7 @@ int main(int argc, char **argv) {
     printf("factor_madds_profile %ld\n", prof);
   }
   printf("touchdowns %lu\n", data.count.touchdowns);
+  printf("slips %lu\n", data.count.slips);
   printf("liftoffs %lu\n", data.count.liftoffs);
   const char *sname[5] = {"ok", "warn_input", "warn_not_converged", "warn_projection",
                           "warn_numeric"};

@@ -24,6 +24,9 @@ What the cost table ignores, bounded from the same run:
       multiply at other latencies): "alt_costs" {LABEL: median, worst};
   --branch-penalty C: every executed conditional branch charged C more
       cycles, as if all were mispredicted: "branches";
+  --bpred: the plugin simulates a bimodal predictor (a 2-bit counter per
+      branch address, unlimited table) and each step's mispredictions are
+      charged --branch-penalty cycles: "bpred" (an estimate, not a bound);
   --lines with --miss-cycles C: the plugin records the distinct 32-byte code
       and data lines each step touches, and every one is charged C cycles, as
       if the caches were flushed before each step: "lines" (cold figure).
@@ -224,6 +227,8 @@ def main(argv):
                     help="LABEL=PATTERN:CYCLES[;...]: re-weight the counts with these rows first")
     ap.add_argument("--branch-penalty", type=int, default=0,
                     help="cycles charged per conditional branch (all mispredicted)")
+    ap.add_argument("--bpred", action="store_true",
+                    help="simulate a bimodal branch predictor; mispredictions cost --branch-penalty")
     ap.add_argument("--lines", action="store_true",
                     help="count the distinct 32-byte code and data lines per step")
     ap.add_argument("--miss-cycles", type=int, default=0,
@@ -264,19 +269,24 @@ def main(argv):
             plug += "," + ",".join(reg_args)
         if a.lines:
             plug += ",lines=1"
+        if a.bpred:
+            plug += ",bpred=1"
         cmd = [a.qemu, "-cpu", a.cpu, "-plugin", plug, a.workload] + a.args
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode != 0:
             sys.stderr.write(run.stderr)
             raise SystemExit("geode_estimate: workload failed (%d): %s" %
                              (run.returncode, " ".join(cmd)))
-        steps, addrs, names, step_regions, step_lines = [], [], {}, [], []
+        steps, addrs, names, step_regions, step_lines, step_bm = [], [], {}, [], [], []
         with open(opath) as f:
             for line in f:
                 p = line.split()
                 if p[0] == "step":
-                    cls, reg, ln = {}, {}, [0, 0]
+                    cls, reg, ln, bm = {}, {}, [0, 0], None
                     for kv in p[6:]:
+                        if kv.startswith("BM:"):
+                            bm = int(kv[3:])
+                            continue
                         if kv.startswith("LI:") or kv.startswith("LD:"):
                             ln[kv[1] == "D"] = int(kv[3:])
                             continue
@@ -289,6 +299,7 @@ def main(argv):
                     steps.append((int(p[3]), int(p[5]), cls))
                     step_regions.append(reg)
                     step_lines.append(ln)
+                    step_bm.append(bm)
                 elif p[0] == "addr":
                     addrs.append((int(p[1], 16), int(p[2]), int(p[3]), int(p[4])))
                 elif p[0] == "class":
@@ -297,6 +308,7 @@ def main(argv):
         steps = steps[a.skip:]
         step_regions = step_regions[a.skip:]
         step_lines = step_lines[a.skip:]
+        step_bm = step_bm[a.skip:]
     if not steps:
         raise SystemExit("geode_estimate: the workload closed no step")
     unknown = len(classes)  # the plugin's extra class
@@ -410,6 +422,14 @@ def main(argv):
     branches = dict(summary([c + e for c, e in zip(per_cycles, extra_cyc)]),
                     penalty=a.branch_penalty, cond_branches_median=median_low(nbr),
                     cond_branches_max=max(nbr), cond_branches_worst_step=nbr[worst_i])
+    bpred = None
+    if a.bpred:
+        if any(b is None for b in step_bm):
+            raise SystemExit("geode_estimate: the plugin reported no branch predictions")
+        bpred = dict(summary([c + a.branch_penalty * b for c, b in zip(per_cycles, step_bm)]),
+                     penalty=a.branch_penalty, mispredicted_median=median_low(step_bm),
+                     mispredicted_max=max(step_bm), mispredicted_worst_step=step_bm[worst_i],
+                     rate_worst_step=step_bm[worst_i] / max(1, nbr[worst_i]))
     lines = None
     if a.lines:
         if len(step_lines) != nstep:
@@ -448,9 +468,12 @@ def main(argv):
         "geode_ms_worst": per_cycles[worst_i] / hz * 1e3,
         "unknown_instr": unknown_insn,
         "per_step_cycles": per_cycles, "per_step_instr": per_insn,
+        "per_step_mispredicted": step_bm if a.bpred else None,
+        "per_step_lines": step_lines if a.lines else None,
         "functions": breakdown[:max(a.top, 0) or None], "mnemonics": mn_break[:40],
         "modules": modules, "regions": regions, "warnings": warnings,
-        "alt_costs": alt_res, "branches": branches, "lines": lines, "pessimistic": pessimistic,
+        "alt_costs": alt_res, "branches": branches, "bpred": bpred, "lines": lines,
+        "pessimistic": pessimistic,
         "workload_out": workload,
     }
     if a.json:
@@ -495,6 +518,9 @@ def main(argv):
         if a.branch_penalty:
             print("  all %d..%d conditional branches mispredicted (+%d cyc): worst %.3f ms" % (
                 min(nbr), max(nbr), a.branch_penalty, branches["geode_ms_worst"]))
+        if bpred:
+            print("  bimodal predictor: %d..%d mispredicted/step (+%d cyc): worst %.3f ms" % (
+                min(step_bm), max(step_bm), a.branch_penalty, bpred["geode_ms_worst"]))
         if lines:
             print("  cold caches: %d..%d lines/step (code <= %d, data <= %d) x %d cyc: "
                   "worst %.3f ms" % (min(nl), max(nl), lines["ilines_max"], lines["dlines_max"],

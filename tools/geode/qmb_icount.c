@@ -34,6 +34,14 @@
  * and of data (every load and store, from a memory callback on each guest
  * instruction) the step touched. The per-step line sets are kept in one
  * hash set with a step stamp, so nothing is cleared between steps.
+ *
+ * Branch prediction (optional, bpred=1): each step line also carries
+ *     BM:<n>
+ * the conditional branches a bimodal predictor would have mispredicted: one
+ * 2-bit saturating counter per branch address (no size limit, no aliasing,
+ * kept across steps, starting at "weakly not taken"). The outcome of a
+ * conditional branch, which always ends a QEMU translation block, is read
+ * from the start address of the next block executed.
  * Deterministic: the guest runs single-threaded
  * and the counts do not depend on how QEMU chains or retranslates blocks
  * (every translation of one address shares one counter).
@@ -80,6 +88,9 @@ size_t qemu_plugin_tb_n_insns(const struct qemu_plugin_tb *tb);
 struct qemu_plugin_insn *qemu_plugin_tb_get_insn(const struct qemu_plugin_tb *tb, size_t idx);
 uint64_t qemu_plugin_insn_vaddr(const struct qemu_plugin_insn *insn);
 size_t qemu_plugin_insn_size(const struct qemu_plugin_insn *insn);
+uint64_t qemu_plugin_tb_vaddr(const struct qemu_plugin_tb *tb);
+void qemu_plugin_register_vcpu_tb_exec_cb(struct qemu_plugin_tb *tb, qemu_plugin_vcpu_udata_cb_t cb,
+                                          enum qemu_plugin_cb_flags flags, void *userdata);
 void qemu_plugin_register_vcpu_mem_cb(struct qemu_plugin_insn *insn, qemu_plugin_vcpu_mem_cb_t cb,
                                       enum qemu_plugin_cb_flags flags, enum qemu_plugin_mem_rw rw,
                                       void *userdata);
@@ -97,6 +108,7 @@ typedef struct slot_ {
   uint64_t worst; /* in the costliest step */
   int cls;
   int size; /* bytes of the instruction */
+  int ctr;  /* bpred: 2-bit counter of a conditional branch (>= 2: taken) */
 } slot;
 
 #define CHUNK 4096
@@ -160,6 +172,16 @@ typedef struct {
 } lineent;
 static lineent *lines;
 static size_t lines_cap, lines_used;
+
+/* branch prediction (bpred=1) */
+static int want_bpred;
+static int *cls_cond;       /* class is a conditional branch */
+static slot *bp_pending;    /* the conditional branch that ended the last block */
+static uint64_t bp_mispred; /* this step */
+typedef struct {
+  uint64_t start;
+  slot *cond; /* the block's last instruction if a conditional branch, else NULL */
+} tbinfo;
 
 static void die(const char *msg) {
   char buf[512];
@@ -230,6 +252,25 @@ static void on_mem(unsigned int vcpu, qemu_plugin_meminfo_t info, uint64_t vaddr
   for (uint64_t l = vaddr >> LINE_SHIFT; l <= last >> LINE_SHIFT; l++) line_touch(l + 1);
 }
 
+static void on_tb(unsigned int vcpu, void *ud) {
+  (void)vcpu;
+  const tbinfo *t = ud;
+  slot *b = bp_pending;
+  if (b) {
+    int taken = t->start != b->addr + (uint64_t)b->size;
+    if (in_step && taken != (b->ctr >= 2)) bp_mispred++;
+    if (taken && b->ctr < 3) b->ctr++;
+    if (!taken && b->ctr > 0) b->ctr--;
+  }
+  bp_pending = t->cond;
+}
+
+/* j<cc> (not jmp), jcxz/jecxz, loop<cc> */
+static int cond_branch_name(const char *n) {
+  if (n[0] == 'j') return strncmp(n, "jmp", 3) != 0;
+  return !strncmp(n, "loop", 4);
+}
+
 static int map_lookup(uint64_t addr) {
   size_t lo = 0, hi = nmap;
   while (lo < hi) {
@@ -259,6 +300,7 @@ static slot *get_slot(uint64_t addr) {
   slot *s = &chunks->s[chunks->n++];
   s->addr = addr;
   s->cls = map_lookup(addr);
+  s->ctr = 1; /* a branch starts "weakly not taken" */
   table[h] = s;
   nslot++;
   return s;
@@ -273,6 +315,7 @@ static void on_begin(unsigned int vcpu, void *ud) {
   rdepth = 0;
   step_stamp++;
   nline_i = nline_d = 0;
+  bp_mispred = 0;
   in_step = 1;
 }
 
@@ -331,6 +374,7 @@ static void on_end(unsigned int vcpu, void *ud) {
       fprintf(out, " R%d:%" PRIu64 ":%" PRIu64 ":%" PRIu64, r, regions[r].cyc, regions[r].insn,
               regions[r].calls);
   if (want_lines) fprintf(out, " LI:%" PRIu64 " LD:%" PRIu64, nline_i, nline_d);
+  if (want_bpred) fprintf(out, " BM:%" PRIu64, bp_mispred);
   fputc('\n', out);
   if (worst_step < 0 || cycles > worst_cycles) {
     worst_cycles = cycles;
@@ -344,6 +388,16 @@ static void on_end(unsigned int vcpu, void *ud) {
 static void on_trans(qemu_plugin_id_t id, struct qemu_plugin_tb *tb) {
   (void)id;
   size_t n = qemu_plugin_tb_n_insns(tb);
+  if (want_bpred && n > 0) {
+    tbinfo *t = calloc(1, sizeof *t); /* one per translation, kept */
+    if (!t) die("out of memory");
+    t->start = qemu_plugin_tb_vaddr(tb);
+    struct qemu_plugin_insn *last = qemu_plugin_tb_get_insn(tb, n - 1);
+    slot *ls = get_slot(qemu_plugin_insn_vaddr(last));
+    ls->size = (int)qemu_plugin_insn_size(last);
+    if (cls_cond[ls->cls]) t->cond = ls;
+    qemu_plugin_register_vcpu_tb_exec_cb(tb, on_tb, QEMU_PLUGIN_CB_NO_REGS, t);
+  }
   for (size_t i = 0; i < n; i++) {
     struct qemu_plugin_insn *insn = qemu_plugin_tb_get_insn(tb, i);
     uint64_t a = qemu_plugin_insn_vaddr(insn);
@@ -467,6 +521,10 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qem
       want_lines = 1;
     } else if (!strcmp(a, "lines=0")) {
       want_lines = 0;
+    } else if (!strcmp(a, "bpred=1")) {
+      want_bpred = 1;
+    } else if (!strcmp(a, "bpred=0")) {
+      want_bpred = 0;
     } else if (!strncmp(a, "region=", 7)) {
       if (nregion == MAX_REGIONS) die("too many regions");
       region *g = &regions[nregion];
@@ -483,7 +541,7 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qem
       if (*end) die("bad region=NAME@ENTRY@RET...");
       nregion++;
     } else {
-      die("unknown argument (map=, out=, begin=, end=, region=, lines=)");
+      die("unknown argument (map=, out=, begin=, end=, region=, lines=, bpred=)");
     }
   }
   if (!out_path || !have_begin || !have_end) die("need out=FILE begin=ADDR end=ADDR");
@@ -498,6 +556,9 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const struct qem
     cls_name[0] = strdup("unknown");
   }
   cls_count = calloc((size_t)nclass, sizeof *cls_count);
+  cls_cond = calloc((size_t)nclass, sizeof *cls_cond);
+  if (!cls_cond) die("out of memory");
+  for (int k = 0; k < nclass; k++) cls_cond[k] = cond_branch_name(cls_name[k]);
   out = fopen(out_path, "w");
   if (!cls_count || !out) die("cannot open the output file");
   qemu_plugin_register_vcpu_tb_trans_cb(id, on_trans);
