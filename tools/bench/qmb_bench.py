@@ -147,7 +147,7 @@ def main(argv):
     ap.add_argument("--no-host", action="store_true")
     ap.add_argument("--no-geode", action="store_true")
     ap.add_argument("--no-forced", action="store_true",
-                    help="skip the forced-iteration replay (no geode_ms_bound)")
+                    help="skip the forced replays (no geode_ms_bound, geode_ms_bound_slip)")
     ap.add_argument("--json")
     ap.add_argument("--details", help="write everything measured (incl. per-function cycles)")
     ap.add_argument("--top", type=int, default=12)
