@@ -13,11 +13,12 @@
  * --forced: the model's position-projection tolerance is set to the smallest
  * positive value (qmb_model_check refuses 0), so that every step with
  * constraints runs all opt.max_iter iterations (opt.max_lin of them
- * linearised): the iteration limit's worst case; iter_min / steps_below_max
- * say whether some step still stopped early. --forced-slip in addition sets
- * the slip gate to its minimum: every loaded foot reads as slipped, so
- * every step with a contact takes the projection's one restart (an extra
- * linearisation) as well.
+ * linearised): the iteration limit's worst case; iter_min and
+ * steps_below_max_iter say whether some step still stopped early.
+ * --forced-slip in addition sets the slip gate to its minimum: in every step
+ * with a loaded foot the worst-fitting one reads as slipped, so the position
+ * projection takes its one restart (an extra linearisation) and the motion
+ * projection its slip path as well.
  * --legodo (host build with the leg odometry, BENCH_HAVE_LEGODO): the timed
  * repetitions also replay the walk through legodo_step with the same model
  * and inputs (legodo_ns_*: the kinematic baseline's cost per step).
