@@ -2,6 +2,7 @@
  *
  *   qmb-bench-run[-VARIANT] MODEL (--walk FILE | --synthetic SECONDS)
  *                 [--reps N] [--no-timing] [--forced] [--forced-slip] [--legodo]
+ *                 [--max-iter N] [--max-lin N]
  *
  * Prints "key value" lines: the model, the walk, sizeof(qmb_data), the
  * deepest stack use of qmb_step (measured: the replay runs once on a painted
@@ -19,6 +20,9 @@
  * with a loaded foot the worst-fitting one reads as slipped, so the position
  * projection takes its one restart (an extra linearisation) and the motion
  * projection its slip path as well.
+ * --max-iter / --max-lin override the model's opt.max_iter / opt.max_lin (to
+ * price other iteration limits; what they do to the estimate is not measured
+ * here).
  * --legodo (host build with the leg odometry, BENCH_HAVE_LEGODO): the timed
  * repetitions also replay the walk through legodo_step with the same model
  * and inputs (legodo_ns_*: the kinematic baseline's cost per step).
@@ -59,7 +63,7 @@ static const bench_walk *g_walk;
 static uintptr_t g_sp_before;  /* stack address just above qmb_step's frame */
 static int g_status_count[16]; /* statuses 0..4 and errors (index 5 + -s) */
 static long g_iter_total, g_iter_max, g_iter_min = -1, g_below_max, g_nrow_pos_max, g_nrow_vel_max;
-static qmb_model g_forced_model; /* --forced: a copy with the tolerance at its minimum */
+static qmb_model g_forced_model; /* --forced, --max-*: a copy with other options */
 static qmb_status g_reset_status;
 
 static void count_status(qmb_status s) {
@@ -201,7 +205,7 @@ static int cmp_u64(const void *a, const void *b) {
 static void usage(const char *prog) {
   fprintf(stderr,
           "usage: %s MODEL (--walk FILE | --synthetic SECONDS) [--reps N] [--no-timing] "
-          "[--forced] [--forced-slip] [--legodo]\n",
+          "[--forced] [--forced-slip] [--legodo] [--max-iter N] [--max-lin N]\n",
           prog);
 }
 
@@ -222,7 +226,18 @@ int main(int argc, char **argv) {
   const char *model = NULL, *walk_path = NULL;
   double synth_s = 0;
   int reps = 5, timing = 1, forced = 0, with_legodo = 0;
-  enum { OPT_WALK = 256, OPT_SYNTH, OPT_REPS, OPT_NO_TIMING, OPT_FORCED, OPT_SLIP, OPT_LEGODO };
+  int max_iter = 0, max_lin = 0;
+  enum {
+    OPT_WALK = 256,
+    OPT_SYNTH,
+    OPT_REPS,
+    OPT_NO_TIMING,
+    OPT_FORCED,
+    OPT_SLIP,
+    OPT_LEGODO,
+    OPT_MAX_ITER,
+    OPT_MAX_LIN
+  };
   static const struct option longopts[] = {{"walk", required_argument, NULL, OPT_WALK},
                                            {"synthetic", required_argument, NULL, OPT_SYNTH},
                                            {"reps", required_argument, NULL, OPT_REPS},
@@ -230,6 +245,8 @@ int main(int argc, char **argv) {
                                            {"forced", no_argument, NULL, OPT_FORCED},
                                            {"forced-slip", no_argument, NULL, OPT_SLIP},
                                            {"legodo", no_argument, NULL, OPT_LEGODO},
+                                           {"max-iter", required_argument, NULL, OPT_MAX_ITER},
+                                           {"max-lin", required_argument, NULL, OPT_MAX_LIN},
                                            {"help", no_argument, NULL, 'h'},
                                            {NULL, 0, NULL, 0}};
   qt_set_prog(argv[0]);
@@ -242,6 +259,8 @@ int main(int argc, char **argv) {
       case OPT_FORCED: forced |= 1; break;
       case OPT_SLIP: forced |= 3; break;
       case OPT_LEGODO: with_legodo = 1; break;
+      case OPT_MAX_ITER: max_iter = qt_opt_int("--max-iter", optarg, 1, QMB_MAX_ITER); break;
+      case OPT_MAX_LIN: max_lin = qt_opt_int("--max-lin", optarg, 1, QMB_MAX_ITER); break;
       case 'h': usage(argv[0]); return 0;
       default: usage(argv[0]); return 2;
     }
@@ -255,10 +274,12 @@ int main(int argc, char **argv) {
 #endif
   const qmb_model *m = bench_model(model);
   if (!m) qt_usage_error("model %s is not in this build", model);
-  if (forced) {
+  if (forced || max_iter || max_lin) {
     g_forced_model = *m;
-    g_forced_model.opt.tol = (qmb_real)FLT_MIN;
+    if (forced) g_forced_model.opt.tol = (qmb_real)FLT_MIN;
     if (forced & 2) g_forced_model.opt.slip_gate = (qmb_real)FLT_MIN;
+    if (max_iter) g_forced_model.opt.max_iter = max_iter;
+    if (max_lin) g_forced_model.opt.max_lin = max_lin;
     m = &g_forced_model;
   }
   qmb_status ms = qmb_model_check(m);
