@@ -26,6 +26,11 @@ list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES QMB_GEODE_CC)
 # sqrt is the one fsqrt instruction (the library never reads errno).
 set(CMAKE_C_COMPILER ${QMB_GEODE_CC} -m32 -march=geode -mtune=geode -mfpmath=387 -mno-sse -mno-sse2
     -fno-pie -fexcess-precision=fast -fno-math-errno)
+# -O3 for the target (the default build type is RelWithDebInfo, -O2): on the
+# Geode estimate of the realistic 2.5 s walk the worst step 6.59 ms instead
+# of 7.07, the recorded walk's 4.57 instead of 4.93 (-funroll-loops on top:
+# 1 % more, not taken)
+set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG" CACHE STRING "flags of the RelWithDebInfo build")
 # non-PIE: position-independent i386 code would spend %ebx on the GOT
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-m32 -no-pie")
 set(CMAKE_SHARED_LINKER_FLAGS_INIT "-m32")

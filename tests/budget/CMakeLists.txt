@@ -15,28 +15,29 @@
 # Limits (cache variables, so a board or a CI runner can tune them):
 set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step (ms)")
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
-# missed targets, held at the measured value + 10 % (recorded walk unless named):
-# nao forced-iteration bound 6.85 ms (9.04 with the slip restart on every
-# step), cold caches 5.34, all branches mispredicted 7.17 (a bimodal
-# predictor's mispredictions 5.28), cold and all mispredicted at once 7.58
-set(QMB_BUDGET_GEODE_BOUND_MS 7.55 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
-set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 9.95 CACHE STRING "nao: the same and every foot slipped (ms)")
-set(QMB_BUDGET_GEODE_BPRED_MS 5.85 CACHE STRING "nao: worst step, bimodal predictor's misses (ms)")
-set(QMB_BUDGET_GEODE_COLD_MS 5.9 CACHE STRING "nao: worst step, caches cold (ms)")
-set(QMB_BUDGET_GEODE_BRANCH_MS 7.9 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
-set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 8.35 CACHE STRING "nao: worst step, all of the above (ms)")
-# nao_full: worst 6.59 ms, bound 9.36, cold 7.13
-set(QMB_BUDGET_FULL_WORST_MS 7.25 CACHE STRING "nao_full: worst step (ms)")
-set(QMB_BUDGET_FULL_BOUND_MS 10.3 CACHE STRING "nao_full: forced-iteration bound (ms)")
-set(QMB_BUDGET_FULL_COLD_MS 7.85 CACHE STRING "nao_full: worst step, caches cold (ms)")
+# missed targets, held at the measured value + 10 % (recorded walk unless named;
+# Geode build -O3, port/toolchain-geode.cmake):
+# nao forced-iteration bound 6.38 ms (8.41 with the slip restart on every
+# step), cold caches 5.06, all branches mispredicted 6.30, cold and all
+# mispredicted at once 6.79; a bimodal predictor's mispredictions 4.75 (met)
+set(QMB_BUDGET_GEODE_BOUND_MS 7.0 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
+set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 9.25 CACHE STRING "nao: the same and every foot slipped (ms)")
+set(QMB_BUDGET_GEODE_BPRED_MS 5.0 CACHE STRING "nao: worst step, bimodal predictor's misses (ms)")
+set(QMB_BUDGET_GEODE_COLD_MS 5.6 CACHE STRING "nao: worst step, caches cold (ms)")
+set(QMB_BUDGET_GEODE_BRANCH_MS 6.95 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
+set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 7.5 CACHE STRING "nao: worst step, all of the above (ms)")
+# nao_full: worst 6.06 ms, bound 8.67, cold 6.69
+set(QMB_BUDGET_FULL_WORST_MS 6.7 CACHE STRING "nao_full: worst step (ms)")
+set(QMB_BUDGET_FULL_BOUND_MS 9.55 CACHE STRING "nao_full: forced-iteration bound (ms)")
+set(QMB_BUDGET_FULL_COLD_MS 7.35 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
-# worst 7.07 / 7.06 ms, bound 8.19 / 8.19 (9.04 / 9.04 with slips), cold 7.49 / 7.47
-set(QMB_BUDGET_REAL_WORST_MS 7.8 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
-set(QMB_BUDGET_REAL_BOUND_MS 9.05 CACHE STRING "nao, realistic walk and collision: bound (ms)")
-set(QMB_BUDGET_REAL_BOUND_SLIP_MS 9.95 CACHE STRING "nao, realistic walk and collision: with slips")
-set(QMB_BUDGET_REAL_COLD_MS 8.25 CACHE STRING "nao, realistic walk and collision: cold (ms)")
-# host: nao's median step over the leg odometry's (measured 11.4) and over
-# the one-body UKF's (6.2); wall-clock, so generous
+# worst 6.59 / 6.58 ms, bound 7.63 / 7.63 (8.41 / 8.42 with slips), cold 7.09 / 7.08
+set(QMB_BUDGET_REAL_WORST_MS 7.25 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
+set(QMB_BUDGET_REAL_BOUND_MS 8.4 CACHE STRING "nao, realistic walk and collision: bound (ms)")
+set(QMB_BUDGET_REAL_BOUND_SLIP_MS 9.25 CACHE STRING "nao, realistic walk and collision: with slips")
+set(QMB_BUDGET_REAL_COLD_MS 7.8 CACHE STRING "nao, realistic walk and collision: cold (ms)")
+# host: nao's median step over the leg odometry's (measured 9.1-11.4) and over
+# the one-body UKF's (5.0-6.2); wall-clock, so generous
 set(QMB_BUDGET_RATIO_LEGODO 20 CACHE STRING "nao: host median / leg odometry's")
 set(QMB_BUDGET_RATIO_UKF 12 CACHE STRING "nao: host median / one-body UKF's")
 set(QMB_BUDGET_DATA_BYTES 65536 CACHE STRING "nao: sizeof(qmb_data), 32-bit build")
