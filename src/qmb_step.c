@@ -101,6 +101,14 @@ qmb_status qmb_reset_(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3
   qmb_quat_rotate(t, q0, m->body[0].ipos);
   for (int i = 0; i < 3; i++) d->x[0].p[i] = root_pos[i] + t[i];
   qmb_la_copy(d->x[0].q, q0, 4);
+  /* "upright" is the start attitude: the world's up in root axes (the
+   * no-support rule's fall test; any model's root frame) */
+  {
+    const qmb_real g = qmb_v3_norm(m->gravity);
+    qmb_real up[3];
+    for (int i = 0; i < 3; i++) up[i] = g > 0 ? -m->gravity[i] / g : (i == 2);
+    qmb_quat_rotate_inv(d->up_root, q0, up);
+  }
   place_by_kinematics(m, d, ~0u);
   qmb_cm_init(m, d);
   qmb_constraint_order(m, d);
@@ -412,8 +420,8 @@ static qmb_status no_support(const qmb_model *m, qmb_data *d, const qmb_input *i
     qmb_quat_rotate(u, d->x[0].q, ub);
     const qmb_real n = qmb_v3_norm(ub);
     quasi = QMB_FABS(n - g) < 3 * m->opt.no_support_acc;
-    /* the root's z axis is up when standing (qmb_model: gravity -z) */
-    tilted = quasi && n > 0 && m->opt.fall_tilt > 0 && ub[2] < n * QMB_COS(m->opt.fall_tilt);
+    tilted = quasi && n > 0 && m->opt.fall_tilt > 0 &&
+             qmb_v3_dot(ub, d->up_root) < n * QMB_COS(m->opt.fall_tilt);
   }
   if (d->unsupported > m->opt.support_gap || tilted) d->no_support = 1;
   if (d->supported > m->opt.support_gap && !tilted) d->no_support = 0;
@@ -434,19 +442,19 @@ static qmb_status no_support(const qmb_model *m, qmb_data *d, const qmb_input *i
   if (quasi && m->opt.no_support_acc > 0) {
     /* h = R Q (acc - ba) + g = 0; R = exp(dth) R^: dh/dth = -[u]x,
      * dh/dba = -R^ Q */
-    qmb_real RQ[4], M[9];
+    qmb_real RQ[4], M[9], S[9];
     qmb_quat_mul(RQ, d->x[0].q, ri->quat);
     qmb_quat_to_mat(M, RQ);
+    qmb_v3_skew(S, u);
     for (int i = 0; i < 3; i++) {
       qmb_la_zero(Hc[i], QMB_NC);
       nu[i] = -(u[i] + m->gravity[i]);
       rv[i] = m->opt.no_support_acc * m->opt.no_support_acc;
-      for (int j = 0; j < 3; j++) Hc[i][QMB_CM_BA + j] = -M[i * 3 + j];
+      for (int j = 0; j < 3; j++) {
+        Hc[i][3 + j] = -S[i * 3 + j];
+        Hc[i][QMB_CM_BA + j] = -M[i * 3 + j];
+      }
     }
-    /* -[u]x */
-    Hc[0][4] = u[2], Hc[0][5] = -u[1];
-    Hc[1][3] = -u[2], Hc[1][5] = u[0];
-    Hc[2][3] = u[1], Hc[2][4] = -u[0];
     st = worse(st, qmb_cm_update_common(m, d, 3, (const qmb_real(*)[QMB_NC])Hc, nu, rv));
   }
   return st;

@@ -156,6 +156,7 @@ typedef struct qmb_data_ {
   qmb_real unsupported; /* s since the last step with a contact */
   qmb_real supported;   /* s of contact without a break */
   int no_support;       /* latched: QMB_FAULT_NO_SUPPORT */
+  qmb_real up_root[3];  /* the world's up in root axes at qmb_reset ("upright") */
   qmb_real sole_rel[QMB_MAX_CONTACTS][3]; /* kinematic sole relative to the lowest other */
   int sole_rel_valid;
 
