@@ -472,6 +472,25 @@ static int lying_flagged(const qmb_model *m) {
   return (d.faults & QMB_FAULT_NO_SUPPORT) != 0;
 }
 
+/* "upright" is the attitude at reset, not the root's z axis: a root frame
+ * turned by 90 degrees about x (its y axis up) whose accelerometer reads
+ * gravity along y stands; the same reading along z then means fallen */
+static int turned_root_flagged(const qmb_model *m, int axis_of_g) {
+  qmb_real enc[12];
+  qmb_input in;
+  tm_biped_stand(m, &d, enc);
+  const qmb_real h = (qmb_real)0.70710678118654752, q[4] = {h, h, 0, 0};
+  const qmb_real p[3] = {0, 0, 0};
+  ck_assert_int_eq(qmb_reset(m, &d, p, q, enc), QMB_OK);
+  for (int k = 0; k < 4; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[2] = 0;
+    in.imu[0].acc[axis_of_g] = (qmb_real)9.81;
+    (void)qmb_step(m, &d, &in);
+  }
+  return (d.faults & QMB_FAULT_NO_SUPPORT) != 0;
+}
+
 START_TEST(test_no_support) {
   qmb_model m;
   tm_biped(&m);
@@ -502,6 +521,8 @@ START_TEST(test_no_support) {
   /* lying: gravity along the torso's x axis */
   ck_assert(lying_flagged(&m));
   ck_assert(all_finite(&m, &d));
+  ck_assert(!turned_root_flagged(&m, 1));
+  ck_assert(turned_root_flagged(&m, 2));
   /* off */
   m.opt.fall_tilt = 0;
   ck_assert(!lying_flagged(&m));
