@@ -222,11 +222,14 @@ static void best_update(bench_best *b, uint64_t *ns, int n) {
   if (mx < b->max) b->max = mx;
 }
 
-int main(int argc, char **argv) {
-  const char *model = NULL, *walk_path = NULL;
-  double synth_s = 0;
-  int reps = 5, timing = 1, forced = 0, with_legodo = 0;
-  int max_iter = 0, max_lin = 0;
+/* the command line */
+typedef struct {
+  const char *model, *walk_path;
+  double synth_s;
+  int reps, timing, forced, with_legodo, max_iter, max_lin;
+} bench_opts;
+
+static void parse_args(int argc, char **argv, bench_opts *o) {
   enum {
     OPT_WALK = 256,
     OPT_SYNTH,
@@ -249,86 +252,89 @@ int main(int argc, char **argv) {
                                            {"max-lin", required_argument, NULL, OPT_MAX_LIN},
                                            {"help", no_argument, NULL, 'h'},
                                            {NULL, 0, NULL, 0}};
-  qt_set_prog(argv[0]);
+  *o = (bench_opts){.reps = 5, .timing = 1};
   for (int c; (c = getopt_long(argc, argv, "h", longopts, NULL)) != -1;) {
     switch (c) {
-      case OPT_WALK: walk_path = optarg; break;
-      case OPT_SYNTH: synth_s = qt_opt_double("--synthetic", optarg, 0.01, 3600); break;
-      case OPT_REPS: reps = qt_opt_int("--reps", optarg, 1, 1000); break;
-      case OPT_NO_TIMING: timing = 0; break;
-      case OPT_FORCED: forced |= 1; break;
-      case OPT_SLIP: forced |= 3; break;
-      case OPT_LEGODO: with_legodo = 1; break;
-      case OPT_MAX_ITER: max_iter = qt_opt_int("--max-iter", optarg, 1, QMB_MAX_ITER); break;
-      case OPT_MAX_LIN: max_lin = qt_opt_int("--max-lin", optarg, 1, QMB_MAX_ITER); break;
-      case 'h': usage(argv[0]); return 0;
-      default: usage(argv[0]); return 2;
+      case OPT_WALK: o->walk_path = optarg; break;
+      case OPT_SYNTH: o->synth_s = qt_opt_double("--synthetic", optarg, 0.01, 3600); break;
+      case OPT_REPS: o->reps = qt_opt_int("--reps", optarg, 1, 1000); break;
+      case OPT_NO_TIMING: o->timing = 0; break;
+      case OPT_FORCED: o->forced |= 1; break;
+      case OPT_SLIP: o->forced |= 3; break;
+      case OPT_LEGODO: o->with_legodo = 1; break;
+      case OPT_MAX_ITER: o->max_iter = qt_opt_int("--max-iter", optarg, 1, QMB_MAX_ITER); break;
+      case OPT_MAX_LIN: o->max_lin = qt_opt_int("--max-lin", optarg, 1, QMB_MAX_ITER); break;
+      case 'h': usage(argv[0]); exit(0);
+      default: usage(argv[0]); exit(2);
     }
   }
-  if (optind < argc) model = argv[optind++];
+  if (optind < argc) o->model = argv[optind++];
   if (optind < argc) qt_usage_error("unexpected argument %s", argv[optind]);
-  if (!model || (!walk_path && !(synth_s > 0)) || (walk_path && synth_s > 0))
+  if (!o->model || (!o->walk_path && !(o->synth_s > 0)) || (o->walk_path && o->synth_s > 0))
     qt_usage_error("need a model and one walk (--walk FILE or --synthetic SECONDS)");
 #ifndef BENCH_HAVE_LEGODO
-  if (with_legodo) qt_usage_error("--legodo: this build has no leg odometry");
+  if (o->with_legodo) qt_usage_error("--legodo: this build has no leg odometry");
 #endif
-  const qmb_model *m = bench_model(model);
-  if (!m) qt_usage_error("model %s is not in this build", model);
-  if (forced || max_iter || max_lin) {
+}
+
+/* the model of this build named on the command line, with the options
+ * --forced, --forced-slip, --max-iter and --max-lin applied, checked */
+static const qmb_model *prepare_model(const bench_opts *o) {
+  const qmb_model *m = bench_model(o->model);
+  if (!m) qt_usage_error("model %s is not in this build", o->model);
+  if (o->forced || o->max_iter || o->max_lin) {
     g_forced_model = *m;
-    if (forced) g_forced_model.opt.tol = (qmb_real)FLT_MIN;
-    if (forced & 2) g_forced_model.opt.slip_gate = (qmb_real)FLT_MIN;
-    if (max_iter) g_forced_model.opt.max_iter = max_iter;
-    if (max_lin) g_forced_model.opt.max_lin = max_lin;
+    if (o->forced) g_forced_model.opt.tol = (qmb_real)FLT_MIN;
+    if (o->forced & 2) g_forced_model.opt.slip_gate = (qmb_real)FLT_MIN;
+    if (o->max_iter) g_forced_model.opt.max_iter = o->max_iter;
+    if (o->max_lin) g_forced_model.opt.max_lin = o->max_lin;
     m = &g_forced_model;
   }
   qmb_status ms = qmb_model_check(m);
-  if (ms != QMB_OK) qt_die("model %s: %s", model, qmb_status_str(ms));
-  bench_walk w;
-  if (walk_path) {
-    if (bench_walk_read(walk_path, &w)) qt_die("cannot read walk %s", walk_path);
+  if (ms != QMB_OK) qt_die("model %s: %s", o->model, qmb_status_str(ms));
+  return m;
+}
+
+static void load_walk(const bench_opts *o, bench_walk *w) {
+  if (o->walk_path) {
+    if (bench_walk_read(o->walk_path, w)) qt_die("cannot read walk %s", o->walk_path);
   } else {
-    bench_walk_synthetic(&w, synth_s);
+    bench_walk_synthetic(w, o->synth_s);
   }
-  if (w.n < 2) qt_die("walk too short");
-  g_model = m;
-  g_walk = &w;
+  if (w->n < 2) qt_die("walk too short");
+}
 
-  /* pass 1: qmb_step on the painted stack (stack depth; Geode markers) */
-  g_reset_status = reset(m, &w);
-  long stack_bytes = run_painted();
-  if (stack_bytes < 0) qt_die("swapcontext failed");
-  if (g_reset_status < 0) qt_die("qmb_reset: %s", qmb_status_str(g_reset_status));
-
-  printf("model %s\n", model);
+/* the "key value" lines of the painted pass: sizes, stack, iterations,
+ * the last factorisation's structure, contact counters, statuses */
+static void print_pass(const bench_opts *o, const qmb_model *m, const bench_walk *w,
+                       long stack_bytes) {
+  printf("model %s\n", o->model);
   printf("model_source %s\n", bench_model_source());
   printf("nbody %d\n", m->nbody);
   printf("njoint %d\n", m->njoint);
   printf("ncontact %d\n", m->ncontact);
-  printf("steps %d\n", w.n - 1);
-  printf("walk_single_support %d\n", w.single_support);
-  printf("walk_double_support %d\n", w.double_support);
+  printf("steps %d\n", w->n - 1);
+  printf("walk_single_support %d\n", w->single_support);
+  printf("walk_double_support %d\n", w->double_support);
   printf("data_bytes %lu\n", (unsigned long)sizeof(qmb_data));
   printf("model_bytes %lu\n", (unsigned long)sizeof(qmb_model));
   printf("stack_bytes %ld\n", stack_bytes);
   printf("pointer_bits %d\n", (int)(8 * sizeof(void *)));
-  printf("iter_mean %.3f\n", (double)g_iter_total / (w.n - 1));
+  printf("iter_mean %.3f\n", (double)g_iter_total / (w->n - 1));
   printf("iter_max %ld\n", g_iter_max);
   printf("iter_min %ld\n", g_iter_min);
-  printf("forced %d\n", forced);
+  printf("forced %d\n", o->forced);
   printf("opt_max_iter %d\n", m->opt.max_iter);
   printf("opt_max_lin %d\n", m->opt.max_lin);
   printf("steps_below_max_iter %ld\n", g_below_max);
   printf("nrow_pos_max %ld\n", g_nrow_pos_max);
   printf("nrow_vel_max %ld\n", g_nrow_vel_max);
-  {
-    long dense, prof;
-    int nf;
-    factor_profile(&data, &dense, &prof, &nf);
-    printf("factor_rows %d\n", nf);
-    printf("factor_madds_dense %ld\n", dense);
-    printf("factor_madds_profile %ld\n", prof);
-  }
+  long dense, prof;
+  int nf;
+  factor_profile(&data, &dense, &prof, &nf);
+  printf("factor_rows %d\n", nf);
+  printf("factor_madds_dense %ld\n", dense);
+  printf("factor_madds_profile %ld\n", prof);
   printf("touchdowns %lu\n", data.count.touchdowns);
   printf("slips %lu\n", data.count.slips);
   printf("liftoffs %lu\n", data.count.liftoffs);
@@ -338,58 +344,91 @@ int main(int argc, char **argv) {
   int nerr = 0;
   for (int i = 5; i < 16; i++) nerr += g_status_count[i];
   printf("status_error %d\n", nerr);
+}
 
-  if (timing) {
-    int n = w.n - 1;
-    uint64_t *ns = qt_calloc((size_t)n, sizeof *ns);
-    bench_best q = {UINT64_MAX, UINT64_MAX, UINT64_MAX}, lo_best = q;
-#ifdef BENCH_HAVE_LEGODO
-    static legodo lo;
-    if (with_legodo) {
-      qmb_status ls = legodo_init(&lo, m, NULL);
-      if (ls != QMB_OK) {
-        printf("legodo_status %s\n", qmb_status_str(ls));
-        with_legodo = 0;
-      }
-    }
-#endif
-    for (int r = 0; r < reps; r++) {
-      if (reset(m, &w) < 0) qt_die("qmb_reset failed");
-      for (int k = 1; k < w.n; k++) {
-        bench_walk_input(&w, k, m, &input);
-        uint64_t t0 = qmb_port_now_ns();
-        (void)qmb_step(m, &data, &input);
-        uint64_t t1 = qmb_port_now_ns();
-        ns[k - 1] = t1 - t0;
-      }
-      best_update(&q, ns, n);
-#ifdef BENCH_HAVE_LEGODO
-      if (with_legodo) {
-        qmb_real p[3], qq[4], enc[QMB_MAX_ENCODERS];
-        start_of(m, &w, p, qq, enc);
-        if (legodo_reset(&lo, p, qq, enc) != QMB_OK) qt_die("legodo_reset failed");
-        for (int k = 1; k < w.n; k++) {
-          bench_walk_input(&w, k, m, &input);
-          uint64_t t0 = qmb_port_now_ns();
-          (void)legodo_step(&lo, &input);
-          uint64_t t1 = qmb_port_now_ns();
-          ns[k - 1] = t1 - t0;
-        }
-        best_update(&lo_best, ns, n);
-      }
-#endif
-    }
-    printf("reps %d\n", reps);
-    printf("host_ns_median %llu\n", (unsigned long long)q.med);
-    printf("host_ns_p99 %llu\n", (unsigned long long)q.p99);
-    printf("host_ns_max %llu\n", (unsigned long long)q.max);
-    if (with_legodo) {
-      printf("legodo_ns_median %llu\n", (unsigned long long)lo_best.med);
-      printf("legodo_ns_p99 %llu\n", (unsigned long long)lo_best.p99);
-      printf("legodo_ns_max %llu\n", (unsigned long long)lo_best.max);
-    }
-    free(ns);
+/* one timed replay of qmb_step: ns[k - 1] the wall-clock of step k */
+static void time_qmb(const qmb_model *m, const bench_walk *w, uint64_t *ns) {
+  if (reset(m, w) < 0) qt_die("qmb_reset failed");
+  for (int k = 1; k < w->n; k++) {
+    bench_walk_input(w, k, m, &input);
+    uint64_t t0 = qmb_port_now_ns();
+    (void)qmb_step(m, &data, &input);
+    uint64_t t1 = qmb_port_now_ns();
+    ns[k - 1] = t1 - t0;
   }
+}
+
+#ifdef BENCH_HAVE_LEGODO
+/* the same for legodo_step */
+static void time_legodo(legodo *lo, const qmb_model *m, const bench_walk *w, uint64_t *ns) {
+  qmb_real p[3], qq[4], enc[QMB_MAX_ENCODERS];
+  start_of(m, w, p, qq, enc);
+  if (legodo_reset(lo, p, qq, enc) != QMB_OK) qt_die("legodo_reset failed");
+  for (int k = 1; k < w->n; k++) {
+    bench_walk_input(w, k, m, &input);
+    uint64_t t0 = qmb_port_now_ns();
+    (void)legodo_step(lo, &input);
+    uint64_t t1 = qmb_port_now_ns();
+    ns[k - 1] = t1 - t0;
+  }
+}
+#endif
+
+static void print_best(const char *prefix, const bench_best *b) {
+  printf("%s_ns_median %llu\n", prefix, (unsigned long long)b->med);
+  printf("%s_ns_p99 %llu\n", prefix, (unsigned long long)b->p99);
+  printf("%s_ns_max %llu\n", prefix, (unsigned long long)b->max);
+}
+
+/* the timed repetitions: best median, p99 and max of qmb_step (and with
+ * --legodo of legodo_step) over --reps replays */
+static void timed_reps(const bench_opts *o, const qmb_model *m, const bench_walk *w) {
+  int n = w->n - 1, with_legodo = o->with_legodo;
+  uint64_t *ns = qt_calloc((size_t)n, sizeof *ns);
+  bench_best q = {UINT64_MAX, UINT64_MAX, UINT64_MAX}, lo_best = q;
+#ifdef BENCH_HAVE_LEGODO
+  static legodo lo;
+  if (with_legodo) {
+    qmb_status ls = legodo_init(&lo, m, NULL);
+    if (ls != QMB_OK) {
+      printf("legodo_status %s\n", qmb_status_str(ls));
+      with_legodo = 0;
+    }
+  }
+#endif
+  for (int r = 0; r < o->reps; r++) {
+    time_qmb(m, w, ns);
+    best_update(&q, ns, n);
+#ifdef BENCH_HAVE_LEGODO
+    if (with_legodo) {
+      time_legodo(&lo, m, w, ns);
+      best_update(&lo_best, ns, n);
+    }
+#endif
+  }
+  printf("reps %d\n", o->reps);
+  print_best("host", &q);
+  if (with_legodo) print_best("legodo", &lo_best);
+  free(ns);
+}
+
+int main(int argc, char **argv) {
+  bench_opts o;
+  qt_set_prog(argv[0]);
+  parse_args(argc, argv, &o);
+  const qmb_model *m = prepare_model(&o);
+  bench_walk w;
+  load_walk(&o, &w);
+  g_model = m;
+  g_walk = &w;
+
+  /* pass 1: qmb_step on the painted stack (stack depth; Geode markers) */
+  g_reset_status = reset(m, &w);
+  long stack_bytes = run_painted();
+  if (stack_bytes < 0) qt_die("swapcontext failed");
+  if (g_reset_status < 0) qt_die("qmb_reset: %s", qmb_status_str(g_reset_status));
+  print_pass(&o, m, &w, stack_bytes);
+  if (o.timing) timed_reps(&o, m, &w);
   bench_walk_free(&w);
   return 0;
 }

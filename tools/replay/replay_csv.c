@@ -88,6 +88,57 @@ static int axis_of(const char *name, const char *prefix, const char *axes) {
   return a ? (int)(a - axes) : -1;
 }
 
+/* column i named s in one of the fixed groups (t, acc_x, truth_qw, ...): 1,
+ * or 0 if it is none of them */
+static int fixed_column(cols *c, const char *s, int i) {
+  int a;
+  if (strcmp(s, "t") == 0)
+    c->t = i;
+  else if ((a = axis_of(s, "acc_", "xyz")) >= 0)
+    c->acc[a] = i;
+  else if ((a = axis_of(s, "gyro_", "xyz")) >= 0)
+    c->gyro[a] = i;
+  else if ((a = axis_of(s, "truth_p", "xyz")) >= 0)
+    c->tp[a] = i;
+  else if ((a = axis_of(s, "truth_q", "wxyz")) >= 0)
+    c->tq[a] = i;
+  else if ((a = axis_of(s, "truth_v", "xyz")) >= 0)
+    c->tv[a] = i;
+  else if ((a = axis_of(s, "truth_w", "xyz")) >= 0)
+    c->tw[a] = i;
+  else if ((a = axis_of(s, "truth_com_", "xyz")) >= 0)
+    c->tcom[a] = i;
+  else if ((a = axis_of(s, "truth_comvel_", "xyz")) >= 0)
+    c->tcomvel[a] = i;
+  else
+    return 0;
+  return 1;
+}
+
+/* column i named s an encoder ("enc:NAME") or a force sensor ("fsr:NAME"):
+ * 1, 0 if it is neither, -1 if there are too many or its name is too long */
+static int sensor_column(cols *c, const char *s, int i, long lineno) {
+  if (strncmp(s, "enc:", 4) == 0 && s[4]) {
+    if (c->nenc == MAX_ENC || strlen(s + 4) >= NAME_LEN) {
+      qt_warn("line %ld: too many encoder columns or a name too long (%s)", lineno, s);
+      return -1;
+    }
+    c->enc[c->nenc] = i;
+    qt_strlcpy(c->enc_name[c->nenc++], s + 4, NAME_LEN);
+    return 1;
+  }
+  if (strncmp(s, "fsr:", 4) == 0 && s[4]) {
+    if (c->nfsr == MAX_FSR || strlen(s + 4) >= NAME_LEN) {
+      qt_warn("line %ld: too many force-sensor columns or a name too long (%s)", lineno, s);
+      return -1;
+    }
+    c->fsr[c->nfsr] = i;
+    qt_strlcpy(c->fsr_name[c->nfsr++], s + 4, NAME_LEN);
+    return 1;
+  }
+  return 0;
+}
+
 static int header(cols *c, char *line, long lineno, replay_stats *st) {
   char *f[MAX_COLS];
   int n = split(line, f, MAX_COLS);
@@ -115,46 +166,15 @@ static int header(cols *c, char *line, long lineno, replay_stats *st) {
         return -1;
       }
     qt_strlcpy(c->name[i], s, sizeof c->name[i]);
-    int a;
-    if (strcmp(s, "t") == 0)
-      c->t = i;
-    else if ((a = axis_of(s, "acc_", "xyz")) >= 0)
-      c->acc[a] = i;
-    else if ((a = axis_of(s, "gyro_", "xyz")) >= 0)
-      c->gyro[a] = i;
-    else if ((a = axis_of(s, "truth_p", "xyz")) >= 0)
-      c->tp[a] = i;
-    else if ((a = axis_of(s, "truth_q", "wxyz")) >= 0)
-      c->tq[a] = i;
-    else if ((a = axis_of(s, "truth_v", "xyz")) >= 0)
-      c->tv[a] = i;
-    else if ((a = axis_of(s, "truth_w", "xyz")) >= 0)
-      c->tw[a] = i;
-    else if ((a = axis_of(s, "truth_com_", "xyz")) >= 0)
-      c->tcom[a] = i;
-    else if ((a = axis_of(s, "truth_comvel_", "xyz")) >= 0)
-      c->tcomvel[a] = i;
-    else if (strncmp(s, "enc:", 4) == 0 && s[4]) {
-      if (c->nenc == MAX_ENC || strlen(s + 4) >= NAME_LEN) {
-        qt_warn("line %ld: too many encoder columns or a name too long (%s)", lineno, s);
-        return -1;
-      }
-      c->enc[c->nenc] = i;
-      qt_strlcpy(c->enc_name[c->nenc++], s + 4, NAME_LEN);
-    } else if (strncmp(s, "fsr:", 4) == 0 && s[4]) {
-      if (c->nfsr == MAX_FSR || strlen(s + 4) >= NAME_LEN) {
-        qt_warn("line %ld: too many force-sensor columns or a name too long (%s)", lineno, s);
-        return -1;
-      }
-      c->fsr[c->nfsr] = i;
-      qt_strlcpy(c->fsr_name[c->nfsr++], s + 4, NAME_LEN);
-    } else if (strncmp(s, "encrate:", 8) == 0) {
+    if (fixed_column(c, s, i)) continue;
+    int sensor = sensor_column(c, s, i, lineno);
+    if (sensor < 0) return -1;
+    if (sensor) continue;
+    if (strncmp(s, "encrate:", 8) == 0) {
       encrate++;
-    } else {
-      if (unknown++ < 4) {
-        size_t l = strlen(unknown_list);
-        snprintf(unknown_list + l, sizeof unknown_list - l, "%s%s", l ? " " : "", s);
-      }
+    } else if (unknown++ < 4) {
+      size_t l = strlen(unknown_list);
+      snprintf(unknown_list + l, sizeof unknown_list - l, "%s%s", l ? " " : "", s);
     }
   }
   if (c->t < 0) {
@@ -350,8 +370,8 @@ static void frame_quat(const conv *cv, const row *r, double q[4]) {
   qt_quat_normalize(q);
 }
 
-/* the sample (and truth) of row cur; prev and next may be NULL */
-static int emit(conv *cv, const row *prev, const row *cur, const row *next) {
+/* the sample of row cur (prev may be NULL) */
+static int emit_sensor(conv *cv, const row *prev, const row *cur) {
   const cols *c = cv->c;
   replay_stats *st = cv->st;
   static uint8_t buf[1 << 16];
@@ -388,64 +408,82 @@ static int emit(conv *cv, const row *prev, const row *cur, const row *next) {
   int len = qmb_sensor_t_encode(buf, 0, (int)sizeof buf, &s);
   if (len < 0 || put(&cv->w, "QMB_SENSOR", buf, len, s.utime) != 0) return -1;
   st->rows++;
-  if (!cur->have_truth) return 0;
+  return 0;
+}
 
-  /* the truth: the root body (the table's body 0) */
-  const qmb_model *m = cv->set->qmb.m;
-  double fp[3], q[4], v[3], w[3], ip[3], rip[3], com[3], comvel[3];
-  for (int k = 0; k < 3; k++) {
-    fp[k] = val(cur, c->tp[k]);
-    ip[k] = (double)m->body[0].ipos[k];
-  }
-  frame_quat(cv, cur, q);
-  const row *a = prev && prev->have_truth ? prev : cur, *b = next && next->have_truth ? next : cur;
+/* the true velocities of row cur: from its columns, else differenced
+ * between the rows a and b (times ta, tb; a == b: zero) */
+typedef struct truth_vel_ {
+  double v[3], w[3], com[3], comvel[3];
+} truth_vel;
+
+static void truth_velocities(const conv *cv, const row *cur, const row *a, const row *b,
+                             truth_vel *tv) {
+  const cols *c = cv->c;
   double ta = (double)a->utime * 1e-6, tb = (double)b->utime * 1e-6;
   if (finite_cols(cur, c->tv, 3)) {
-    for (int k = 0; k < 3; k++) v[k] = val(cur, c->tv[k]);
+    for (int k = 0; k < 3; k++) tv->v[k] = val(cur, c->tv[k]);
   } else if (a != b) {
     double pa[3], pb[3];
     for (int k = 0; k < 3; k++) {
       pa[k] = val(a, c->tp[k]);
       pb[k] = val(b, c->tp[k]);
     }
-    diff3(v, pa, ta, pb, tb);
+    diff3(tv->v, pa, ta, pb, tb);
   } else {
-    memset(v, 0, sizeof v);
+    memset(tv->v, 0, sizeof tv->v);
   }
   if (finite_cols(cur, c->tw, 3)) {
-    for (int k = 0; k < 3; k++) w[k] = val(cur, c->tw[k]);
+    for (int k = 0; k < 3; k++) tv->w[k] = val(cur, c->tw[k]);
   } else if (a != b) {
     double qa[4], qb[4], qi[4], dq[4];
     frame_quat(cv, a, qa);
     frame_quat(cv, b, qb);
     qt_quat_conj(qi, qa);
     qt_quat_mul(dq, qb, qi);
-    qt_quat_log(w, dq);
-    for (int k = 0; k < 3; k++) w[k] /= tb - ta;
+    qt_quat_log(tv->w, dq);
+    for (int k = 0; k < 3; k++) tv->w[k] /= tb - ta;
   } else {
-    memset(w, 0, sizeof w);
+    memset(tv->w, 0, sizeof tv->w);
   }
   if (cur->have_com) {
-    memcpy(com, cur->com, sizeof com);
+    memcpy(tv->com, cur->com, sizeof tv->com);
   } else {
-    memset(com, 0, sizeof com);
+    memset(tv->com, 0, sizeof tv->com);
   }
   if (finite_cols(cur, c->tcomvel, 3)) {
-    for (int k = 0; k < 3; k++) comvel[k] = val(cur, c->tcomvel[k]);
+    for (int k = 0; k < 3; k++) tv->comvel[k] = val(cur, c->tcomvel[k]);
   } else if (a != b && a->have_com && b->have_com) {
-    diff3(comvel, a->com, ta, b->com, tb);
+    diff3(tv->comvel, a->com, ta, b->com, tb);
   } else {
-    memset(comvel, 0, sizeof comvel);
+    memset(tv->comvel, 0, sizeof tv->comvel);
   }
+}
+
+/* the truth of row cur: the root body (the table's body 0); prev and next
+ * may be NULL */
+static int emit_truth(conv *cv, const row *prev, const row *cur, const row *next) {
+  const cols *c = cv->c;
+  static uint8_t buf[1 << 16];
+  const qmb_model *m = cv->set->qmb.m;
+  double fp[3], q[4], ip[3], rip[3];
+  for (int k = 0; k < 3; k++) {
+    fp[k] = val(cur, c->tp[k]);
+    ip[k] = (double)m->body[0].ipos[k];
+  }
+  frame_quat(cv, cur, q);
+  const row *a = prev && prev->have_truth ? prev : cur, *b = next && next->have_truth ? next : cur;
+  truth_vel tv;
+  truth_velocities(cv, cur, a, b, &tv);
   /* body 0's centre of mass and its velocity from the frame origin */
-  double pos[3], vel[3], cr[3];
+  double pos[3], vel[3], cr[3], *w = tv.w;
   qt_quat_rotate(rip, q, ip);
   cr[0] = w[1] * rip[2] - w[2] * rip[1];
   cr[1] = w[2] * rip[0] - w[0] * rip[2];
   cr[2] = w[0] * rip[1] - w[1] * rip[0];
   for (int k = 0; k < 3; k++) {
     pos[k] = fp[k] + rip[k];
-    vel[k] = v[k] + cr[k];
+    vel[k] = tv.v[k] + cr[k];
   }
   double *rp[5] = {pos, q, vel, w, fp};
   qmb_truth_t t;
@@ -458,13 +496,19 @@ static int emit(conv *cv, const row *prev, const row *cur, const row *next) {
   t.vel = &rp[2];
   t.angvel = &rp[3];
   t.frame_pos = &rp[4];
-  memcpy(t.com, com, sizeof com);
-  memcpy(t.com_vel, comvel, sizeof comvel);
+  memcpy(t.com, tv.com, sizeof tv.com);
+  memcpy(t.com_vel, tv.comvel, sizeof tv.comvel);
   t.ncontact = 0;
-  len = qmb_truth_t_encode(buf, 0, (int)sizeof buf, &t);
+  int len = qmb_truth_t_encode(buf, 0, (int)sizeof buf, &t);
   if (len < 0 || put(&cv->w, "QMB_TRUTH", buf, len, t.utime) != 0) return -1;
-  st->truth_rows++;
+  cv->st->truth_rows++;
   return 0;
+}
+
+/* the sample (and truth) of row cur; prev and next may be NULL */
+static int emit(conv *cv, const row *prev, const row *cur, const row *next) {
+  if (emit_sensor(cv, prev, cur) != 0) return -1;
+  return cur->have_truth ? emit_truth(cv, prev, cur, next) : 0;
 }
 
 /* derived values of a freshly read row: seq, utime, held encoders, truth, CoM */
@@ -525,34 +569,40 @@ static int write_meta(conv *cv, double duration, int have_truth) {
   return len < 0 ? -1 : put(&cv->w, "QMB_META", buf, len, 0);
 }
 
-int replay_csv_convert(const char *path, const char *out, const est_model_set *set, double dt_opt,
-                       replay_stats *st) {
-  /* pass 1: every line checked, the times */
+/* pass 1: every line checked; the rows' times (*nt of them, malloc'ed), the
+ * columns and the metadata's dt; NULL if the file is unusable */
+static double *pass1_times(const char *path, replay_stats *st, row *r, cols *c, double *meta_dt,
+                           size_t *nt) {
   reader rd;
-  if (reader_open(&rd, path, 0) != 0) return -1;
-  static row r0, r1, r2;
-  size_t nt = 0, capt = 0;
+  if (reader_open(&rd, path, 0) != 0) return NULL;
+  size_t capt = 0;
   double *times = NULL;
   int res;
-  int truth_cols = 0;
-  while ((res = next_row(&rd, &r0, st)) == 1) {
-    if (nt == capt) {
+  *nt = 0;
+  while ((res = next_row(&rd, r, st)) == 1) {
+    if (*nt == capt) {
       capt = capt ? 2 * capt : 4096;
       double *nt2 = realloc(times, capt * sizeof *times);
       if (!nt2) qt_die("out of memory");
       times = nt2;
     }
-    times[nt++] = r0.v[rd.c.t];
+    times[(*nt)++] = r->v[rd.c.t];
   }
-  cols c = rd.c;
-  double meta_dt = rd.meta_dt;
+  *c = rd.c;
+  *meta_dt = rd.meta_dt;
   reader_close(&rd);
-  if (res < 0 || nt == 0) {
+  if (res < 0 || *nt == 0) {
     if (res == 0) qt_warn("%s: no data row", path);
     free(times);
-    return -1;
+    return NULL;
   }
-  truth_cols = all_cols(c.tp, 3) && all_cols(c.tq, 4);
+  return times;
+}
+
+/* the nominal dt (metadata, --dt, the median interval or 5 ms), the uneven
+ * intervals, gaps and missing samples; returns the log's duration */
+static double nominal_dt(replay_stats *st, double meta_dt, double dt_opt, const double *times,
+                         size_t nt) {
   st->t0 = times[0];
   if (meta_dt > 0) {
     st->dt = meta_dt;
@@ -579,10 +629,80 @@ int replay_csv_convert(const char *path, const char *out, const est_model_set *s
       st->missing += (long)llround(d / st->dt) - 1;
     }
   }
-  double duration = times[nt - 1] - times[0] + st->dt;
+  return times[nt - 1] - times[0] + st->dt;
+}
+
+/* the model's encoders in the CSV; notes on what is not there */
+static void map_columns(conv *cv, int truth_cols) {
+  const cols *c = cv->c;
+  const est_model_set *set = cv->set;
+  replay_stats *st = cv->st;
+  const qmb_model *m = set->qmb.m;
+  int miss = 0;
+  for (int i = 0; i < m->nenc; i++) {
+    cv->enc_map[i] = -1;
+    for (int j = 0; j < c->nenc; j++)
+      if (strcmp(c->enc_name[j], set->qmb.enc_name[i]) == 0) cv->enc_map[i] = j;
+    miss += cv->enc_map[i] < 0;
+  }
+  if (miss) replay_note(st, "%d of the model's %d encoders have no enc: column", miss, m->nenc);
+  if (truth_cols) {
+    if (!all_cols(c->tcom, 3)) {
+      st->com_from_kinematics = 1;
+      replay_note(st,
+                  "no truth_com_* columns: the true CoM is computed from the true root pose "
+                  "and the encoders with the model table %s",
+                  set->qmb.name);
+    }
+    if (!all_cols(c->tcomvel, 3)) {
+      st->comvel_differenced = 1;
+      replay_note(st, "no truth_comvel_* columns: the true CoM velocity is differenced (central)");
+    }
+    if (!all_cols(c->tv, 3) || !all_cols(c->tw, 3)) {
+      st->rootvel_missing = 1;
+      replay_note(st,
+                  "no truth_v* / truth_w* columns: the root's true velocities are "
+                  "differenced (central)");
+    }
+  } else if (c->tp[0] >= 0 || c->tq[0] >= 0) {
+    replay_note(st,
+                "incomplete truth columns (truth_px..pz and truth_qw..qz are needed): no "
+                "ground truth");
+  }
+}
+
+/* pass 2: the rows through a ring of three (previous, current, next) */
+static int pass2_rows(conv *cv, const char *path, row *ring[3]) {
+  reader rd;
+  if (reader_open(&rd, path, 1) != 0) return -1;
+  row *prev = NULL, *cur = NULL, *next = ring[0];
+  int k = 0, res = 0, rc = 0;
+  while (rc == 0 && (res = next_row(&rd, next, cv->st)) == 1) {
+    derive(cv, cur, next);
+    if (cur && emit(cv, prev, cur, next) != 0) rc = -1;
+    prev = cur;
+    cur = next;
+    k++;
+    next = ring[k % 3];
+  }
+  if (res < 0) rc = -1;
+  if (rc == 0 && cur && emit(cv, prev, cur, NULL) != 0) rc = -1;
+  reader_close(&rd);
+  return rc;
+}
+
+int replay_csv_convert(const char *path, const char *out, const est_model_set *set, double dt_opt,
+                       replay_stats *st) {
+  static row r0, r1, r2;
+  cols c;
+  double meta_dt;
+  size_t nt;
+  double *times = pass1_times(path, st, &r0, &c, &meta_dt, &nt);
+  if (!times) return -1;
+  int truth_cols = all_cols(c.tp, 3) && all_cols(c.tq, 4);
+  double duration = nominal_dt(st, meta_dt, dt_opt, times, nt);
   free(times);
 
-  /* the model's encoders in the CSV; what is not there */
   conv cv;
   memset(&cv, 0, sizeof cv);
   cv.c = &c;
@@ -590,60 +710,16 @@ int replay_csv_convert(const char *path, const char *out, const est_model_set *s
   cv.st = st;
   cv.dt = st->dt;
   cv.t0 = st->t0;
-  const qmb_model *m = set->qmb.m;
-  int miss = 0;
-  for (int i = 0; i < m->nenc; i++) {
-    cv.enc_map[i] = -1;
-    for (int j = 0; j < c.nenc; j++)
-      if (strcmp(c.enc_name[j], set->qmb.enc_name[i]) == 0) cv.enc_map[i] = j;
-    miss += cv.enc_map[i] < 0;
-  }
-  if (miss) replay_note(st, "%d of the model's %d encoders have no enc: column", miss, m->nenc);
-  if (truth_cols) {
-    if (!all_cols(c.tcom, 3)) {
-      st->com_from_kinematics = 1;
-      replay_note(st,
-                  "no truth_com_* columns: the true CoM is computed from the true root pose "
-                  "and the encoders with the model table %s",
-                  set->qmb.name);
-    }
-    if (!all_cols(c.tcomvel, 3)) {
-      st->comvel_differenced = 1;
-      replay_note(st, "no truth_comvel_* columns: the true CoM velocity is differenced (central)");
-    }
-    if (!all_cols(c.tv, 3) || !all_cols(c.tw, 3)) {
-      st->rootvel_missing = 1;
-      replay_note(st,
-                  "no truth_v* / truth_w* columns: the root's true velocities are "
-                  "differenced (central)");
-    }
-  } else if (c.tp[0] >= 0 || c.tq[0] >= 0) {
-    replay_note(st,
-                "incomplete truth columns (truth_px..pz and truth_qw..qz are needed): no "
-                "ground truth");
-  }
+  map_columns(&cv, truth_cols);
 
-  /* pass 2: the events */
   cv.w.log = lcm_eventlog_create(out, "w");
   if (!cv.w.log) {
     qt_warn("cannot write %s: %s", out, strerror(errno));
     return -1;
   }
   int rc = write_meta(&cv, duration, truth_cols);
-  if (reader_open(&rd, path, 1) != 0) rc = -1;
-  row *ring[3] = {&r0, &r1, &r2}, *prev = NULL, *cur = NULL, *next = &r0;
-  int k = 0;
-  while (rc == 0 && (res = next_row(&rd, next, st)) == 1) {
-    derive(&cv, cur, next);
-    if (cur && emit(&cv, prev, cur, next) != 0) rc = -1;
-    prev = cur;
-    cur = next;
-    k++;
-    next = ring[k % 3];
-  }
-  if (res < 0) rc = -1;
-  if (rc == 0 && cur && emit(&cv, prev, cur, NULL) != 0) rc = -1;
-  reader_close(&rd);
+  row *ring[3] = {&r0, &r1, &r2};
+  if (rc == 0 && pass2_rows(&cv, path, ring) != 0) rc = -1;
   lcm_eventlog_destroy(cv.w.log);
   if (rc != 0) qt_warn("writing %s failed", out);
   if (st->truth_rows == 0 && truth_cols) replay_note(st, "no row has complete ground truth");
