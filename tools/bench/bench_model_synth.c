@@ -43,14 +43,8 @@ static qmb_joint *joint(qmb_model *m, int child, int parent, double px, double p
   return j;
 }
 
-static void build(qmb_model *m, int kind) {
-  memset(m, 0, sizeof *m);
-  m->config_tag = QMB_CONFIG_TAG;
-  m->name = kind == 0 ? "baseline" : kind == 1 ? "nao" : "nao_full";
-  m->gravity[2] = (qmb_real)-9.81;
-  qmb_default_options(&m->opt);
-  m->nenc = 21; /* the simulator's order, see bench_walk.c */
-  m->nfsr = 8;
+/* the torso with the IMU: the baseline model */
+static void torso(qmb_model *m) {
   body(m, 0, 1.05, 0.04, 0.005);
   m->nimu = 1;
   m->imu[0].body = 0;
@@ -65,39 +59,42 @@ static void build(qmb_model *m, int kind) {
   m->imu[0].gyro_range = 0;
   m->nbody = 1;
   m->njoint = 0;
-  if (kind == 0) return;
-  for (int leg = 0; leg < 2; leg++) {
-    double sy = leg ? -1 : 1;
-    int e = leg ? 15 : 10; /* e + 0 (R HipYawPitch) is coupled to 10 */
-    int th = m->nbody, ti = th + 1, ft = th + 2;
-    body(m, th, 0.39, -0.05, 0.0016);
-    body(m, ti, 0.30, -0.05, 0.0012);
-    body(m, ft, 0.17, -0.03, 0.0003);
-    qmb_joint *j = joint(m, th, 0, 0, 0.05 * sy, -0.085);
-    j->nhinge = 3;
-    hinge(&j->hinge[0], 0, 0.70710678118654752, -0.70710678118654752 * sy, 10);
-    hinge(&j->hinge[1], 1, 0, 0, e + 1);
-    hinge(&j->hinge[2], 0, 1, 0, e + 2);
-    j = joint(m, ti, th, 0, 0, -0.1);
-    j->nhinge = 1;
-    hinge(&j->hinge[0], 0, 1, 0, e + 3);
-    j = joint(m, ft, ti, 0, 0, -0.1029);
-    j->nhinge = 2;
-    hinge(&j->hinge[0], 0, 1, 0, e + 4);
-    hinge(&j->hinge[1], 1, 0, 0, e + 5);
-    qmb_contact *c = &m->contact[leg];
-    memset(c, 0, sizeof *c);
-    c->body = ft;
-    c->pos[0] = (qmb_real)0.02;
-    c->pos[2] = (qmb_real)-0.04519;
-    c->quat[0] = 1;
-    c->nfsr = 4;
-    for (int k = 0; k < 4; k++) c->fsr[k] = 4 * leg + k;
-    m->nbody += 3;
-    m->njoint += 3;
-  }
-  m->ncontact = 2;
-  if (kind == 1) return;
+}
+
+/* thigh, tibia and foot of one leg (0 left, 1 right) with its sole */
+static void leg(qmb_model *m, int side) {
+  double sy = side ? -1 : 1;
+  int e = side ? 15 : 10; /* e + 0 (R HipYawPitch) is coupled to 10 */
+  int th = m->nbody, ti = th + 1, ft = th + 2;
+  body(m, th, 0.39, -0.05, 0.0016);
+  body(m, ti, 0.30, -0.05, 0.0012);
+  body(m, ft, 0.17, -0.03, 0.0003);
+  qmb_joint *j = joint(m, th, 0, 0, 0.05 * sy, -0.085);
+  j->nhinge = 3;
+  hinge(&j->hinge[0], 0, 0.70710678118654752, -0.70710678118654752 * sy, 10);
+  hinge(&j->hinge[1], 1, 0, 0, e + 1);
+  hinge(&j->hinge[2], 0, 1, 0, e + 2);
+  j = joint(m, ti, th, 0, 0, -0.1);
+  j->nhinge = 1;
+  hinge(&j->hinge[0], 0, 1, 0, e + 3);
+  j = joint(m, ft, ti, 0, 0, -0.1029);
+  j->nhinge = 2;
+  hinge(&j->hinge[0], 0, 1, 0, e + 4);
+  hinge(&j->hinge[1], 1, 0, 0, e + 5);
+  qmb_contact *c = &m->contact[side];
+  memset(c, 0, sizeof *c);
+  c->body = ft;
+  c->pos[0] = (qmb_real)0.02;
+  c->pos[2] = (qmb_real)-0.04519;
+  c->quat[0] = 1;
+  c->nfsr = 4;
+  for (int k = 0; k < 4; k++) c->fsr[k] = 4 * side + k;
+  m->nbody += 3;
+  m->njoint += 3;
+}
+
+/* the head and both arms (upper arm, forearm) */
+static void head_arms(qmb_model *m) {
   int hd = m->nbody;
   body(m, hd, 0.60, 0.05, 0.002);
   qmb_joint *j = joint(m, hd, 0, 0, 0, 0.1265);
@@ -127,6 +124,22 @@ static void build(qmb_model *m, int kind) {
     m->nbody += 2;
     m->njoint += 2;
   }
+}
+
+static void build(qmb_model *m, int kind) {
+  memset(m, 0, sizeof *m);
+  m->config_tag = QMB_CONFIG_TAG;
+  m->name = kind == 0 ? "baseline" : kind == 1 ? "nao" : "nao_full";
+  m->gravity[2] = (qmb_real)-9.81;
+  qmb_default_options(&m->opt);
+  m->nenc = 21; /* the simulator's order, see bench_walk.c */
+  m->nfsr = 8;
+  torso(m);
+  if (kind == 0) return;
+  for (int side = 0; side < 2; side++) leg(m, side);
+  m->ncontact = 2;
+  if (kind == 1) return;
+  head_arms(m);
 }
 
 static qmb_model synth[3];

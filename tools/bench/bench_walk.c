@@ -94,8 +94,84 @@ void bench_walk_free(bench_walk *w) {
  * L HipYawPitch, HipRoll, HipPitch, KneePitch, AnklePitch, AnkleRoll
  * (10..15), R HipRoll .. AnkleRoll (16..20; R HipYawPitch is coupled to 10).
  * Force sensors 0..3 left sole, 4..7 right sole. */
+#define SYN_PI 3.14159265358979323846
+
+/* the feet's loads at gait phase ph (0..1; the gait period is 1 s):
+ * [0, .1) double, [.1, .4) left single, [.4, .6) double, [.6, .9) right
+ * single, [.9, 1) double support; rng the forces' noise */
+static void synthetic_loads(bench_sample *s, double ph, unsigned *rng) {
+  int l_on = !(ph >= 0.6 && ph < 0.9);
+  int r_on = !(ph >= 0.1 && ph < 0.4);
+  double wl = 0, wr = 0;
+  if (l_on && r_on) {
+    double a = (ph < 0.1)   ? 0.5 + 5 * ph
+               : (ph < 0.6) ? 0.5 - 2.5 * (ph - 0.4)
+                            : 0.5 - 5 * (ph - 0.9);
+    if (a < 0) a = 0;
+    if (a > 1) a = 1;
+    wl = a;
+    wr = 1 - a;
+  } else if (l_on) {
+    wl = 1;
+  } else {
+    wr = 1;
+  }
+  const double weight = 5.2 * 9.81;
+  for (int i = 0; i < 4; i++) {
+    *rng = *rng * 1103515245u + 12345u;
+    double n1 = ((*rng >> 8) & 0xffff) / 65536.0 - 0.5;
+    s->fsr[i] = wl * weight / 4 * (1 + 0.2 * n1);
+    s->fsr[4 + i] = wr * weight / 4 * (1 - 0.2 * n1);
+  }
+}
+
+/* the encoders at time t, gait phase ph */
+static void synthetic_joints(bench_sample *s, double t, double ph) {
+  const double pi = SYN_PI;
+  for (int leg = 0; leg < 2; leg++) {
+    double lp = ph + (leg ? 0.5 : 0.0);
+    double sw = sin(2 * pi * lp);
+    double lift = 0.5 * (1 - cos(2 * pi * lp));
+    /* L: 10..15 (HipYawPitch first), R: 16..20 (HipYawPitch coupled to 10) */
+    double *e = leg ? &s->enc[15] : &s->enc[10];
+    if (!leg) e[0] = 0;
+    e[1] = (leg ? -1 : 1) * 0.05 * sin(2 * pi * ph);
+    e[2] = -0.45 + 0.25 * sw;
+    e[3] = 0.9 + 0.35 * lift;
+    e[4] = -0.45 - 0.25 * sw - 0.1 * lift;
+    e[5] = -e[1];
+  }
+  s->enc[0] = 0.05 * sin(2 * pi * t / 3);
+  s->enc[1] = 0.1;
+  for (int arm = 0; arm < 2; arm++) {
+    double *e = &s->enc[2 + 4 * arm];
+    e[0] = 1.4 + 0.2 * sin(2 * pi * (ph + (arm ? 0.0 : 0.5)));
+    e[1] = arm ? -0.2 : 0.2;
+    e[2] = arm ? 1.4 : -1.4;
+    e[3] = arm ? 0.5 : -0.5;
+  }
+}
+
+/* the IMU and the root's pose at time t, gait phase ph (period T) */
+static void synthetic_torso(bench_sample *s, double t, double ph, double T) {
+  const double pi = SYN_PI;
+  double sway = 0.03 * sin(2 * pi * ph);
+  s->acc[0] = 0.3 * sin(4 * pi * ph);
+  s->acc[1] = -9.81 * sin(sway) + 0.2 * cos(2 * pi * ph);
+  s->acc[2] = 9.81 * cos(sway) + 0.4 * cos(4 * pi * ph);
+  s->gyro[0] = 0.03 * 2 * pi / T * cos(2 * pi * ph);
+  s->gyro[1] = 0.02 * sin(4 * pi * ph);
+  s->gyro[2] = 0;
+  s->gyro_valid = 3;
+  s->root_pos[0] = 0.07 * t;
+  s->root_pos[1] = 0.02 * sin(2 * pi * ph);
+  s->root_pos[2] = 0.31;
+  s->root_quat[0] = cos(sway / 2);
+  s->root_quat[1] = sin(sway / 2);
+}
+
 void bench_walk_synthetic(bench_walk *w, double seconds) {
-  const double dt = 0.005, T = 1.0, pi = 3.14159265358979323846;
+  const double dt = 0.005, T = 1.0;
   memset(w, 0, sizeof *w);
   w->dt = dt;
   w->n = (int)(seconds / dt + 0.5);
@@ -116,66 +192,9 @@ void bench_walk_synthetic(bench_walk *w, double seconds) {
     s->has_root = 1;
     s->nenc = 21;
     s->nfsr = 8;
-    /* support: [0, .1) double, [.1, .4) left single, [.4, .6) double,
-     * [.6, .9) right single, [.9, 1) double */
-    int l_on = !(ph >= 0.6 && ph < 0.9);
-    int r_on = !(ph >= 0.1 && ph < 0.4);
-    double wl = 0, wr = 0;
-    if (l_on && r_on) {
-      double a = (ph < 0.1)   ? 0.5 + 5 * ph
-                 : (ph < 0.6) ? 0.5 - 2.5 * (ph - 0.4)
-                              : 0.5 - 5 * (ph - 0.9);
-      if (a < 0) a = 0;
-      if (a > 1) a = 1;
-      wl = a;
-      wr = 1 - a;
-    } else if (l_on) {
-      wl = 1;
-    } else {
-      wr = 1;
-    }
-    const double weight = 5.2 * 9.81;
-    for (int i = 0; i < 4; i++) {
-      rng = rng * 1103515245u + 12345u;
-      double n1 = ((rng >> 8) & 0xffff) / 65536.0 - 0.5;
-      s->fsr[i] = wl * weight / 4 * (1 + 0.2 * n1);
-      s->fsr[4 + i] = wr * weight / 4 * (1 - 0.2 * n1);
-    }
-    for (int leg = 0; leg < 2; leg++) {
-      double lp = ph + (leg ? 0.5 : 0.0);
-      double sw = sin(2 * pi * lp);
-      double lift = 0.5 * (1 - cos(2 * pi * lp));
-      /* L: 10..15 (HipYawPitch first), R: 16..20 (HipYawPitch coupled to 10) */
-      double *e = leg ? &s->enc[15] : &s->enc[10];
-      if (!leg) e[0] = 0;
-      e[1] = (leg ? -1 : 1) * 0.05 * sin(2 * pi * ph);
-      e[2] = -0.45 + 0.25 * sw;
-      e[3] = 0.9 + 0.35 * lift;
-      e[4] = -0.45 - 0.25 * sw - 0.1 * lift;
-      e[5] = -e[1];
-    }
-    s->enc[0] = 0.05 * sin(2 * pi * t / 3);
-    s->enc[1] = 0.1;
-    for (int arm = 0; arm < 2; arm++) {
-      double *e = &s->enc[2 + 4 * arm];
-      e[0] = 1.4 + 0.2 * sin(2 * pi * (ph + (arm ? 0.0 : 0.5)));
-      e[1] = arm ? -0.2 : 0.2;
-      e[2] = arm ? 1.4 : -1.4;
-      e[3] = arm ? 0.5 : -0.5;
-    }
-    double sway = 0.03 * sin(2 * pi * ph);
-    s->acc[0] = 0.3 * sin(4 * pi * ph);
-    s->acc[1] = -9.81 * sin(sway) + 0.2 * cos(2 * pi * ph);
-    s->acc[2] = 9.81 * cos(sway) + 0.4 * cos(4 * pi * ph);
-    s->gyro[0] = 0.03 * 2 * pi / T * cos(2 * pi * ph);
-    s->gyro[1] = 0.02 * sin(4 * pi * ph);
-    s->gyro[2] = 0;
-    s->gyro_valid = 3;
-    s->root_pos[0] = 0.07 * t;
-    s->root_pos[1] = 0.02 * sin(2 * pi * ph);
-    s->root_pos[2] = 0.31;
-    s->root_quat[0] = cos(sway / 2);
-    s->root_quat[1] = sin(sway / 2);
+    synthetic_loads(s, ph, &rng);
+    synthetic_joints(s, t, ph);
+    synthetic_torso(s, t, ph, T);
   }
   classify(w);
 }

@@ -351,110 +351,142 @@ static void expand_opts_files(gen_args *a, int argc, char **argv, argvec *out) {
   }
 }
 
+/* --contact SITE[:PREFIX] */
+static void parse_contact(gen_args *a, const char *v) {
+  char *s = qt_strdup(v), *colon = strchr(s, ':');
+  gen_contact_opt *o;
+  if (colon && (colon == s || !colon[1]))
+    qt_usage_error("--contact: expected SITE or SITE:PREFIX, got '%s'", v);
+  if (!*s) qt_usage_error("--contact: empty site name");
+  if (a->ncontact_opt >= GEN_MAX_CONTACTS)
+    qt_usage_error("--contact: at most %d contacts", GEN_MAX_CONTACTS);
+  a->contact_opt = realloc(a->contact_opt, sizeof *o * (size_t)(a->ncontact_opt + 1));
+  if (!a->contact_opt) qt_die("out of memory");
+  o = &a->contact_opt[a->ncontact_opt++];
+  o->site = s;
+  o->prefix = NULL;
+  if (colon) {
+    *colon = '\0';
+    o->prefix = colon + 1;
+  }
+}
+
+/* the options on the model, its outputs and the estimated structure: 1 if
+ * option c is one of them */
+static int model_option(gen_args *a, int c, const char *v) {
+  switch (c) {
+    case O_NAME: a->name = v; break;
+    case O_BODIES: a->bodies_arg = qt_strdup(v); break;
+    case O_ENCODERS: a->encoders_arg = qt_strdup(v); break;
+    case O_AXIS_TOL: num_set(&a->axis_tol, "--axis-tol", v, 0, 1); break;
+    case O_LIST: a->list = 1; break;
+    case O_OUT_DIR: a->out_dir = v; break;
+    case O_OUT_C: a->out_c = v; break;
+    case O_OUT_H: a->out_h = v; break;
+    case O_OUT_CONFIG: a->out_config = v; break;
+    case O_SAVE_PREPARED: a->save_prepared = v; break;
+    case O_SET:
+      add_override(&a->nbody_set, &a->body_set, "--set", v);
+      qt_opt_double("--set", a->body_set[a->nbody_set - 1].rhs, 0, 1e6);
+      break;
+    case O_OPT: add_override(&a->nopt_set, &a->opt_set, "--opt", v); break;
+    case O_NO_CHECK: a->no_check = 1; break;
+    default: return 0;
+  }
+  return 1;
+}
+
+/* the sensor and contact options: 1 if option c is one of them */
+static int sensor_option(gen_args *a, int c, const char *v) {
+  switch (c) {
+    case O_SITE: parse_site(a, v); break;
+    case O_IMU_SITE: a->imu_site = v; break;
+    case O_GYRO_AXES: a->gyro_axes = parse_axes("--gyro-axes", v); break;
+    case O_ACCELEROMETER:
+      if (strcmp(v, "yes") == 0)
+        a->accelerometer = 1;
+      else if (strcmp(v, "no") == 0)
+        a->accelerometer = 0;
+      else
+        qt_usage_error("--accelerometer: '%s' is not yes or no", v);
+      break;
+    case O_ACC_NOISE: num_set(&a->acc_noise, "--acc-noise", v, 1e-12, 1e3); break;
+    case O_GYRO_NOISE: num_set(&a->gyro_noise, "--gyro-noise", v, 1e-12, 1e3); break;
+    case O_ACC_RANGE: num_set(&a->acc_range, "--acc-range", v, 0, 1e6); break;
+    case O_GYRO_RANGE: num_set(&a->gyro_range, "--gyro-range", v, 0, 1e6); break;
+    case O_CONTACT: parse_contact(a, v); break;
+    case O_NO_CONTACTS: a->no_contacts = 1; break;
+    case O_FSR_PREFIX:
+      a->fsr_prefix = v;
+      a->fsr_prefix_given = 1;
+      break;
+    case O_CONTACT_ON:
+      qt_opt_double("--contact-on", v, 0, 1);
+      add_opt(a, "contact_on_frac", v);
+      break;
+    case O_CONTACT_OFF:
+      qt_opt_double("--contact-off", v, 0, 1);
+      add_opt(a, "contact_off_frac", v);
+      break;
+    default: return 0;
+  }
+  return 1;
+}
+
+/* the process-noise options: 1 if option c is one of them */
+static int noise_option(gen_args *a, int c, const char *v) {
+  switch (c) {
+    case O_ACC_STD: num_set(&a->acc_std, "--acc-std", v, 0, 1e6); break;
+    case O_ANGACC_STD: num_set(&a->angacc_std, "--angacc-std", v, 0, 1e6); break;
+    case O_POS_STD0: num_set(&a->pos_std0, "--pos-std0", v, 1e-12, 1e6); break;
+    case O_VEL_STD0: num_set(&a->vel_std0, "--vel-std0", v, 1e-12, 1e6); break;
+    case O_ROOT_ACC_STD: num_set(&a->root_acc_std, "--root-acc-std", v, 0, 1e6); break;
+    case O_ROOT_ANGACC_STD: num_set(&a->root_angacc_std, "--root-angacc-std", v, 0, 1e6); break;
+    case O_ROOT_POS_STD0: num_set(&a->root_pos_std0, "--root-pos-std0", v, 1e-12, 1e6); break;
+    case O_ROOT_VEL_STD0: num_set(&a->root_vel_std0, "--root-vel-std0", v, 1e-12, 1e6); break;
+    default: return 0;
+  }
+  return 1;
+}
+
+/* the model file, the table's name (a C identifier) and the options that
+ * are checked together */
+static void check_args(gen_args *a, const argvec *av) {
+  for (int i = optind; i < av->n; i++) {
+    if (a->model) qt_usage_error("more than one model file given ('%s', '%s')", a->model, av->v[i]);
+    a->model = av->v[i];
+  }
+  if (!a->model) qt_usage_error("no model file given");
+  if (!a->name) qt_usage_error("--name is required");
+  for (const char *p = a->name; *p; p++) {
+    int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || *p == '_' ||
+             (p != a->name && *p >= '0' && *p <= '9');
+    if (!ok) qt_usage_error("--name '%s' is not a C identifier", a->name);
+  }
+  if (!*a->name) qt_usage_error("--name is empty");
+  for (int i = 0; i < a->nopt_set; i++) gen_opt_validate(a->opt_set[i].lhs, a->opt_set[i].rhs);
+  if (a->no_contacts && a->ncontact_opt)
+    qt_usage_error("--no-contacts and --contact contradict each other");
+}
+
 void gen_args_parse(gen_args *a, int argc, char **argv) {
   argvec av = {0, 0, NULL};
-  int i, c;
+  int c;
   args_default(a);
-  for (i = 0; i < argc; i++) append(a->command, sizeof a->command, i == 0 ? "qmb-gen" : argv[i]);
+  for (int i = 0; i < argc; i++)
+    append(a->command, sizeof a->command, i == 0 ? "qmb-gen" : argv[i]);
   expand_opts_files(a, argc, argv, &av);
   opterr = 0;
   optind = 1;
   while ((c = getopt_long(av.n, av.v, ":h", long_opts, NULL)) != -1) {
     const char *v = optarg;
+    if (model_option(a, c, v) || sensor_option(a, c, v) || noise_option(a, c, v)) continue;
     switch (c) {
       case 'h': usage(stdout); exit(0);
-      case O_NAME: a->name = v; break;
-      case O_BODIES: a->bodies_arg = qt_strdup(v); break;
-      case O_ENCODERS: a->encoders_arg = qt_strdup(v); break;
-      case O_AXIS_TOL: num_set(&a->axis_tol, "--axis-tol", v, 0, 1); break;
-      case O_LIST: a->list = 1; break;
-      case O_OUT_DIR: a->out_dir = v; break;
-      case O_OUT_C: a->out_c = v; break;
-      case O_OUT_H: a->out_h = v; break;
-      case O_OUT_CONFIG: a->out_config = v; break;
-      case O_SAVE_PREPARED: a->save_prepared = v; break;
-      case O_SITE: parse_site(a, v); break;
-      case O_IMU_SITE: a->imu_site = v; break;
-      case O_GYRO_AXES: a->gyro_axes = parse_axes("--gyro-axes", v); break;
-      case O_ACCELEROMETER:
-        if (strcmp(v, "yes") == 0)
-          a->accelerometer = 1;
-        else if (strcmp(v, "no") == 0)
-          a->accelerometer = 0;
-        else
-          qt_usage_error("--accelerometer: '%s' is not yes or no", v);
-        break;
-      case O_ACC_NOISE: num_set(&a->acc_noise, "--acc-noise", v, 1e-12, 1e3); break;
-      case O_GYRO_NOISE: num_set(&a->gyro_noise, "--gyro-noise", v, 1e-12, 1e3); break;
-      case O_ACC_RANGE: num_set(&a->acc_range, "--acc-range", v, 0, 1e6); break;
-      case O_GYRO_RANGE: num_set(&a->gyro_range, "--gyro-range", v, 0, 1e6); break;
-      case O_CONTACT: {
-        char *s = qt_strdup(v), *colon = strchr(s, ':');
-        gen_contact_opt *o;
-        if (colon && (colon == s || !colon[1]))
-          qt_usage_error("--contact: expected SITE or SITE:PREFIX, got '%s'", v);
-        if (!*s) qt_usage_error("--contact: empty site name");
-        if (a->ncontact_opt >= GEN_MAX_CONTACTS)
-          qt_usage_error("--contact: at most %d contacts", GEN_MAX_CONTACTS);
-        a->contact_opt = realloc(a->contact_opt, sizeof *o * (size_t)(a->ncontact_opt + 1));
-        if (!a->contact_opt) qt_die("out of memory");
-        o = &a->contact_opt[a->ncontact_opt++];
-        o->site = s;
-        o->prefix = NULL;
-        if (colon) {
-          *colon = '\0';
-          o->prefix = colon + 1;
-        }
-        break;
-      }
-      case O_NO_CONTACTS: a->no_contacts = 1; break;
-      case O_FSR_PREFIX:
-        a->fsr_prefix = v;
-        a->fsr_prefix_given = 1;
-        break;
-      case O_CONTACT_ON:
-        qt_opt_double("--contact-on", v, 0, 1);
-        add_opt(a, "contact_on_frac", v);
-        break;
-      case O_CONTACT_OFF:
-        qt_opt_double("--contact-off", v, 0, 1);
-        add_opt(a, "contact_off_frac", v);
-        break;
-      case O_ACC_STD: num_set(&a->acc_std, "--acc-std", v, 0, 1e6); break;
-      case O_ANGACC_STD: num_set(&a->angacc_std, "--angacc-std", v, 0, 1e6); break;
-      case O_POS_STD0: num_set(&a->pos_std0, "--pos-std0", v, 1e-12, 1e6); break;
-      case O_VEL_STD0: num_set(&a->vel_std0, "--vel-std0", v, 1e-12, 1e6); break;
-      case O_ROOT_ACC_STD: num_set(&a->root_acc_std, "--root-acc-std", v, 0, 1e6); break;
-      case O_ROOT_ANGACC_STD: num_set(&a->root_angacc_std, "--root-angacc-std", v, 0, 1e6); break;
-      case O_ROOT_POS_STD0: num_set(&a->root_pos_std0, "--root-pos-std0", v, 1e-12, 1e6); break;
-      case O_ROOT_VEL_STD0: num_set(&a->root_vel_std0, "--root-vel-std0", v, 1e-12, 1e6); break;
-      case O_SET:
-        add_override(&a->nbody_set, &a->body_set, "--set", v);
-        qt_opt_double("--set", a->body_set[a->nbody_set - 1].rhs, 0, 1e6);
-        break;
-      case O_OPT: add_override(&a->nopt_set, &a->opt_set, "--opt", v); break;
-      case O_NO_CHECK: a->no_check = 1; break;
       case ':': qt_usage_error("option %s needs a value", av.v[optind - 1]);
       default: qt_usage_error("unknown option '%s'", av.v[optind - 1]);
     }
   }
-  for (i = optind; i < av.n; i++) {
-    if (a->model) qt_usage_error("more than one model file given ('%s', '%s')", a->model, av.v[i]);
-    a->model = av.v[i];
-  }
-  if (!a->model) qt_usage_error("no model file given");
-  if (!a->name) qt_usage_error("--name is required");
-  {
-    const char *p;
-    for (p = a->name; *p; p++) {
-      int ok = (*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || *p == '_' ||
-               (p != a->name && *p >= '0' && *p <= '9');
-      if (!ok) qt_usage_error("--name '%s' is not a C identifier", a->name);
-    }
-    if (!*a->name) qt_usage_error("--name is empty");
-  }
-  for (i = 0; i < a->nopt_set; i++) gen_opt_validate(a->opt_set[i].lhs, a->opt_set[i].rhs);
-  if (a->no_contacts && a->ncontact_opt)
-    qt_usage_error("--no-contacts and --contact contradict each other");
+  check_args(a, &av);
   args_kept = av.v; /* av.v and its strings stay alive: a points into them */
 }

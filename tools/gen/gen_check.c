@@ -140,77 +140,103 @@ static void site_err(const gen *g, const mjData *d, const g_site *s, double (*bp
 
 static double maxd(double a, double b) { return a > b ? a : b; }
 
+/* the table's forward kinematics of one configuration */
+typedef struct check_buf_ {
+  double (*bp)[3], (*bq)[4]; /* estimated bodies */
+  double (*kp)[3], (*kq)[4]; /* kinematic links */
+  double *enc;
+} check_buf;
+
+/* the table's bodies against MuJoCo's: the largest position and rotation
+ * errors into *ep, *eq; their mass-weighted CoMs added to com, *mass */
+static void body_errors(const gen *g, const mjData *d, const check_buf *w, double *ep, double *eq,
+                        double com[3], double *mass) {
+  double v[3];
+  for (int i = 0; i < g->nbody; i++) {
+    const g_body *B = &g->body[i];
+    double xq[4];
+    *ep = maxd(*ep, dist3(w->bp[i], d->xpos + 3 * B->bid));
+    for (int k = 0; k < 4; k++) xq[k] = (double)d->xquat[4 * B->bid + k];
+    *eq = maxd(*eq, q_angle_between(w->bq[i], xq));
+    q_rot(v, w->bq[i], B->ipos);
+    for (int k = 0; k < 3; k++) com[k] += B->mass * (w->bp[i][k] + v[k]);
+    *mass += B->mass;
+  }
+}
+
+/* the kinematic links' poses and their mass-weighted CoMs added to com */
+static void kin_com(const gen *g, const check_buf *w, double com[3], double *mass) {
+  double v[3];
+  for (int i = 0; i < g->nkin; i++) {
+    const g_kin *K = &g->kin[i];
+    const double *pp = K->parent < 0 ? w->bp[K->body] : w->kp[K->parent];
+    const double *pq = K->parent < 0 ? w->bq[K->body] : w->kq[K->parent];
+    q_rot(v, pq, K->pos);
+    for (int k = 0; k < 3; k++) w->kp[i][k] = pp[k] + v[k];
+    qt_quat_mul(w->kq[i], pq, K->quat);
+    chk_hinge(w->kq[i], &K->hinge, w->enc);
+    q_rot(v, w->kq[i], K->ipos);
+    for (int k = 0; k < 3; k++) com[k] += K->mass * (w->kp[i][k] + v[k]);
+    *mass += K->mass;
+  }
+}
+
+/* one configuration (in d) through the table's exact or as-written
+ * kinematics; the errors against MuJoCo into g->check */
+static void check_pass(gen *g, const mjData *d, const check_buf *w, int exact, int approx) {
+  g_check *c = &g->check;
+  double ep = 0, eq = 0, ec, com[3] = {0, 0, 0}, mass = 0, sp, sq;
+  for (int k = 0; k < 3; k++) w->bp[0][k] = (double)d->xpos[3 * g->root + k];
+  for (int k = 0; k < 4; k++) w->bq[0][k] = (double)d->xquat[4 * g->root + k];
+  table_fk(g, exact, w->enc, w->bp, w->bq);
+  body_errors(g, d, w, &ep, &eq, com, &mass);
+  kin_com(g, w, com, &mass);
+  for (int k = 0; k < 3; k++) com[k] = com[k] / mass;
+  ec = dist3(com, d->subtree_com + 3 * g->root);
+  if (g->nimu) {
+    site_err(g, d, &g->imu.site, w->bp, w->bq, &sp, &sq);
+    ep = maxd(ep, sp);
+    eq = maxd(eq, sq);
+    if (!exact || !approx) c->imu = maxd(c->imu, sp);
+  }
+  for (int i = 0; i < g->ncontact; i++) {
+    site_err(g, d, &g->contact[i].site, w->bp, w->bq, &sp, &sq);
+    ep = maxd(ep, sp);
+    eq = maxd(eq, sq);
+    if (!exact || !approx) c->sole = maxd(c->sole, sp);
+  }
+  if (exact) {
+    c->exact_pos = maxd(c->exact_pos, ep);
+    c->exact_rot = maxd(c->exact_rot, eq);
+    c->exact_com = maxd(c->exact_com, ec);
+  }
+  if (!exact || !approx) {
+    c->pos = maxd(c->pos, ep);
+    c->rot = maxd(c->rot, eq);
+    c->com = maxd(c->com, ec);
+  }
+}
+
 void gen_self_check(gen *g, int ntrial) {
   const mjModel *m = g->m;
   mjData *d = mj_makeData(m);
-  double(*bp)[3] = qt_calloc((size_t)g->nbody, sizeof(double[3]));
-  double(*bq)[4] = qt_calloc((size_t)g->nbody, sizeof(double[4]));
-  double(*kp)[3] = qt_calloc((size_t)g->nkin + 1, sizeof(double[3]));
-  double(*kq)[4] = qt_calloc((size_t)g->nkin + 1, sizeof(double[4]));
-  double *enc = qt_calloc((size_t)g->nenc + 1, sizeof(double));
+  check_buf w;
+  w.bp = qt_calloc((size_t)g->nbody, sizeof(double[3]));
+  w.bq = qt_calloc((size_t)g->nbody, sizeof(double[4]));
+  w.kp = qt_calloc((size_t)g->nkin + 1, sizeof(double[3]));
+  w.kq = qt_calloc((size_t)g->nkin + 1, sizeof(double[4]));
+  w.enc = qt_calloc((size_t)g->nenc + 1, sizeof(double));
   g_check *c = &g->check;
-  int t, i, j, k, pass, approx = 0;
+  int approx = 0;
   if (!d) qt_die("out of memory");
-  for (j = 0; j < g->njoint; j++) approx |= g->joint[j].form == G_JOINT_APPROX;
+  for (int j = 0; j < g->njoint; j++) approx |= g->joint[j].form == G_JOINT_APPROX;
   memset(c, 0, sizeof *c);
-  for (t = 0; t < ntrial; t++) {
+  for (int t = 0; t < ntrial; t++) {
     random_config(g, d);
     mj_kinematics(m, d);
     mj_comPos(m, d);
-    for (i = 0; i < g->nenc; i++) enc[i] = (double)d->qpos[m->jnt_qposadr[g->enc_jid[i]]];
-    for (pass = 0; pass < (approx ? 2 : 1); pass++) {
-      int exact = pass == 0;
-      double ep = 0, eq = 0, ec, com[3] = {0, 0, 0}, mass = 0, sp, sq, v[3];
-      for (k = 0; k < 3; k++) bp[0][k] = (double)d->xpos[3 * g->root + k];
-      for (k = 0; k < 4; k++) bq[0][k] = (double)d->xquat[4 * g->root + k];
-      table_fk(g, exact, enc, bp, bq);
-      for (i = 0; i < g->nbody; i++) {
-        const g_body *B = &g->body[i];
-        double xq[4];
-        ep = maxd(ep, dist3(bp[i], d->xpos + 3 * B->bid));
-        for (k = 0; k < 4; k++) xq[k] = (double)d->xquat[4 * B->bid + k];
-        eq = maxd(eq, q_angle_between(bq[i], xq));
-        q_rot(v, bq[i], B->ipos);
-        for (k = 0; k < 3; k++) com[k] += B->mass * (bp[i][k] + v[k]);
-        mass += B->mass;
-      }
-      for (i = 0; i < g->nkin; i++) {
-        const g_kin *K = &g->kin[i];
-        const double *pp = K->parent < 0 ? bp[K->body] : kp[K->parent];
-        const double *pq = K->parent < 0 ? bq[K->body] : kq[K->parent];
-        q_rot(v, pq, K->pos);
-        for (k = 0; k < 3; k++) kp[i][k] = pp[k] + v[k];
-        qt_quat_mul(kq[i], pq, K->quat);
-        chk_hinge(kq[i], &K->hinge, enc);
-        q_rot(v, kq[i], K->ipos);
-        for (k = 0; k < 3; k++) com[k] += K->mass * (kp[i][k] + v[k]);
-        mass += K->mass;
-      }
-      for (k = 0; k < 3; k++) com[k] = com[k] / mass;
-      ec = dist3(com, d->subtree_com + 3 * g->root);
-      if (g->nimu) {
-        site_err(g, d, &g->imu.site, bp, bq, &sp, &sq);
-        ep = maxd(ep, sp);
-        eq = maxd(eq, sq);
-        if (!exact || !approx) c->imu = maxd(c->imu, sp);
-      }
-      for (i = 0; i < g->ncontact; i++) {
-        site_err(g, d, &g->contact[i].site, bp, bq, &sp, &sq);
-        ep = maxd(ep, sp);
-        eq = maxd(eq, sq);
-        if (!exact || !approx) c->sole = maxd(c->sole, sp);
-      }
-      if (exact) {
-        c->exact_pos = maxd(c->exact_pos, ep);
-        c->exact_rot = maxd(c->exact_rot, eq);
-        c->exact_com = maxd(c->exact_com, ec);
-      }
-      if (!exact || !approx) {
-        c->pos = maxd(c->pos, ep);
-        c->rot = maxd(c->rot, eq);
-        c->com = maxd(c->com, ec);
-      }
-    }
+    for (int i = 0; i < g->nenc; i++) w.enc[i] = (double)d->qpos[m->jnt_qposadr[g->enc_jid[i]]];
+    for (int pass = 0; pass < (approx ? 2 : 1); pass++) check_pass(g, d, &w, pass == 0, approx);
   }
   c->done = 1;
   c->ntrial = ntrial;
@@ -220,10 +246,10 @@ void gen_self_check(gen *g, int ntrial) {
         "%g m, %g rad, CoM %g m; this model uses something qmb-gen does not map correctly "
         "(please report it with the model)",
         c->exact_pos, c->exact_rot, c->exact_com);
-  free(bp);
-  free(bq);
-  free(kp);
-  free(kq);
-  free(enc);
+  free(w.bp);
+  free(w.bq);
+  free(w.kp);
+  free(w.kq);
+  free(w.enc);
   mj_deleteData(d);
 }

@@ -131,70 +131,70 @@ static void write_origins(const chain *ch, const double (*p)[3], double pos_pare
   for (r = 0; r < 3; r++) pos_child[r] = -pos_child[r];
 }
 
-void gen_build_joint(gen *g, const gen_args *a, int c) {
+/* the nearest estimated ancestor P of body c and the path of bodies from c
+ * up to (not including) P, child first */
+static int chain_path(const gen *g, int c, int path[1024], int *np) {
   const mjModel *m = g->m;
-  int P = m->body_parentid[c], path[1024], np = 0, i, h, k, b, ku = -1, nunm = 0;
-  g_joint *J;
-  chain ch;
-  double X[3], miss, p[GEN_MAX_CHAIN_HINGE][3], hpos[GEN_MAX_CHAIN_HINGE][3];
+  int P = m->body_parentid[c];
   while (P > 0 && g->est[P] < 0) P = m->body_parentid[P];
   if (P <= 0) qt_die("body '%s' has no estimated ancestor", bname(m, c));
-  for (b = c; b != P; b = m->body_parentid[b]) {
-    if (np >= 1024) qt_die("chain too long");
-    path[np++] = b;
+  *np = 0;
+  for (int b = c; b != P; b = m->body_parentid[b]) {
+    if (*np >= 1024) qt_die("chain too long");
+    path[(*np)++] = b;
   }
-  J = &g->joint[g->njoint++];
-  memset(J, 0, sizeof *J);
-  J->parent = g->est[P];
-  J->child = g->est[c];
-  memset(&ch, 0, sizeof ch);
-  q_ident(ch.Q);
-  q_ident(ch.M);
-  for (i = np - 1; i >= 0; i--) {
-    int jids[GEN_MAX_CHAIN_HINGE], nh;
+  return P;
+}
+
+/* the chain of frames and hinges from P down the path to body c */
+static void walk_chain(const gen *g, int P, int c, const int *path, int np, chain *ch) {
+  const mjModel *m = g->m;
+  memset(ch, 0, sizeof *ch);
+  q_ident(ch->Q);
+  q_ident(ch->M);
+  for (int i = np - 1; i >= 0; i--) {
+    int jids[GEN_MAX_CHAIN_HINGE], b = path[i];
     double bp[3], bq[4];
-    b = path[i];
-    nh = gen_body_hinges(g, b, jids);
-    for (k = 0; k < 3; k++) bp[k] = (double)m->body_pos[3 * b + k];
-    for (k = 0; k < 4; k++) bq[k] = (double)m->body_quat[4 * b + k];
+    int nh = gen_body_hinges(g, b, jids);
+    for (int k = 0; k < 3; k++) bp[k] = (double)m->body_pos[3 * b + k];
+    for (int k = 0; k < 4; k++) bq[k] = (double)m->body_quat[4 * b + k];
     q_normalize(bq);
-    ch_translate(&ch, bp);
-    ch_rotate(&ch, bq);
-    for (h = 0; h < nh; h++) {
+    ch_translate(ch, bp);
+    ch_rotate(ch, bq);
+    for (int h = 0; h < nh; h++) {
       double jp[3], u[3], n;
-      for (k = 0; k < 3; k++) jp[k] = (double)m->jnt_pos[3 * jids[h] + k];
-      for (k = 0; k < 3; k++) u[k] = (double)m->jnt_axis[3 * jids[h] + k];
+      for (int k = 0; k < 3; k++) jp[k] = (double)m->jnt_pos[3 * jids[h] + k];
+      for (int k = 0; k < 3; k++) u[k] = (double)m->jnt_axis[3 * jids[h] + k];
       n = v_norm(u);
-      for (k = 0; k < 3; k++) u[k] /= n;
-      ch_translate(&ch, jp);
-      if (ch.nh >= GEN_MAX_CHAIN_HINGE || ch.nh >= QMB_MAX_HINGES)
+      for (int k = 0; k < 3; k++) u[k] /= n;
+      ch_translate(ch, jp);
+      if (ch->nh >= GEN_MAX_CHAIN_HINGE || ch->nh >= QMB_MAX_HINGES)
         qt_die(
             "the joint between '%s' and '%s' has more than %d hinges; estimate an "
             "intermediate body too (add it to --bodies)",
             bname(m, P), bname(m, c), QMB_MAX_HINGES);
-      if (!ch.started) ch.started = 1;
-      memcpy(ch.c[ch.nh], ch.cur, sizeof ch.cur);
-      q_rot(ch.u[ch.nh], ch.M, u);
-      ch.jid[ch.nh] = jids[h];
-      ch.bid[ch.nh] = b;
-      ch.nh++;
-      for (k = 0; k < 3; k++) jp[k] = -jp[k];
-      ch_translate(&ch, jp);
+      if (!ch->started) ch->started = 1;
+      memcpy(ch->c[ch->nh], ch->cur, sizeof ch->cur);
+      q_rot(ch->u[ch->nh], ch->M, u);
+      ch->jid[ch->nh] = jids[h];
+      ch->bid[ch->nh] = b;
+      ch->nh++;
+      for (int k = 0; k < 3; k++) jp[k] = -jp[k];
+      ch_translate(ch, jp);
     }
   }
-  q_normalize(ch.Q);
-  memcpy(J->quat_parent, ch.Q, sizeof ch.Q);
-  if (!ch.started) {
-    /* a weld: the joint frame is the child's frame */
-    memcpy(J->pos_parent, ch.a, sizeof ch.a);
-    q_ident(J->quat_child);
-    J->form = G_JOINT_WELD;
-    return;
-  }
-  J->nhinge = ch.nh;
-  for (h = 0; h < ch.nh; h++) {
-    memcpy(J->hinge[h].axis, ch.u[h], sizeof ch.u[h]);
-    gen_hinge_encoder(g, ch.jid[h], &J->hinge[h], 1);
+  q_normalize(ch->Q);
+}
+
+/* the hinges' axes and encoders; the index of the one unmeasured hinge, or
+ * -1 (more than one: an error) */
+static int joint_hinges(gen *g, g_joint *J, const chain *ch, int P, int c) {
+  const mjModel *m = g->m;
+  int ku = -1, nunm = 0;
+  J->nhinge = ch->nh;
+  for (int h = 0; h < ch->nh; h++) {
+    memcpy(J->hinge[h].axis, ch->u[h], sizeof ch->u[h]);
+    gen_hinge_encoder(g, ch->jid[h], &J->hinge[h], 1);
     if (J->hinge[h].encoder < 0) {
       nunm++;
       ku = h;
@@ -203,44 +203,72 @@ void gen_build_joint(gen *g, const gen_args *a, int c) {
   if (nunm > 1)
     qt_die("the joint between '%s' and '%s' has %d unmeasured hinges (at most one is allowed)",
            bname(m, P), bname(m, c), nunm);
+  return ku;
+}
 
-  common_point(&ch, 0, ch.nh, X, &miss);
+/* the joint's form and the hinge origins p it is written with: one common
+ * point (exact or within --axis-tol), else the offsets, with the hinges
+ * from the unmeasured one ku on meeting at one point */
+static void joint_form(const gen *g, const gen_args *a, g_joint *J, const chain *ch, int P, int c,
+                       int ku, double p[][3]) {
+  const mjModel *m = g->m;
+  double X[3], miss;
+  common_point(ch, 0, ch->nh, X, &miss);
   /* the exact form: every hinge origin on its own axis */
-  short_origins(&ch, p);
-  write_origins(&ch, (const double(*)[3])p, J->ex_pos_parent, J->ex_hinge_pos, J->ex_pos_child);
+  short_origins(ch, p);
+  write_origins(ch, (const double(*)[3])p, J->ex_pos_parent, J->ex_hinge_pos, J->ex_pos_child);
   J->miss = miss;
   if (miss <= GEN_EPS_AXIS || miss <= a->axis_tol.v) {
     J->form = miss <= GEN_EPS_AXIS ? G_JOINT_POINT : G_JOINT_APPROX;
-    for (h = 0; h < ch.nh; h++) memcpy(p[h], X, sizeof X);
-  } else {
-    J->form = G_JOINT_OFFSETS;
-    if (ku >= 0 && ku < ch.nh - 1) {
-      /* no offsets after the unmeasured hinge: its axis and the later ones
-       * must meet (or be merged) */
-      double Y[3], missu;
-      common_point(&ch, ku, ch.nh, Y, &missu);
-      if (missu > GEN_EPS_AXIS && missu > a->axis_tol.v)
-        qt_die(
-            "the hinge axes between estimated bodies '%s' and '%s' do not meet at one point "
-            "after the unmeasured hinge '%s' (body '%s'): they miss by %g m, and the library "
-            "allows no offset after an unmeasured hinge. Estimate one of the bodies between "
-            "them as well (add it to --bodies), measure the hinge (--encoders), or merge the "
-            "axes approximately with --axis-tol %g",
-            bname(m, P), bname(m, c), jname(m, ch.jid[ku]), bname(m, ch.bid[ku]), missu, missu);
-      if (missu > GEN_EPS_AXIS) {
-        J->form = G_JOINT_APPROX;
-        J->miss = missu;
-      }
-      for (h = ku; h < ch.nh; h++) memcpy(p[h], Y, sizeof Y);
-    }
+    for (int h = 0; h < ch->nh; h++) memcpy(p[h], X, sizeof X);
+    return;
   }
+  J->form = G_JOINT_OFFSETS;
+  if (ku < 0 || ku >= ch->nh - 1) return;
+  /* no offsets after the unmeasured hinge: its axis and the later ones
+   * must meet (or be merged) */
+  double Y[3], missu;
+  common_point(ch, ku, ch->nh, Y, &missu);
+  if (missu > GEN_EPS_AXIS && missu > a->axis_tol.v)
+    qt_die(
+        "the hinge axes between estimated bodies '%s' and '%s' do not meet at one point "
+        "after the unmeasured hinge '%s' (body '%s'): they miss by %g m, and the library "
+        "allows no offset after an unmeasured hinge. Estimate one of the bodies between "
+        "them as well (add it to --bodies), measure the hinge (--encoders), or merge the "
+        "axes approximately with --axis-tol %g",
+        bname(m, P), bname(m, c), jname(m, ch->jid[ku]), bname(m, ch->bid[ku]), missu, missu);
+  if (missu > GEN_EPS_AXIS) {
+    J->form = G_JOINT_APPROX;
+    J->miss = missu;
+  }
+  for (int h = ku; h < ch->nh; h++) memcpy(p[h], Y, sizeof Y);
+}
+
+void gen_build_joint(gen *g, const gen_args *a, int c) {
+  int path[1024], np;
+  chain ch;
+  double p[GEN_MAX_CHAIN_HINGE][3], hpos[GEN_MAX_CHAIN_HINGE][3];
+  int P = chain_path(g, c, path, &np);
+  g_joint *J = &g->joint[g->njoint++];
+  memset(J, 0, sizeof *J);
+  J->parent = g->est[P];
+  J->child = g->est[c];
+  walk_chain(g, P, c, path, np, &ch);
+  memcpy(J->quat_parent, ch.Q, sizeof ch.Q);
+  if (!ch.started) {
+    /* a weld: the joint frame is the child's frame */
+    memcpy(J->pos_parent, ch.a, sizeof ch.a);
+    q_ident(J->quat_child);
+    J->form = G_JOINT_WELD;
+    return;
+  }
+  int ku = joint_hinges(g, J, &ch, P, c);
+  joint_form(g, a, J, &ch, P, c, ku, p);
   write_origins(&ch, (const double(*)[3])p, J->pos_parent, hpos, J->pos_child);
-  for (h = 0; h < ch.nh; h++) memcpy(J->hinge[h].pos, hpos[h], sizeof hpos[h]);
-  {
-    double Mc[4];
-    qt_quat_conj(Mc, ch.M);
-    memcpy(J->quat_child, Mc, sizeof Mc);
-  }
+  for (int h = 0; h < ch.nh; h++) memcpy(J->hinge[h].pos, hpos[h], sizeof hpos[h]);
+  double Mc[4];
+  qt_quat_conj(Mc, ch.M);
+  memcpy(J->quat_child, Mc, sizeof Mc);
   q_normalize(J->quat_child);
 }
 

@@ -294,23 +294,16 @@ static void body_inertia(const mjModel *m, int b, const double q_frame[4], doubl
     }
 }
 
-static void build_bodies(gen *g, const gen_args *a) {
+/* the root: the first name of --bodies, else the first body with a free
+ * joint; it must have exactly one joint, a free one */
+static void find_root(gen *g, char **names, int nnames) {
   const mjModel *m = g->m;
-  char **names = qt_calloc((size_t)m->nbody + 1, sizeof(char *));
-  char *list = a->bodies_arg ? qt_strdup(a->bodies_arg) : NULL;
-  int nnames = 0, b, i;
-  g->est = qt_calloc((size_t)m->nbody, sizeof(int));
-  g->in_tree = qt_calloc((size_t)m->nbody, sizeof(int));
-  g->frame = qt_calloc((size_t)m->nbody, sizeof(g_frame));
-  for (b = 0; b < m->nbody; b++) g->est[b] = -1;
-
-  if (list) nnames = split_list(list, names, m->nbody + 1);
   if (nnames > 0) {
     g->root = mj_name2id(m, mjOBJ_BODY, names[0]);
     if (g->root < 0) qt_die("--bodies: no body named '%s' in the model", names[0]);
   } else {
     g->root = -1;
-    for (b = 1; b < m->nbody && g->root < 0; b++)
+    for (int b = 1; b < m->nbody && g->root < 0; b++)
       if (m->body_jntnum[b] >= 1 && m->jnt_type[m->body_jntadr[b]] == mjJNT_FREE) g->root = b;
     if (g->root < 0)
       qt_die(
@@ -324,13 +317,17 @@ static void build_bodies(gen *g, const gen_args *a) {
   if (m->body_jntnum[g->root] != 1 || m->jnt_type[m->body_jntadr[g->root]] != mjJNT_FREE)
     qt_die("root body '%s' (first of --bodies) must have exactly one joint, a free joint",
            bname(m, g->root));
-  /* the root's subtree: body ids are depth-first, parents first */
-  g->in_tree[g->root] = 1;
-  for (b = g->root + 1; b < m->nbody; b++)
-    if (g->in_tree[m->body_parentid[b]]) g->in_tree[b] = 1;
+}
 
+/* the root's subtree marked (body ids are depth-first, parents first), the
+ * root and the other bodies named by --bodies marked as estimated */
+static void mark_estimated(gen *g, char **names, int nnames) {
+  const mjModel *m = g->m;
+  g->in_tree[g->root] = 1;
+  for (int b = g->root + 1; b < m->nbody; b++)
+    if (g->in_tree[m->body_parentid[b]]) g->in_tree[b] = 1;
   g->est[g->root] = 0;
-  for (i = 1; i < nnames; i++) {
+  for (int i = 1; i < nnames; i++) {
     int id = mj_name2id(m, mjOBJ_BODY, names[i]);
     if (id < 0) qt_die("--bodies: no body named '%s' in the model", names[i]);
     if (!g->in_tree[id])
@@ -338,19 +335,22 @@ static void build_bodies(gen *g, const gen_args *a) {
     if (g->est[id] >= 0) qt_die("--bodies: body '%s' named twice", names[i]);
     g->est[id] = 1; /* marked; numbered below */
   }
-  /* number the estimated bodies in model (depth-first) order: parents first */
+}
+
+/* the estimated bodies numbered in model (depth-first) order, parents
+ * first, with their inertia and process noise */
+static void number_bodies(gen *g, const gen_args *a, int nnames) {
+  const mjModel *m = g->m;
   g->body = qt_calloc((size_t)nnames + 1, sizeof(g_body));
   g->joint = qt_calloc((size_t)nnames + 1, sizeof(g_joint));
   g->nbody = 0;
-  for (b = g->root; b < m->nbody; b++) {
-    g_body *B;
-    int k;
+  for (int b = g->root; b < m->nbody; b++) {
     if (g->est[b] < 0) continue;
     g->est[b] = g->nbody;
-    B = &g->body[g->nbody++];
+    g_body *B = &g->body[g->nbody++];
     B->bid = b;
     B->mass = body_mass(g, b);
-    for (k = 0; k < 3; k++) B->ipos[k] = (double)m->body_ipos[3 * b + k];
+    for (int k = 0; k < 3; k++) B->ipos[k] = (double)m->body_ipos[3 * b + k];
     body_inertia(m, b, NULL, B->inertia);
     if (b == g->root) {
       B->acc_std = a->root_acc_std.v;
@@ -379,18 +379,20 @@ static void build_bodies(gen *g, const gen_args *a) {
                 "body process noise: acc_std %g m/s^2, angacc_std %g rad/s^2, pos_std0 %g, "
                 "vel_std0 %g (--acc-std, --angacc-std, --pos-std0, --vel-std0)",
                 a->acc_std.v, a->angacc_std.v, a->pos_std0.v, a->vel_std0.v);
-  /* per-body overrides BODY.FIELD=V */
-  for (i = 0; i < a->nbody_set; i++) {
+}
+
+/* the per-body overrides --set BODY.FIELD=V */
+static void apply_body_sets(gen *g, const gen_args *a) {
+  const mjModel *m = g->m;
+  for (int i = 0; i < a->nbody_set; i++) {
     char *lhs = qt_strdup(a->body_set[i].lhs);
     char *dot = strrchr(lhs, '.');
     double v = qt_opt_double("--set", a->body_set[i].rhs, 0, 1e6);
-    int id;
-    g_body *B;
     if (!dot) qt_usage_error("--set '%s': expected BODY.FIELD=VALUE", a->body_set[i].lhs);
     *dot = '\0';
-    id = mj_name2id(m, mjOBJ_BODY, lhs);
+    int id = mj_name2id(m, mjOBJ_BODY, lhs);
     if (id < 0 || g->est[id] < 0) qt_die("--set: '%s' is not an estimated body", lhs);
-    B = &g->body[g->est[id]];
+    g_body *B = &g->body[g->est[id]];
     if (strcmp(dot + 1, "acc_std") == 0)
       B->acc_std = v;
     else if (strcmp(dot + 1, "angacc_std") == 0)
@@ -406,6 +408,22 @@ static void build_bodies(gen *g, const gen_args *a) {
           dot + 1, a->body_set[i].rhs);
     free(lhs);
   }
+}
+
+static void build_bodies(gen *g, const gen_args *a) {
+  const mjModel *m = g->m;
+  char **names = qt_calloc((size_t)m->nbody + 1, sizeof(char *));
+  char *list = a->bodies_arg ? qt_strdup(a->bodies_arg) : NULL;
+  int nnames = 0;
+  g->est = qt_calloc((size_t)m->nbody, sizeof(int));
+  g->in_tree = qt_calloc((size_t)m->nbody, sizeof(int));
+  g->frame = qt_calloc((size_t)m->nbody, sizeof(g_frame));
+  for (int b = 0; b < m->nbody; b++) g->est[b] = -1;
+  if (list) nnames = split_list(list, names, m->nbody + 1);
+  find_root(g, names, nnames);
+  mark_estimated(g, names, nnames);
+  number_bodies(g, a, nnames);
+  apply_body_sets(g, a);
   free(names);
   free(list);
 }

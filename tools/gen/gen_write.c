@@ -140,11 +140,8 @@ static caps needed(const gen *g) {
   return c;
 }
 
-static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
-  const mjModel *m = g->m;
-  int i, h;
-  char buf[512];
-  caps c = needed(g);
+/* the banner's title and source */
+static void banner_head(FILE *f, const gen *g, const gen_args *a, const char *file) {
   fprintf(f,
           "/* %s\n"
           " *\n"
@@ -162,8 +159,14 @@ static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
       mj_version());
   fprintf(f, " * command:     %s\n", a->command);
   if (a->expanded[0]) fprintf(f, " * options file %s\n", a->expanded);
+}
+
+/* the banner's bodies, joints, kinematic links and folded frames */
+static void banner_tree(FILE *f, const gen *g) {
+  const mjModel *m = g->m;
+  char buf[512];
   fprintf(f, " *\n * estimated bodies (%d):\n", g->nbody);
-  for (i = 0; i < g->nbody; i++) {
+  for (int i = 0; i < g->nbody; i++) {
     const g_body *B = &g->body[i];
     fprintf(f,
             " *   %2d %-12s mass %.6g kg, acc_std %g m/s^2, angacc_std %g rad/s^2, "
@@ -173,15 +176,16 @@ static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
     fputc('\n', f);
   }
   fprintf(f, " * joints (%d):\n", g->njoint);
-  for (i = 0; i < g->njoint; i++) {
+  for (int i = 0; i < g->njoint; i++) {
     const g_joint *J = &g->joint[i];
     fprintf(f, " *   %2d %s -> %s:", i, bname(m, g->body[J->parent].bid),
             bname(m, g->body[J->child].bid));
-    for (h = 0; h < J->nhinge; h++) fprintf(f, " [%s]", enc_str(g, &J->hinge[h], buf, sizeof buf));
+    for (int h = 0; h < J->nhinge; h++)
+      fprintf(f, " [%s]", enc_str(g, &J->hinge[h], buf, sizeof buf));
     fprintf(f, " (%s)\n", gen_joint_form(J, buf, sizeof buf));
   }
   fprintf(f, " * kinematic links (%d):\n", g->nkin);
-  for (i = 0; i < g->nkin; i++) {
+  for (int i = 0; i < g->nkin; i++) {
     const g_kin *K = &g->kin[i];
     fprintf(f, " *   %2d %-14s on %s, parent %d, mass %.6g kg, [%s]\n", i, K->name,
             bname(m, g->body[K->body].bid), K->parent, K->mass,
@@ -190,6 +194,11 @@ static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
   if (g->nfolded)
     fprintf(f, " * folded frames: %d bodies without joints ride on their parents (mass merged)\n",
             g->nfolded);
+}
+
+/* the banner's IMU, contacts, encoders and force sensors, mass */
+static void banner_sensors(FILE *f, const gen *g, const gen_args *a) {
+  const mjModel *m = g->m;
   if (g->nimu) {
     char ax[8];
     fprintf(
@@ -203,7 +212,7 @@ static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
     fprintf(f, " * IMU: none\n");
   }
   fprintf(f, " * contacts (%d):", g->ncontact);
-  for (i = 0; i < g->ncontact; i++) {
+  for (int i = 0; i < g->ncontact; i++) {
     if (g->contact[i].normal)
       fprintf(f, " '%s' on %s (one normal force);", g->contact[i].site.name,
               bname(m, g->body[g->contact[i].site.body].bid));
@@ -218,6 +227,11 @@ static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
   fprintf(f, "\n * encoders (%d), force sensors (%d): see qmb_model_%s_enc_name / _fsr_name\n",
           g->nenc, g->nfsr, a->name);
   fprintf(f, " * total mass %.6g kg\n", (double)m->body_subtreemass[g->root]);
+}
+
+/* the banner's self-check, capacities and defaults applied */
+static void banner_check(FILE *f, const gen *g, const gen_args *a) {
+  caps c = needed(g);
   if (g->check.done) {
     const g_check *k = &g->check;
     fprintf(f,
@@ -238,8 +252,15 @@ static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
           a->name, c.bodies, c.joints, c.hinges, c.kin, c.encoders, c.imus, c.contacts, c.fsr,
           c.fsr_per_contact, c.posfix, c.rows, c.iter);
   fprintf(f, " * defaults applied (%d):\n", g->nnote);
-  for (i = 0; i < g->nnote; i++) fprintf(f, " *   - %s\n", g->note[i]);
+  for (int i = 0; i < g->nnote; i++) fprintf(f, " *   - %s\n", g->note[i]);
   fprintf(f, " */\n");
+}
+
+static void banner(FILE *f, const gen *g, const gen_args *a, const char *file) {
+  banner_head(f, g, a, file);
+  banner_tree(f, g);
+  banner_sensors(f, g, a);
+  banner_check(f, g, a);
 }
 
 static void write_header(FILE *f, const gen *g, const gen_args *a, const char *file) {
@@ -334,27 +355,11 @@ static void write_names(FILE *f, const char *model, const char *what, const char
   fprintf(f, "%sNULL\n};\n", n ? ",\n  " : "\n  ");
 }
 
-static void write_source(FILE *f, const gen *g, const gen_args *a, const char *file,
-                         const char *hname) {
-  const mjModel *m = g->m;
-  int i, h, k;
-  const char **names;
-  banner(f, g, a, file);
-  fprintf(f, "#include <stddef.h>\n\n#include \"%s\"\n\n", hname);
-  fprintf(f, "const qmb_model qmb_model_%s = {\n", a->name);
-  fprintf(f, "  .config_tag = QMB_CONFIG_TAG,\n");
-  fprintf(f, "  .name = ");
-  pstr(f, a->name);
-  fprintf(f, ",\n");
-  fprintf(f,
-          "  .nbody = %d, .njoint = %d, .nkin = %d, .nimu = %d, .nposfix = 0, .ncontact = %d,\n"
-          "  .nenc = %d, .nfsr = %d,\n",
-          g->nbody, g->njoint, g->nkin, g->nimu, g->ncontact, g->nenc, g->nfsr);
-  /* bodies */
+static void write_bodies(FILE *f, const gen *g) {
   fprintf(f, "  .body = {\n");
-  for (i = 0; i < g->nbody; i++) {
+  for (int i = 0; i < g->nbody; i++) {
     const g_body *B = &g->body[i];
-    fprintf(f, "    [%d] = { /* %s */\n      .mass = ", i, bname(m, B->bid));
+    fprintf(f, "    [%d] = { /* %s */\n      .mass = ", i, bname(g->m, B->bid));
     pnum(f, B->mass);
     fputs(", .ipos = ", f);
     pvec(f, B->ipos, 3);
@@ -371,9 +376,12 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     fputs(" },\n", f);
   }
   fprintf(f, "  },\n");
-  /* joints */
+}
+
+static void write_joints(FILE *f, const gen *g) {
+  const mjModel *m = g->m;
   if (g->njoint) fprintf(f, "  .joint = {\n");
-  for (i = 0; i < g->njoint; i++) {
+  for (int i = 0; i < g->njoint; i++) {
     const g_joint *J = &g->joint[i];
     fprintf(
         f, "    [%d] = { /* %s -> %s */\n      .parent = %d, .child = %d,\n      .pos_parent = ", i,
@@ -388,7 +396,7 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     fprintf(f, ",\n      .nhinge = %d", J->nhinge);
     if (J->nhinge) {
       fputs(", .hinge = {", f);
-      for (h = 0; h < J->nhinge; h++) {
+      for (int h = 0; h < J->nhinge; h++) {
         fprintf(f, "\n        ");
         phinge(f, &J->hinge[h]);
         fprintf(f, ", /* %s */", jname(m, J->hinge[h].jid));
@@ -398,9 +406,11 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     fputs(" },\n", f);
   }
   if (g->njoint) fprintf(f, "  },\n");
-  /* kinematic links */
+}
+
+static void write_kins(FILE *f, const gen *g) {
   if (g->nkin) fprintf(f, "  .kin = {\n");
-  for (i = 0; i < g->nkin; i++) {
+  for (int i = 0; i < g->nkin; i++) {
     const g_kin *K = &g->kin[i];
     fprintf(f, "    [%d] = { /* %s */\n      .body = %d, .parent = %d, .pos = ", i, K->name,
             K->body, K->parent);
@@ -416,7 +426,9 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     fputs(" },\n", f);
   }
   if (g->nkin) fprintf(f, "  },\n");
-  /* IMU */
+}
+
+static void write_imu_contacts(FILE *f, const gen *g) {
   if (g->nimu) {
     const g_imu *I = &g->imu;
     fprintf(f, "  .imu = {\n    [0] = { /* site %s */\n      .body = %d, .pos = ", I->site.name,
@@ -435,9 +447,8 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     pnum(f, I->gyro_range);
     fputs(" },\n  },\n", f);
   }
-  /* contacts */
   if (g->ncontact) fprintf(f, "  .contact = {\n");
-  for (i = 0; i < g->ncontact; i++) {
+  for (int i = 0; i < g->ncontact; i++) {
     const g_contact *C = &g->contact[i];
     fprintf(f, "    [%d] = { /* site %s */\n      .body = %d, .pos = ", i, C->site.name,
             C->site.body);
@@ -445,20 +456,20 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     fputs(", .quat = ", f);
     pvec(f, C->site.quat, 4);
     fprintf(f, ",\n      .nfsr = %d, .fsr = {", C->nfsr);
-    for (k = 0; k < C->nfsr; k++) fprintf(f, "%s%d", k ? ", " : " ", C->fsr[k]);
+    for (int k = 0; k < C->nfsr; k++) fprintf(f, "%s%d", k ? ", " : " ", C->fsr[k]);
     fputs(" } },\n", f);
   }
   if (g->ncontact) fprintf(f, "  },\n");
-  /* gravity, options */
-  {
-    double gr[3];
-    for (k = 0; k < 3; k++) gr[k] = (double)m->opt.gravity[k];
-    fputs("  .gravity = ", f);
-    pvec(f, gr, 3);
-    fputs(",\n", f);
-  }
+}
+
+static void write_options(FILE *f, const gen *g) {
+  double gr[3];
+  for (int k = 0; k < 3; k++) gr[k] = (double)g->m->opt.gravity[k];
+  fputs("  .gravity = ", f);
+  pvec(f, gr, 3);
+  fputs(",\n", f);
   fprintf(f, "  .opt = {\n");
-  for (k = 0; k < gen_nopt_fields; k++) {
+  for (int k = 0; k < gen_nopt_fields; k++) {
     double v = gen_opt_get(&g->opt, &gen_opt_fields[k]);
     fprintf(f, "    .%s = ", gen_opt_fields[k].name);
     if (gen_opt_fields[k].is_int)
@@ -468,9 +479,14 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
     fputs(",\n", f);
   }
   fprintf(f, "  },\n};\n\n");
-  /* names */
-  names = (const char **)qt_calloc((size_t)(g->nbody + g->nenc + g->nfsr + g->nkin + 1),
-                                   sizeof(char *));
+}
+
+/* the name tables of bodies, encoders, force sensors and kinematic links */
+static void write_all_names(FILE *f, const gen *g, const gen_args *a) {
+  const mjModel *m = g->m;
+  int i;
+  const char **names = (const char **)qt_calloc(
+      (size_t)(g->nbody + g->nenc + g->nfsr + g->nkin + 1), sizeof(char *));
   for (i = 0; i < g->nbody; i++) names[i] = bname(m, g->body[i].bid);
   write_names(f, a->name, "body_name", names, g->nbody);
   for (i = 0; i < g->nenc; i++) names[i] = jname(m, g->enc_jid[i]);
@@ -480,6 +496,27 @@ static void write_source(FILE *f, const gen *g, const gen_args *a, const char *f
   for (i = 0; i < g->nkin; i++) names[i] = g->kin[i].name;
   write_names(f, a->name, "kin_name", names, g->nkin);
   free(names);
+}
+
+static void write_source(FILE *f, const gen *g, const gen_args *a, const char *file,
+                         const char *hname) {
+  banner(f, g, a, file);
+  fprintf(f, "#include <stddef.h>\n\n#include \"%s\"\n\n", hname);
+  fprintf(f, "const qmb_model qmb_model_%s = {\n", a->name);
+  fprintf(f, "  .config_tag = QMB_CONFIG_TAG,\n");
+  fprintf(f, "  .name = ");
+  pstr(f, a->name);
+  fprintf(f, ",\n");
+  fprintf(f,
+          "  .nbody = %d, .njoint = %d, .nkin = %d, .nimu = %d, .nposfix = 0, .ncontact = %d,\n"
+          "  .nenc = %d, .nfsr = %d,\n",
+          g->nbody, g->njoint, g->nkin, g->nimu, g->ncontact, g->nenc, g->nfsr);
+  write_bodies(f, g);
+  write_joints(f, g);
+  write_kins(f, g);
+  write_imu_contacts(f, g);
+  write_options(f, g);
+  write_all_names(f, g, a);
 }
 
 static const char *base_name(const char *p) {

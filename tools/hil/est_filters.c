@@ -132,77 +132,94 @@ static void make_input(const est_filter *f, const est_sample *s, double dt, qmb_
 
 /* ---- publishing ------------------------------------------------------------------- */
 
+/* every body's state (NaN where the library refuses it) and covariance
+ * diagonal, the contacts */
+typedef struct est_states_ {
+  double pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4], vel[QMB_MAX_BODIES][3];
+  double angvel[QMB_MAX_BODIES][3], cov[QMB_MAX_BODIES][12];
+  int8_t contact[QMB_MAX_CONTACTS];
+} est_states;
+
+/* QMB-UKF's (or the one-body UKF's) estimate into x and e */
+static void qmb_states(const est_filter *f, est_states *x, qmb_estimate_t *e) {
+  const qmb_model *m = f->t->m;
+  const qmb_data *d = f->d;
+  for (int b = 0; b < m->nbody; b++) {
+    qmb_body_out o;
+    memset(&o, 0, sizeof o);
+    if (qmb_get_body(m, d, b, &o) < 0) {
+      for (int k = 0; k < 3; k++) o.x.p[k] = o.x.v[k] = o.x.w[k] = (qmb_real)NAN;
+      for (int k = 0; k < 4; k++) o.x.q[k] = (qmb_real)NAN;
+    }
+    for (int k = 0; k < 3; k++) {
+      x->pos[b][k] = (double)o.x.p[k];
+      x->vel[b][k] = (double)o.x.v[k];
+      x->angvel[b][k] = (double)o.x.w[k];
+    }
+    for (int k = 0; k < 4; k++) x->quat[b][k] = (double)o.x.q[k];
+    for (int k = 0; k < 12; k++) x->cov[b][k] = (double)o.std[k] * (double)o.std[k];
+  }
+  qmb_real com[3], com_vel[3];
+  qmb_get_com(d, com, com_vel);
+  for (int k = 0; k < 3; k++) {
+    e->com[k] = (double)com[k];
+    e->com_vel[k] = (double)com_vel[k];
+  }
+  e->res_pos_before = (double)d->res_pos_before;
+  e->res_pos_after = (double)d->res_pos_after;
+  e->res_vel_before = (double)d->res_vel_before;
+  e->res_vel_after = (double)d->res_vel_after;
+  e->iter = d->iter;
+  e->faults = (int32_t)d->faults;
+  qmb_real P0[QMB_NX * QMB_NX];
+  e->has_cov = qmb_get_cov(m, d, 0, P0) == QMB_OK;
+  for (int r = 0; r < 12; r++)
+    for (int c = 0; c < 12; c++) e->root_cov[r][c] = e->has_cov ? (double)P0[r * 12 + c] : 0;
+  for (int k = 0; k < 3; k++) {
+    e->gyro_bias[k] = (double)d->gyro_bias[k];
+    e->acc_bias[k] = (double)d->acc_bias[k];
+  }
+  for (int c = 0; c < m->ncontact; c++) x->contact[c] = (int8_t)(d->contact_active[c] != 0);
+}
+
+/* leg odometry's estimate into x and e (no covariance: zeros) */
+static void legodo_states(const est_filter *f, est_states *x, qmb_estimate_t *e) {
+  const qmb_model *m = f->t->m;
+  legodo_out o;
+  legodo_get(f->lo, &o);
+  for (int b = 0; b < m->nbody; b++) {
+    memcpy(x->pos[b], o.body[b].pos, sizeof x->pos[b]);
+    memcpy(x->quat[b], o.body[b].quat, sizeof x->quat[b]);
+    memcpy(x->vel[b], o.body[b].vel, sizeof x->vel[b]);
+    memcpy(x->angvel[b], o.body[b].w, sizeof x->angvel[b]);
+  }
+  memcpy(e->com, o.com, sizeof e->com);
+  memcpy(e->com_vel, o.com_vel, sizeof e->com_vel);
+  memcpy(e->gyro_bias, o.gyro_bias, sizeof e->gyro_bias);
+  e->faults = (int32_t)f->lo->faults;
+  e->has_cov = 0; /* no covariance: root_cov and cov_diag are zeros */
+  for (int c = 0; c < m->ncontact; c++) x->contact[c] = (int8_t)(c == o.support);
+}
+
 static void publish(est_node *n, est_filter *f, const est_sample *s, int st, int64_t ns) {
   const qmb_model *m = f->t->m;
   int nb = m->nbody;
-  double pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4], vel[QMB_MAX_BODIES][3];
-  double angvel[QMB_MAX_BODIES][3], cov[QMB_MAX_BODIES][12];
+  est_states x;
   double *rp[5][QMB_MAX_BODIES];
   char *names[QMB_MAX_BODIES];
-  int8_t contact[QMB_MAX_CONTACTS];
   qmb_estimate_t e;
   memset(&e, 0, sizeof e);
-  memset(cov, 0, sizeof cov);
-  if (f->kind == EST_KIND_QMB) {
-    const qmb_data *d = f->d;
-    for (int b = 0; b < nb; b++) {
-      qmb_body_out o;
-      memset(&o, 0, sizeof o);
-      if (qmb_get_body(m, d, b, &o) < 0) {
-        for (int k = 0; k < 3; k++) o.x.p[k] = o.x.v[k] = o.x.w[k] = (qmb_real)NAN;
-        for (int k = 0; k < 4; k++) o.x.q[k] = (qmb_real)NAN;
-      }
-      for (int k = 0; k < 3; k++) {
-        pos[b][k] = (double)o.x.p[k];
-        vel[b][k] = (double)o.x.v[k];
-        angvel[b][k] = (double)o.x.w[k];
-      }
-      for (int k = 0; k < 4; k++) quat[b][k] = (double)o.x.q[k];
-      for (int k = 0; k < 12; k++) cov[b][k] = (double)o.std[k] * (double)o.std[k];
-    }
-    qmb_real com[3], com_vel[3];
-    qmb_get_com(d, com, com_vel);
-    for (int k = 0; k < 3; k++) {
-      e.com[k] = (double)com[k];
-      e.com_vel[k] = (double)com_vel[k];
-    }
-    e.res_pos_before = (double)d->res_pos_before;
-    e.res_pos_after = (double)d->res_pos_after;
-    e.res_vel_before = (double)d->res_vel_before;
-    e.res_vel_after = (double)d->res_vel_after;
-    e.iter = d->iter;
-    e.faults = (int32_t)d->faults;
-    qmb_real P0[QMB_NX * QMB_NX];
-    e.has_cov = qmb_get_cov(m, d, 0, P0) == QMB_OK;
-    for (int r = 0; r < 12; r++)
-      for (int c = 0; c < 12; c++) e.root_cov[r][c] = e.has_cov ? (double)P0[r * 12 + c] : 0;
-    for (int k = 0; k < 3; k++) {
-      e.gyro_bias[k] = (double)d->gyro_bias[k];
-      e.acc_bias[k] = (double)d->acc_bias[k];
-    }
-    for (int c = 0; c < m->ncontact; c++) contact[c] = (int8_t)(d->contact_active[c] != 0);
-  } else {
-    legodo_out o;
-    legodo_get(f->lo, &o);
-    for (int b = 0; b < nb; b++) {
-      memcpy(pos[b], o.body[b].pos, sizeof pos[b]);
-      memcpy(quat[b], o.body[b].quat, sizeof quat[b]);
-      memcpy(vel[b], o.body[b].vel, sizeof vel[b]);
-      memcpy(angvel[b], o.body[b].w, sizeof angvel[b]);
-    }
-    memcpy(e.com, o.com, sizeof e.com);
-    memcpy(e.com_vel, o.com_vel, sizeof e.com_vel);
-    memcpy(e.gyro_bias, o.gyro_bias, sizeof e.gyro_bias);
-    e.faults = (int32_t)f->lo->faults;
-    e.has_cov = 0; /* no covariance: root_cov and cov_diag are zeros */
-    for (int c = 0; c < m->ncontact; c++) contact[c] = (int8_t)(c == o.support);
-  }
+  memset(&x, 0, sizeof x);
+  if (f->kind == EST_KIND_QMB)
+    qmb_states(f, &x, &e);
+  else
+    legodo_states(f, &x, &e);
   for (int b = 0; b < nb; b++) {
-    rp[0][b] = pos[b];
-    rp[1][b] = quat[b];
-    rp[2][b] = vel[b];
-    rp[3][b] = angvel[b];
-    rp[4][b] = cov[b];
+    rp[0][b] = x.pos[b];
+    rp[1][b] = x.quat[b];
+    rp[2][b] = x.vel[b];
+    rp[3][b] = x.angvel[b];
+    rp[4][b] = x.cov[b];
     names[b] = (char *)f->t->body_name[b];
   }
   e.utime = s->utime;
@@ -218,7 +235,7 @@ static void publish(est_node *n, est_filter *f, const est_sample *s, int st, int
   e.status = (int32_t)st;
   e.compute_ns = ns;
   e.ncontact = m->ncontact;
-  e.contact = contact;
+  e.contact = x.contact;
   if (n->publish && qmb_estimate_t_publish(n->lcm, "QMB_ESTIMATE", &e) != 0) n->publish_errors++;
   if (n->log) {
     static char buf[1 << 16];

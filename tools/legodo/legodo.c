@@ -301,105 +301,131 @@ static void torso_from_anchor(legodo *lo) {
   vadd_rot(lo->pos, lo->anchor_pos, lo->quat, lo->sole_pos[s], -1.0);
 }
 
-/* complementary filter of the torso orientation; w_world: the torso's angular
- * velocity (gyro axes from the gyro, the others from the kinematics) */
-static void attitude(legodo *lo, const qmb_input *in, double dt, double w_world[3]) {
-  const qmb_model *m = lo->m;
+/* kinematic body rate: q = a s^-1 with a fixed -> q_prev^-1 q = s_prev s^-1;
+ * low-passed into w_kin and w_still */
+static void kinematic_rate(legodo *lo, double dt) {
   int s = lo->support;
-  /* kinematic body rate: q = a s^-1 with a fixed -> q_prev^-1 q = s_prev s^-1 */
   double wk[3] = {0, 0, 0};
-  if (s >= 0) {
-    double sc[4], dq[4];
-    qt_quat_conj(sc, lo->sole_quat[s]);
-    qt_quat_mul(dq, lo->sole_quat_prev[s], sc);
-    qt_quat_log(wk, dq);
-    double a = lp_gain(lo->p.angvel_cutoff, dt), b = lp_gain(lo->p.still_cutoff, dt);
-    for (int k = 0; k < 3; k++) {
-      lo->w_kin[k] += a * (wk[k] / dt - lo->w_kin[k]);
-      lo->w_still[k] += b * (wk[k] / dt - lo->w_still[k]);
-    }
+  if (s < 0) return;
+  double sc[4], dq[4];
+  qt_quat_conj(sc, lo->sole_quat[s]);
+  qt_quat_mul(dq, lo->sole_quat_prev[s], sc);
+  qt_quat_log(wk, dq);
+  double a = lp_gain(lo->p.angvel_cutoff, dt), b = lp_gain(lo->p.still_cutoff, dt);
+  for (int k = 0; k < 3; k++) {
+    lo->w_kin[k] += a * (wk[k] / dt - lo->w_kin[k]);
+    lo->w_still[k] += b * (wk[k] / dt - lo->w_still[k]);
   }
-  if (lo->imu_body < 0) {
-    qt_quat_rotate(w_world, lo->quat, lo->w_kin);
-    return;
-  }
-  const qmb_imu *imu = &m->imu[0];
-  const qmb_imu_sample *u = &in->imu[0];
-  double mq[4], wi[3], wb[3], corr[3] = {0, 0, 0};
-  for (int k = 0; k < 4; k++) mq[k] = (double)imu->quat[k];
-  qt_quat_normalize(mq);
-  double wkin_i[3];
-  qt_quat_rotate_inv(wkin_i, mq, lo->w_kin); /* kinematic rate in IMU axes */
-  memcpy(wi, wkin_i, sizeof wi);
+}
+
+/* the IMU-axes body rate wi: the gyro less its bias on its axes, the
+ * kinematic rate wkin_i on the others; *gdev the largest |gyro - bias -
+ * kinematic rate|; 0 if a gyro axis was invalid */
+static int gyro_rate(legodo *lo, const qmb_imu *imu, const qmb_imu_sample *u,
+                     const double wkin_i[3], double wi[3], double *gdev) {
   int gyro_ok = 1;
-  double gdev = 0; /* largest |gyro - bias - kinematic rate| */
+  memcpy(wi, wkin_i, 3 * sizeof wi[0]);
+  *gdev = 0;
   for (int k = 0; k < 3; k++) {
     if (!(imu->gyro_axes & (1u << k))) continue;
     double g = (double)u->gyro[k];
     if ((u->gyro_valid & (1u << k)) && isfinite(g)) {
       wi[k] = g - lo->gyro_bias[k];
-      gdev = fmax(gdev, fabs(wi[k] - wkin_i[k]));
+      *gdev = fmax(*gdev, fabs(wi[k] - wkin_i[k]));
     } else {
       gyro_ok = 0;
       lo->faults |= QMB_FAULT_GYRO;
     }
   }
-  qt_quat_rotate(wb, mq, wi);
-  /* the accelerometer's gravity direction pulls the tilt */
-  double ai[3], ab[3], an = 0;
+  return gyro_ok;
+}
+
+/* the accelerometer's gravity direction pulls the tilt: the correction
+ * rate corr (body axes) and the Mahony integral on the gyro bias; *an the
+ * compensated specific force's norm, gn gravity's; 0 if there is no usable
+ * accelerometer sample */
+static int acc_correction(legodo *lo, const qmb_imu *imu, const qmb_imu_sample *u,
+                          const double mq[4], double dt, double gn, double corr[3], double *an) {
+  const qmb_model *m = lo->m;
+  double ai[3], ab[3];
   int acc_ok = u->acc_valid && imu->has_acc;
   for (int k = 0; k < 3; k++) {
     ai[k] = (double)u->acc[k];
     if (!isfinite(ai[k])) acc_ok = 0;
   }
   if (u->acc_valid && !acc_ok) lo->faults |= QMB_FAULT_ACC;
+  if (!acc_ok) return 0;
+  qt_quat_rotate(ab, mq, ai);
+  if (lo->p.acc_comp > 0) { /* less the torso's kinematic acceleration */
+    double ak[3];
+    qt_quat_rotate_inv(ak, lo->quat, lo->acc_kin);
+    for (int k = 0; k < 3; k++) ab[k] -= lo->p.acc_comp * ak[k];
+  }
+  *an = norm3(ab);
+  if (!(*an > 0 && fabs(*an - gn) <= lo->p.acc_gate)) {
+    lo->acc_gated++;
+    return 1;
+  }
+  double up_w[3], up_b[3];
+  for (int k = 0; k < 3; k++) up_w[k] = -(double)m->gravity[k] / gn;
+  qt_quat_rotate_inv(up_b, lo->quat, up_w);
+  double e[3] = {(ab[1] * up_b[2] - ab[2] * up_b[1]) / *an,
+                 (ab[2] * up_b[0] - ab[0] * up_b[2]) / *an,
+                 (ab[0] * up_b[1] - ab[1] * up_b[0]) / *an};
+  for (int k = 0; k < 3; k++) corr[k] = lo->p.acc_gain * e[k];
+  /* the integral part (Mahony): the gyro bias on the gyro's axes */
+  double ei[3];
+  qt_quat_rotate_inv(ei, mq, e);
+  for (int k = 0; k < 3; k++)
+    if (imu->gyro_axes & (1u << k)) lo->gyro_bias[k] -= lo->p.acc_bias_gain * ei[k] * dt;
+  return 1;
+}
+
+/* the torso still on its support foot (kinematics) and the gyro agreeing
+ * with it (still): the gyro reads its bias (the kinematic rate taken off) */
+static void bias_at_rest(legodo *lo, const qmb_imu *imu, const qmb_imu_sample *u,
+                         const double wkin_i[3], int still, double dt) {
+  lo->still_for = still ? lo->still_for + dt : 0;
+  if (!still || lo->still_for < lo->p.still_time) return;
+  /* a running mean over the still time, the estimate so far weighted as
+   * bias_prior seconds of it; at most the weight of bias_tau */
+  double a = dt / fmin(lo->still_for - lo->p.still_time + dt + lo->p.bias_prior, lo->p.bias_tau);
+  for (int k = 0; k < 3; k++)
+    if (imu->gyro_axes & (1u << k))
+      lo->gyro_bias[k] += a * ((double)u->gyro[k] - wkin_i[k] - lo->gyro_bias[k]);
+  lo->bias_updates++;
+}
+
+/* complementary filter of the torso orientation; w_world: the torso's angular
+ * velocity (gyro axes from the gyro, the others from the kinematics) */
+static void attitude(legodo *lo, const qmb_input *in, double dt, double w_world[3]) {
+  const qmb_model *m = lo->m;
+  kinematic_rate(lo, dt);
+  if (lo->imu_body < 0) {
+    qt_quat_rotate(w_world, lo->quat, lo->w_kin);
+    return;
+  }
+  const qmb_imu *imu = &m->imu[0];
+  const qmb_imu_sample *u = &in->imu[0];
+  double mq[4], wi[3], wb[3], corr[3] = {0, 0, 0}, gdev, an = 0;
+  for (int k = 0; k < 4; k++) mq[k] = (double)imu->quat[k];
+  qt_quat_normalize(mq);
+  double wkin_i[3];
+  qt_quat_rotate_inv(wkin_i, mq, lo->w_kin); /* kinematic rate in IMU axes */
+  int gyro_ok = gyro_rate(lo, imu, u, wkin_i, wi, &gdev);
+  qt_quat_rotate(wb, mq, wi);
   double gn =
       norm3((const double[3]){(double)m->gravity[0], (double)m->gravity[1], (double)m->gravity[2]});
-  if (acc_ok) {
-    qt_quat_rotate(ab, mq, ai);
-    if (lo->p.acc_comp > 0) { /* less the torso's kinematic acceleration */
-      double ak[3];
-      qt_quat_rotate_inv(ak, lo->quat, lo->acc_kin);
-      for (int k = 0; k < 3; k++) ab[k] -= lo->p.acc_comp * ak[k];
-    }
-    an = norm3(ab);
-    if (an > 0 && fabs(an - gn) <= lo->p.acc_gate) {
-      double up_w[3], up_b[3];
-      for (int k = 0; k < 3; k++) up_w[k] = -(double)m->gravity[k] / gn;
-      qt_quat_rotate_inv(up_b, lo->quat, up_w);
-      double e[3] = {(ab[1] * up_b[2] - ab[2] * up_b[1]) / an,
-                     (ab[2] * up_b[0] - ab[0] * up_b[2]) / an,
-                     (ab[0] * up_b[1] - ab[1] * up_b[0]) / an};
-      for (int k = 0; k < 3; k++) corr[k] = lo->p.acc_gain * e[k];
-      /* the integral part (Mahony): the gyro bias on the gyro's axes */
-      double ei[3];
-      qt_quat_rotate_inv(ei, mq, e);
-      for (int k = 0; k < 3; k++)
-        if (imu->gyro_axes & (1u << k)) lo->gyro_bias[k] -= lo->p.acc_bias_gain * ei[k] * dt;
-    } else {
-      lo->acc_gated++;
-    }
-  }
+  int acc_ok = acc_correction(lo, imu, u, mq, dt, gn, corr, &an);
   double wt[3], dq[4];
   for (int k = 0; k < 3; k++) wt[k] = (wb[k] + corr[k]) * dt;
   qt_quat_exp(dq, wt);
   qt_quat_mul(lo->quat, lo->quat, dq);
   qt_quat_normalize(lo->quat);
   qt_quat_rotate(w_world, lo->quat, wb);
-  /* the torso still on its support foot (kinematics) and the gyro agreeing
-   * with it: the gyro reads its bias (the kinematic rate taken off) */
   int still = gyro_ok && acc_ok && norm3(lo->w_still) < lo->p.still_kin_rate &&
               gdev < lo->p.still_gyro && fabs(an - gn) < lo->p.still_acc;
-  lo->still_for = still ? lo->still_for + dt : 0;
-  if (still && lo->still_for >= lo->p.still_time) {
-    /* a running mean over the still time, the estimate so far weighted as
-     * bias_prior seconds of it; at most the weight of bias_tau */
-    double a = dt / fmin(lo->still_for - lo->p.still_time + dt + lo->p.bias_prior, lo->p.bias_tau);
-    for (int k = 0; k < 3; k++)
-      if (imu->gyro_axes & (1u << k))
-        lo->gyro_bias[k] += a * ((double)u->gyro[k] - wkin_i[k] - lo->gyro_bias[k]);
-    lo->bias_updates++;
-  }
+  bias_at_rest(lo, imu, u, wkin_i, still, dt);
 }
 
 qmb_status legodo_step(legodo *lo, const qmb_input *in) {

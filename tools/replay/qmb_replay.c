@@ -232,52 +232,46 @@ static void write_report(const char *path, const options *o, const replay_stats 
   if (fclose(fp) != 0) qt_die("writing %s failed", path);
 }
 
-int main(int argc, char **argv) {
-  qt_set_prog("qmb-replay");
-  options o;
-  parse_options(argc, argv, &o);
-  const est_model_set *set = est_model_find(o.model);
-  make_dirs(o.out);
+/* the output files in --out */
+typedef struct paths_ {
   char input_log[PATH_MAX], run_log[PATH_MAX], est_log[PATH_MAX], csv[PATH_MAX], json[PATH_MAX];
-  qt_path(input_log, sizeof input_log, "--out", "%s/input.lcmlog", o.out);
-  qt_path(run_log, sizeof run_log, "--out", "%s/run.lcmlog", o.out);
-  qt_path(est_log, sizeof est_log, "--out", "%s/estimator.log", o.out);
-  qt_path(csv, sizeof csv, "--out", "%s/estimates.csv", o.out);
-  qt_path(json, sizeof json, "--out", "%s/replay.json", o.out);
-  if (access(o.input, R_OK) != 0) qt_die("cannot read %s: %s", o.input, strerror(errno));
+} paths;
 
-  /* the input as an LCM log the node can replay */
-  static replay_stats st;
-  memset(&st, 0, sizeof st);
-  st.first_truth_seq = -1;
-  int lcm =
-      strcmp(o.format, "lcm") == 0 || (strcmp(o.format, "auto") == 0 && replay_is_lcm_log(o.input));
-  const char *log = o.input;
-  if (lcm) {
-    st.format = "lcm";
-    if (replay_lcm_scan(o.input, &st) != 0) return 1;
-    st.t0 = 0; /* estimates keep the log's own time */
-  } else {
-    st.format = "csv";
-    if (replay_csv_convert(o.input, input_log, set, o.dt, &st) != 0) return 1;
-    log = input_log;
+/* the input as an LCM log the node can replay (a CSV converted into
+ * p->input_log); returns its path, or NULL (the reason is printed) */
+static const char *prepare_input(const options *o, const est_model_set *set, const paths *p,
+                                 replay_stats *st, int *lcm) {
+  memset(st, 0, sizeof *st);
+  st->first_truth_seq = -1;
+  *lcm = strcmp(o->format, "lcm") == 0 ||
+         (strcmp(o->format, "auto") == 0 && replay_is_lcm_log(o->input));
+  if (*lcm) {
+    st->format = "lcm";
+    if (replay_lcm_scan(o->input, st) != 0) return NULL;
+    st->t0 = 0; /* estimates keep the log's own time */
+    return o->input;
   }
+  st->format = "csv";
+  if (replay_csv_convert(o->input, p->input_log, set, o->dt, st) != 0) return NULL;
+  return p->input_log;
+}
+
+/* what the input held, on stderr */
+static void print_input_stats(const options *o, const replay_stats *st, int lcm) {
   fprintf(stderr,
           "qmb-replay: %s (%s): %ld samples, dt %.6g s (%s), %ld gaps (%ld samples missing), %ld "
           "uneven intervals, %ld negative force readings, %ld unmeasured fields, %ld with ground "
           "truth",
-          o.input, st.format, st.rows, st.dt, st.dt_from ? st.dt_from : "none", st.gaps, st.missing,
-          st.uneven, st.negative_fsr, st.unmeasured, st.truth_rows);
+          o->input, st->format, st->rows, st->dt, st->dt_from ? st->dt_from : "none", st->gaps,
+          st->missing, st->uneven, st->negative_fsr, st->unmeasured, st->truth_rows);
   if (!lcm)
-    fprintf(stderr, "; %ld lines, %ld malformed, %ld with time not increasing (skipped)", st.lines,
-            st.malformed, st.not_increasing);
+    fprintf(stderr, "; %ld lines, %ld malformed, %ld with time not increasing (skipped)", st->lines,
+            st->malformed, st->not_increasing);
   fputc('\n', stderr);
-  if (st.rows == 0) qt_die("%s: no sample", o.input);
-  int truth = st.truth_rows > 0;
-  if (!truth && !o.pose_arg)
-    qt_die("%s has no ground truth: give the start with --start-pose X,Y,Z,QW,QX,QY,QZ", o.input);
+}
 
-  /* the estimator node replays it */
+/* the estimator node replays the log into p->run_log */
+static void run_estimator(const options *o, const char *log, const paths *p) {
   char abs[PATH_MAX], url[PATH_MAX + 32];
   if (!realpath(log, abs)) qt_die("%s: %s", log, strerror(errno));
   qt_path(url, sizeof url, "log path", "file://%s?speed=0", abs);
@@ -288,40 +282,68 @@ int main(int argc, char **argv) {
   eargv[k++] = "--lcm-url";
   eargv[k++] = url;
   eargv[k++] = "--log";
-  eargv[k++] = run_log;
+  eargv[k++] = (char *)p->run_log;
   eargv[k++] = "--model";
-  eargv[k++] = (char *)o.model;
-  if (o.pose_arg) {
+  eargv[k++] = (char *)o->model;
+  if (o->pose_arg) {
     eargv[k++] = "--start-pose";
-    eargv[k++] = (char *)o.pose_arg;
+    eargv[k++] = (char *)o->pose_arg;
   }
   eargv[k] = NULL;
-  int rc = run(eargv, est_log);
+  int rc = run(eargv, p->est_log);
   static const char *const keys[] = {"processed", "restarts", "bad payloads", "never started"};
-  echo_lines(est_log, keys, 4);
-  if (rc != 0) qt_die("the estimator failed (exit %d); see %s", rc, est_log);
-  long n = replay_write_estimates(run_log, csv, set, st.t0);
-  if (n < 0) return 1;
-  fprintf(stderr, "qmb-replay: %ld estimates in %s\n", n, csv);
+  echo_lines(p->est_log, keys, 4);
+  if (rc != 0) qt_die("the estimator failed (exit %d); see %s", rc, p->est_log);
+}
 
-  /* with ground truth: the evaluator and the figures */
-  if (truth) {
-    const char *ev = tool("QMB_REPLAY_EVAL", QMB_REPLAY_EVAL);
-    char *vargv[] = {(char *)ev, "--out", (char *)o.out, "--experiment", "replay", run_log, NULL};
-    rc = run(vargv, NULL);
-    if (rc != 0) qt_die("qmb-eval failed (exit %d)", rc);
-    if (o.plots) {
-      const char *py = tool("QMB_REPLAY_PYTHON", QMB_REPLAY_PYTHON);
-      const char *plot = tool("QMB_REPLAY_PLOT", QMB_REPLAY_PLOT);
-      char title[PATH_MAX + 32];
-      snprintf(title, sizeof title, "qmb-replay: %s", o.input);
-      char *pargv[] = {(char *)py, (char *)plot, (char *)o.out, "--title", title, NULL};
-      rc = run(pargv, NULL);
-      if (rc != 0) qt_die("%s failed (exit %d)", plot, rc);
-    }
-  }
-  write_report(json, &o, &st, n, truth);
-  if (!lcm && !o.keep) remove(input_log);
+/* with ground truth: the evaluator and the figures */
+static void evaluate(const options *o, const paths *p) {
+  const char *ev = tool("QMB_REPLAY_EVAL", QMB_REPLAY_EVAL);
+  char *vargv[] = {(char *)ev,         "--out", (char *)o->out, "--experiment", "replay",
+                   (char *)p->run_log, NULL};
+  int rc = run(vargv, NULL);
+  if (rc != 0) qt_die("qmb-eval failed (exit %d)", rc);
+  if (!o->plots) return;
+  const char *py = tool("QMB_REPLAY_PYTHON", QMB_REPLAY_PYTHON);
+  const char *plot = tool("QMB_REPLAY_PLOT", QMB_REPLAY_PLOT);
+  char title[PATH_MAX + 32];
+  snprintf(title, sizeof title, "qmb-replay: %s", o->input);
+  char *pargv[] = {(char *)py, (char *)plot, (char *)o->out, "--title", title, NULL};
+  rc = run(pargv, NULL);
+  if (rc != 0) qt_die("%s failed (exit %d)", plot, rc);
+}
+
+int main(int argc, char **argv) {
+  qt_set_prog("qmb-replay");
+  options o;
+  parse_options(argc, argv, &o);
+  const est_model_set *set = est_model_find(o.model);
+  make_dirs(o.out);
+  static paths p;
+  qt_path(p.input_log, sizeof p.input_log, "--out", "%s/input.lcmlog", o.out);
+  qt_path(p.run_log, sizeof p.run_log, "--out", "%s/run.lcmlog", o.out);
+  qt_path(p.est_log, sizeof p.est_log, "--out", "%s/estimator.log", o.out);
+  qt_path(p.csv, sizeof p.csv, "--out", "%s/estimates.csv", o.out);
+  qt_path(p.json, sizeof p.json, "--out", "%s/replay.json", o.out);
+  if (access(o.input, R_OK) != 0) qt_die("cannot read %s: %s", o.input, strerror(errno));
+
+  static replay_stats st;
+  int lcm;
+  const char *log = prepare_input(&o, set, &p, &st, &lcm);
+  if (!log) return 1;
+  print_input_stats(&o, &st, lcm);
+  if (st.rows == 0) qt_die("%s: no sample", o.input);
+  int truth = st.truth_rows > 0;
+  if (!truth && !o.pose_arg)
+    qt_die("%s has no ground truth: give the start with --start-pose X,Y,Z,QW,QX,QY,QZ", o.input);
+
+  run_estimator(&o, log, &p);
+  long n = replay_write_estimates(p.run_log, p.csv, set, st.t0);
+  if (n < 0) return 1;
+  fprintf(stderr, "qmb-replay: %ld estimates in %s\n", n, p.csv);
+  if (truth) evaluate(&o, &p);
+  write_report(p.json, &o, &st, n, truth);
+  if (!lcm && !o.keep) remove(p.input_log);
   fprintf(stderr, "qmb-replay: done; results in %s\n", o.out);
   return 0;
 }

@@ -81,7 +81,7 @@ static void gait_variation(sim_walk_params *w, double k) {
   w->var_turn = 0.1 * k;
 }
 
-static void usage(FILE *f) {
+static void usage_run(FILE *f) {
   fprintf(
       f,
       "usage: qmb-sim [options]\n"
@@ -120,6 +120,9 @@ static void usage(FILE *f) {
       "0.5)\n"
       "  --fail-on-fall          exit code 4 when the robot fell\n",
       QMB_SIM_DEFAULT_MODEL);
+}
+
+static void usage_walk_floor(FILE *f) {
   fputs(
       "walking:\n"
       "  --speed V               m/s (default 0.07)\n"
@@ -153,7 +156,12 @@ static void usage(FILE *f) {
       "  --floor-slope-azimuth DEG  uphill direction, 0 = +x (walking), 90 = +y (default 0)\n"
       "  --floor-height Z        floor height at the start (realistic 0.015, ideal 0)\n"
       "  --floor-rough M         unevenness: tiles at heights in +- M (default 0)\n"
-      "  --floor-rough-len M     side of a tile (default 0.2)\n"
+      "  --floor-rough-len M     side of a tile (default 0.2)\n",
+      f);
+}
+
+static void usage_sensors(FILE *f) {
+  fputs(
       "sensors (NAO V3/V4-like, see README.md):\n"
       "  --acc-noise S  --acc-bias S  --acc-quant LSB  --acc-range A     (m/s^2)\n"
       "  --gyro-noise S --gyro-bias S --gyro-bias-walk S --gyro-quant LSB --gyro-range W (rad/s)\n"
@@ -174,6 +182,9 @@ static void usage(FILE *f) {
       "  --ideal-sensors         no noise, bias, quantisation, saturation, offsets, gain, scale,\n"
       "                          misalignment, latency; 3-axis gyro (later options still apply)\n",
       f);
+}
+
+static void usage_joints(FILE *f) {
   fputs(
       "joints (realistic: the NAO servo model of README.md; ideal: MuJoCo position servos):\n"
       "  --hip-play DEG          unmeasured play of the hip joints, +- (realistic 0.25)\n"
@@ -190,6 +201,13 @@ static void usage(FILE *f) {
       "  --mismatch-scale K      multiplies the four above (default 1)\n"
       "  --help\n",
       f);
+}
+
+static void usage(FILE *f) {
+  usage_run(f);
+  usage_walk_floor(f);
+  usage_sensors(f);
+  usage_joints(f);
 }
 
 /* ---- the option table ------------------------------------------------------ */
@@ -348,24 +366,8 @@ static void set_numeric(const num_opt *t, const char *arg) {
     *t->d = qt_opt_double(name, arg, t->lo, t->hi) * t->unit;
 }
 
-void sim_options_parse(sim_options *o, int argc, char **argv) {
-  memset(o, 0, sizeof *o);
-  num_opt tab[MAX_NUM];
-  struct option lo[MAX_LONG];
-  int nnum = numeric_table(o, NULL);
-  if (nnum > MAX_NUM) qt_die("internal: too many options");
-  numeric_table(o, tab);
-  build_long_options(tab, nnum, lo);
-
-  /* pass 1: the profile sets the defaults every other option applies on top of */
-  int profile = SIM_REALISTIC, c;
-  opterr = 0;
-  optind = 0;
-  while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1)
-    if (c == O_PROFILE) profile = parse_profile(optarg);
-  opterr = 1;
-  optind = 0;
-
+/* the defaults of the run, the collision and the fall before the profile's */
+static void run_defaults(sim_options *o) {
   o->model = QMB_SIM_DEFAULT_MODEL;
   o->scenario = SC_WALK;
   o->duration = 20;
@@ -382,53 +384,52 @@ void sim_options_parse(sim_options *o, int argc, char **argv) {
   o->impact_torque = 0.0;
   o->fall_height = 0.2;
   o->settle = 0.5;
-  profile_defaults(o, profile);
+}
 
-  while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
-    if (c >= O_NUM && c < O_NUM + nnum) {
-      set_numeric(&tab[c - O_NUM], optarg);
-      continue;
-    }
-    switch (c) {
-      case O_PROFILE: break;
-      case O_MODEL: o->model = optarg; break;
-      case O_SCEN:
-        if (!strcmp(optarg, "walk"))
-          o->scenario = SC_WALK;
-        else if (!strcmp(optarg, "stand"))
-          o->scenario = SC_STAND;
-        else if (!strcmp(optarg, "collision"))
-          o->scenario = SC_COLLISION;
-        else
-          qt_usage_error("--scenario: unknown scenario '%s' (walk, stand, collision)", optarg);
-        break;
-      case O_SEED: o->seed = (uint64_t)qt_opt_i64("--seed", optarg, 0, INT64_MAX); break;
-      case O_URL: o->lcm_url = optarg; break;
-      case O_RT: o->realtime = 1; break;
-      case O_LOG: o->log = optarg; break;
-      case O_DUMP: o->dump = optarg; break;
-      case O_SUM: o->summary = optarg; break;
-      case O_TRACE: o->trace = optarg; break;
-      case O_CSV: o->csv = optarg; break;
-      case O_ROBOT: o->robot_out = optarg; break;
-      case O_QUIET: o->quiet = 1; break;
-      case O_FAILFALL: o->fail_on_fall = 1; break;
-      case O_IDEAL:
-        sim_sensor_ideal_cfg(&o->sens);
-        o->timing.delay_imu = o->timing.delay_enc = o->timing.delay_fsr = 0;
-        break;
-      case O_SDELAY:
-        o->timing.delay_imu = o->timing.delay_enc = o->timing.delay_fsr =
-            qt_opt_int("--sensor-delay", optarg, 0, SIM_MAX_DELAY);
-        break;
-      case O_IMUSCALE:
-        o->sens.acc_scale = o->sens.gyro_scale = qt_opt_double("--imu-scale", optarg, 0, 0.5);
-        break;
-      case O_HELP:
-      case 'h': usage(stdout); exit(0);
-      default: usage(stderr); exit(2);
-    }
+static int parse_scenario(const char *arg) {
+  if (!strcmp(arg, "walk")) return SC_WALK;
+  if (!strcmp(arg, "stand")) return SC_STAND;
+  if (!strcmp(arg, "collision")) return SC_COLLISION;
+  qt_usage_error("--scenario: unknown scenario '%s' (walk, stand, collision)", arg);
+}
+
+/* one option that is not in the numeric table */
+static void other_option(sim_options *o, int c) {
+  switch (c) {
+    case O_PROFILE: break;
+    case O_MODEL: o->model = optarg; break;
+    case O_SCEN: o->scenario = parse_scenario(optarg); break;
+    case O_SEED: o->seed = (uint64_t)qt_opt_i64("--seed", optarg, 0, INT64_MAX); break;
+    case O_URL: o->lcm_url = optarg; break;
+    case O_RT: o->realtime = 1; break;
+    case O_LOG: o->log = optarg; break;
+    case O_DUMP: o->dump = optarg; break;
+    case O_SUM: o->summary = optarg; break;
+    case O_TRACE: o->trace = optarg; break;
+    case O_CSV: o->csv = optarg; break;
+    case O_ROBOT: o->robot_out = optarg; break;
+    case O_QUIET: o->quiet = 1; break;
+    case O_FAILFALL: o->fail_on_fall = 1; break;
+    case O_IDEAL:
+      sim_sensor_ideal_cfg(&o->sens);
+      o->timing.delay_imu = o->timing.delay_enc = o->timing.delay_fsr = 0;
+      break;
+    case O_SDELAY:
+      o->timing.delay_imu = o->timing.delay_enc = o->timing.delay_fsr =
+          qt_opt_int("--sensor-delay", optarg, 0, SIM_MAX_DELAY);
+      break;
+    case O_IMUSCALE:
+      o->sens.acc_scale = o->sens.gyro_scale = qt_opt_double("--imu-scale", optarg, 0, 0.5);
+      break;
+    case O_HELP:
+    case 'h': usage(stdout); exit(0);
+    default: usage(stderr); exit(2);
   }
+}
+
+/* the options checked together and the values derived from them: the
+ * walk's speed and seed, the gait variation, the mismatch at its scale */
+static void finish_options(sim_options *o, int argc, char **argv) {
   if (optind < argc) qt_usage_error("unexpected argument '%s' (see --help)", argv[optind]);
   if (lround(o->duration / o->dt) < 1)
     qt_usage_error("--duration %g is shorter than one control step (%g s)", o->duration, o->dt);
@@ -446,6 +447,35 @@ void sim_options_parse(sim_options *o, int argc, char **argv) {
   o->sens.enc_offset *= o->mismatch_scale;
   if (o->mismatch.mass > 0.9) qt_usage_error("--mismatch-mass x --mismatch-scale exceeds 0.9");
   if (o->mismatch.length > 0.5) qt_usage_error("--mismatch-length x --mismatch-scale exceeds 0.5");
+}
+
+void sim_options_parse(sim_options *o, int argc, char **argv) {
+  memset(o, 0, sizeof *o);
+  num_opt tab[MAX_NUM];
+  struct option lo[MAX_LONG];
+  int nnum = numeric_table(o, NULL);
+  if (nnum > MAX_NUM) qt_die("internal: too many options");
+  numeric_table(o, tab);
+  build_long_options(tab, nnum, lo);
+
+  /* pass 1: the profile sets the defaults every other option applies on top of */
+  int profile = SIM_REALISTIC, c;
+  opterr = 0;
+  optind = 0;
+  while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1)
+    if (c == O_PROFILE) profile = parse_profile(optarg);
+  opterr = 1;
+  optind = 0;
+  run_defaults(o);
+  profile_defaults(o, profile);
+
+  while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
+    if (c >= O_NUM && c < O_NUM + nnum)
+      set_numeric(&tab[c - O_NUM], optarg);
+    else
+      other_option(o, c);
+  }
+  finish_options(o, argc, argv);
 }
 
 /* ---- meta_t.options ---------------------------------------------------------- */

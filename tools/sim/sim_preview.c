@@ -19,21 +19,10 @@ static void mat4_transpose(double r[4][4], double a[4][4]) {
     for (int j = 0; j < 4; j++) r[i][j] = a[j][i];
 }
 
-int sim_preview_init(sim_preview *p, double T, double zc, double g, int n, double qe, double r) {
-  if (n < 1 || n > SIM_PREVIEW_MAX || T <= 0 || zc <= 0) return -1;
-  memset(p, 0, sizeof *p);
-  p->T = T;
-  p->zc = zc;
-  p->n = n;
-  double A[3][3] = {{1, T, T * T / 2}, {0, 1, T}, {0, 0, 1}};
-  double B[3] = {T * T * T / 6, T * T / 2, T};
-  double C[3] = {1, 0, -zc / g};
-  memcpy(p->A, A, sizeof A);
-  memcpy(p->B, B, sizeof B);
-  memcpy(p->C, C, sizeof C);
-
-  /* augmented system on (e, dx): At = [1 CA; 0 A], Bt = [CB; B] */
-  double At[4][4] = {{0}}, Bt[4], Q[4][4] = {{0}};
+/* the augmented system on (e, dx): At = [1 CA; 0 A], Bt = [CB; B] */
+static void augmented(const double A[3][3], const double B[3], const double C[3], double At[4][4],
+                      double Bt[4]) {
+  memset(At, 0, 16 * sizeof At[0][0]);
   At[0][0] = 1;
   for (int j = 0; j < 3; j++) {
     double s = 0;
@@ -44,12 +33,15 @@ int sim_preview_init(sim_preview *p, double T, double zc, double g, int n, doubl
     for (int j = 0; j < 3; j++) At[i + 1][j + 1] = A[i][j];
   Bt[0] = C[0] * B[0] + C[1] * B[1] + C[2] * B[2];
   for (int i = 0; i < 3; i++) Bt[i + 1] = B[i];
-  Q[0][0] = qe;
+}
 
-  /* Riccati iteration P <- Q + At'P At - At'P Bt (r + Bt'P Bt)^-1 Bt'P At */
-  double P[4][4];
-  memcpy(P, Q, sizeof P);
-  double AtT[4][4];
+/* the Riccati iteration P <- Q + At'P At - At'P Bt (r + Bt'P Bt)^-1 Bt'P At
+ * from P = Q = diag(qe, 0, 0, 0); the iterations it took (200000: none
+ * converged) */
+static int riccati(double At[4][4], const double Bt[4], double qe, double r, double P[4][4]) {
+  double Q[4][4] = {{0}}, AtT[4][4];
+  Q[0][0] = qe;
+  memcpy(P, Q, sizeof Q);
   mat4_transpose(AtT, At);
   int it;
   for (it = 0; it < 200000; it++) {
@@ -75,6 +67,49 @@ int sim_preview_init(sim_preview *p, double T, double zc, double g, int n, doubl
       }
     if (diff <= 1e-13 * norm) break;
   }
+  return it;
+}
+
+/* preview gains: Ac = At - Bt K, X1 = -Ac' P I1, gd(1) = -gi,
+ * gd(j) = (r + Bt'P Bt)^-1 Bt' X(j-1), X(j) = Ac' X(j-1); s = r + Bt'P Bt */
+static void preview_gains(sim_preview *p, double At[4][4], const double Bt[4], const double K[4],
+                          double P[4][4], double s) {
+  double Ac[4][4], AcT[4][4], X[4], Xn[4];
+  for (int i = 0; i < 4; i++)
+    for (int j = 0; j < 4; j++) Ac[i][j] = At[i][j] - Bt[i] * K[j];
+  mat4_transpose(AcT, Ac);
+  for (int i = 0; i < 4; i++) {
+    X[i] = 0;
+    for (int k = 0; k < 4; k++) X[i] -= AcT[i][k] * P[k][0];
+  }
+  p->gd[0] = -p->gi;
+  for (int j = 1; j < p->n; j++) {
+    double v = 0;
+    for (int k = 0; k < 4; k++) v += Bt[k] * X[k];
+    p->gd[j] = v / s;
+    for (int i = 0; i < 4; i++) {
+      Xn[i] = 0;
+      for (int k = 0; k < 4; k++) Xn[i] += AcT[i][k] * X[k];
+    }
+    memcpy(X, Xn, sizeof X);
+  }
+}
+
+int sim_preview_init(sim_preview *p, double T, double zc, double g, int n, double qe, double r) {
+  if (n < 1 || n > SIM_PREVIEW_MAX || T <= 0 || zc <= 0) return -1;
+  memset(p, 0, sizeof *p);
+  p->T = T;
+  p->zc = zc;
+  p->n = n;
+  double A[3][3] = {{1, T, T * T / 2}, {0, 1, T}, {0, 0, 1}};
+  double B[3] = {T * T * T / 6, T * T / 2, T};
+  double C[3] = {1, 0, -zc / g};
+  memcpy(p->A, A, sizeof A);
+  memcpy(p->B, B, sizeof B);
+  memcpy(p->C, C, sizeof C);
+  double At[4][4], Bt[4], P[4][4];
+  augmented((const double(*)[3])A, B, C, At, Bt);
+  int it = riccati(At, Bt, qe, r, P);
   p->riccati_iter = it;
   if (it >= 200000) return -1;
 
@@ -93,28 +128,7 @@ int sim_preview_init(sim_preview *p, double T, double zc, double g, int n, doubl
   }
   p->gi = K[0];
   for (int j = 0; j < 3; j++) p->gx[j] = K[j + 1];
-
-  /* preview gains: Ac = At - Bt K, X1 = -Ac' P I1, gd(1) = -gi,
-     * gd(j) = (r + Bt'P Bt)^-1 Bt' X(j-1), X(j) = Ac' X(j-1) */
-  double Ac[4][4], AcT[4][4], X[4], Xn[4];
-  for (int i = 0; i < 4; i++)
-    for (int j = 0; j < 4; j++) Ac[i][j] = At[i][j] - Bt[i] * K[j];
-  mat4_transpose(AcT, Ac);
-  for (int i = 0; i < 4; i++) {
-    X[i] = 0;
-    for (int k = 0; k < 4; k++) X[i] -= AcT[i][k] * P[k][0];
-  }
-  p->gd[0] = -p->gi;
-  for (int j = 1; j < n; j++) {
-    double v = 0;
-    for (int k = 0; k < 4; k++) v += Bt[k] * X[k];
-    p->gd[j] = v / s;
-    for (int i = 0; i < 4; i++) {
-      Xn[i] = 0;
-      for (int k = 0; k < 4; k++) Xn[i] += AcT[i][k] * X[k];
-    }
-    memcpy(X, Xn, sizeof X);
-  }
+  preview_gains(p, At, Bt, K, P, s);
   return 0;
 }
 

@@ -18,9 +18,8 @@ static int need(sim_robot *r, int id, const char *what) {
   return id < 0;
 }
 
-int sim_robot_init(sim_robot *r, const mjModel *m) {
-  memset(r, 0, sizeof *r);
-  r->m = m;
+/* the named bodies, geoms and sites: 0, or -1 with the first missing in r->err */
+static int find_named(sim_robot *r, const mjModel *m) {
   int bad = 0;
   bad |= need(r, r->torso = mj_name2id(m, mjOBJ_BODY, "torso"), "body torso");
   bad |= need(r, r->foot_body[0] = mj_name2id(m, mjOBJ_BODY, "l_ankle"), "body l_ankle");
@@ -32,7 +31,12 @@ int sim_robot_init(sim_robot *r, const mjModel *m) {
   bad |= need(r, r->sole_site[1] = mj_name2id(m, mjOBJ_SITE, "sole_r"), "site sole_r");
   for (int i = 0; i < SIM_NFSR; i++)
     bad |= need(r, r->fsr_site[i] = mj_name2id(m, mjOBJ_SITE, fsr_names[i]), fsr_names[i]);
-  if (bad) return -1;
+  return bad ? -1 : 0;
+}
+
+/* actuator i drives joint i, jointpos sensor i measures it; the IMU's
+ * accelerometer and gyro: 0, or -1 with the reason in r->err */
+static int find_actuators_sensors(sim_robot *r, const mjModel *m) {
   if (m->nu != SIM_NJ) {
     snprintf(r->err, sizeof r->err, "model has %d actuators, want %d", m->nu, SIM_NJ);
     return -1;
@@ -67,6 +71,12 @@ int sim_robot_init(sim_robot *r, const mjModel *m) {
     snprintf(r->err, sizeof r->err, "no accelerometer/gyro on site imu");
     return -1;
   }
+  return 0;
+}
+
+/* the legs' actuators, hip positions and segment lengths, the feet's FSR
+ * rectangles: 0, or -1 with the missing body in r->err */
+static int leg_geometry(sim_robot *r, const mjModel *m) {
   /* legs: actuator indices 10..15 left (HipYawPitch first), right has no HipYawPitch */
   for (int k = 0; k < 6; k++) r->leg_act[0][k] = 10 + k;
   r->leg_act[1][0] = 10;
@@ -93,6 +103,13 @@ int sim_robot_init(sim_robot *r, const mjModel *m) {
     }
     r->fsr_zero[s] = m->site_pos[3 * r->sole_site[s] + 2];
   }
+  return 0;
+}
+
+int sim_robot_init(sim_robot *r, const mjModel *m) {
+  memset(r, 0, sizeof *r);
+  r->m = m;
+  if (find_named(r, m) || find_actuators_sensors(r, m) || leg_geometry(r, m)) return -1;
   /* arms hanging at the sides, slightly bent; head straight */
   double arms[SIM_NJ] = {0, 0, 1.45, 0.2, -1.2, -0.45, 1.45, -0.2, 1.2, 0.45};
   memcpy(r->arm_pose, arms, sizeof arms);
