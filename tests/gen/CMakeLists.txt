@@ -18,7 +18,7 @@ function(qmb_gen_test)
     QMB_GEN_TEST_TMP="${gen_tmp}"
     QMB_GEN_EXE="$<TARGET_FILE:qmb-gen>")
   target_include_directories(${T_NAME} PRIVATE ${gen_out})
-  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} mujoco::mujoco PkgConfig::CHECK m)
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} qmb_toolcommon mujoco::mujoco PkgConfig::CHECK m)
   add_test(NAME ${T_NAME} COMMAND ${T_NAME})
   set_tests_properties(${T_NAME} PROPERTIES LABELS gen TIMEOUT 300)
 endfunction()

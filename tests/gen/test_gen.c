@@ -33,6 +33,9 @@
 
 #include <mujoco/mujoco.h>
 
+#include "../check_main.h"
+#include "qmb_tool.h"
+
 #include "qmb/qmb.h"
 
 #ifdef QMB_GEN_TEST_NAO
@@ -159,20 +162,11 @@ static double nrand(void) {
 /* ------------------------------------------------------------------------- */
 /* reference kinematics of a qmb_model, straight from qmb_model.h            */
 
-static void rq_mul(double r[4], const double a[4], const double b[4]) {
-  double t[4];
-  t[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
-  t[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
-  t[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
-  t[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
-  memcpy(r, t, sizeof t);
-}
-
 static void rq_rot(double r[3], const double q[4], const double v[3]) {
   /* v' = q v q* */
   double p[4] = {0, v[0], v[1], v[2]}, qc[4] = {q[0], -q[1], -q[2], -q[3]}, t[4];
-  rq_mul(t, q, p);
-  rq_mul(t, t, qc);
+  qt_quat_mul(t, q, p);
+  qt_quat_mul(t, t, qc);
   r[0] = t[1];
   r[1] = t[2];
   r[2] = t[3];
@@ -201,7 +195,7 @@ static void rq_hinge(double q[4], const qmb_hinge *h, const double *enc) {
   hq[1] = s * (double)h->axis[0];
   hq[2] = s * (double)h->axis[1];
   hq[3] = s * (double)h->axis[2];
-  rq_mul(q, q, hq);
+  qt_quat_mul(q, q, hq);
 }
 
 static void ref_fk(const qmb_model *m, const double p0[3], const double q0[4], const double *enc,
@@ -225,7 +219,7 @@ static void ref_fk(const qmb_model *m, const double p0[3], const double q0[4], c
       qc[1] = -qc[1];
       qc[2] = -qc[2];
       qc[3] = -qc[3];
-      rq_mul(q, quat[a], qp);
+      qt_quat_mul(q, quat[a], qp);
       for (k = 0; k < 3; k++) u[k] = (double)J->pos_parent[k];
       rq_rot(t, quat[a], u);
       for (k = 0; k < 3; k++) pos[b][k] = pos[a][k] + t[k];
@@ -237,7 +231,7 @@ static void ref_fk(const qmb_model *m, const double p0[3], const double q0[4], c
         for (k = 0; k < 3; k++) pos[b][k] += t[k];
         rq_hinge(q, &J->hinge[h], enc);
       }
-      rq_mul(quat[b], q, qc);
+      qt_quat_mul(quat[b], q, qc);
       for (k = 0; k < 3; k++) u[k] = (double)J->pos_child[k];
       rq_rot(t, quat[b], u);
       for (k = 0; k < 3; k++) pos[b][k] -= t[k];
@@ -261,7 +255,7 @@ static void ref_fk(const qmb_model *m, const double p0[3], const double q0[4], c
     rq_rot(t, pq, u);
     for (k = 0; k < 3; k++) kp[i][k] = pp[k] + t[k];
     rq_of_real(q, K->quat);
-    rq_mul(kq[i], pq, q);
+    qt_quat_mul(kq[i], pq, q);
     rq_hinge(kq[i], &K->hinge, enc);
     for (k = 0; k < 3; k++) u[k] = (double)K->ipos[k];
     rq_rot(t, kq[i], u);
@@ -286,7 +280,7 @@ static double dist3(const double a[3], const double b[3]) {
 /* rotation angle between two unit quaternions (sign-blind) */
 static double qangle(const double a[4], const double b[4]) {
   double ac[4] = {a[0], -a[1], -a[2], -a[3]}, d[4], v;
-  rq_mul(d, ac, b);
+  qt_quat_mul(d, ac, b);
   v = sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3]);
   return 2.0 * atan2(v, fabs(d[0]));
 }
@@ -529,7 +523,7 @@ START_TEST(test_table) {
       rq_rot(w, bq, u);
       for (k = 0; k < 3; k++) p[k] = (double)pos[b][k] + w[k];
       for (k = 0; k < 4; k++) sqd[k] = (double)sq[k];
-      rq_mul(q, bq, sqd);
+      qt_quat_mul(q, bq, sqd);
       if (c->vsites) {
         /* a site of the generator's: MuJoCo's body pose and the definition */
         const vsite *v = &c->vsites[i + (m->nimu ? 0 : 1)];
@@ -852,11 +846,4 @@ static Suite *gen_suite(void) {
   return s;
 }
 
-int main(void) {
-  SRunner *sr = srunner_create(gen_suite());
-  int nf;
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
-}
+CHECK_MAIN(gen_suite)

@@ -4,6 +4,7 @@
 #include <check.h>
 #include <stdint.h>
 
+#include "../check_main.h"
 #include "est_seq.h"
 
 #define US 5000 /* 5 ms */
@@ -123,10 +124,4 @@ static Suite *suite(void) {
   return s;
 }
 
-int main(void) {
-  SRunner *r = srunner_create(suite());
-  srunner_run_all(r, CK_NORMAL);
-  int failed = srunner_ntests_failed(r);
-  srunner_free(r);
-  return failed ? 1 : 0;
-}
+CHECK_MAIN(suite)

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "../check_main.h"
 #include "legodo.h"
 #include "qmb_model_nao.h"
 #include "qmb_tool.h"
@@ -463,10 +464,4 @@ static Suite *suite(void) {
   return s;
 }
 
-int main(void) {
-  SRunner *r = srunner_create(suite());
-  srunner_run_all(r, CK_NORMAL);
-  int failed = srunner_ntests_failed(r);
-  srunner_free(r);
-  return failed ? 1 : 0;
-}
+CHECK_MAIN(suite)

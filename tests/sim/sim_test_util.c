@@ -8,6 +8,8 @@
 #include <string.h>
 #include <sys/wait.h>
 
+#include "../check_main.h"
+
 #include <lcm/eventlog.h>
 
 #include "qmb_meta_t.h"
@@ -28,11 +30,7 @@ int st_run_suite(const char *name, double timeout, const TTest *const *tests, in
   tcase_set_timeout(tc, timeout);
   for (int i = 0; i < n; i++) tcase_add_test(tc, tests[i]);
   suite_add_tcase(s, tc);
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_NORMAL);
-  int nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return check_run(s);
 }
 
 int st_run(const char *exe, const char *args) {

@@ -7,13 +7,7 @@ static qmb_data d;
 
 static void one_body(qmb_model *m) {
   rng_t r = {1};
-  memset(m, 0, sizeof *m);
-  m->config_tag = QMB_CONFIG_TAG;
-  m->name = "one";
-  m->nbody = 1;
-  m->gravity[2] = (qmb_real)-9.81;
-  qmb_default_options(&m->opt);
-  tm_body(&r, &m->body[0]);
+  tm_model(m, "one", 1, 0, &r);
 }
 
 /* an IMU on the root, off its centre of mass, with a rotated mount */

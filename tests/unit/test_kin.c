@@ -9,14 +9,7 @@ static qmb_data d;
  * the second joint with an offset between its two hinges (y then x) */
 static void arm(qmb_model *m) {
   rng_t r = {3};
-  memset(m, 0, sizeof *m);
-  m->config_tag = QMB_CONFIG_TAG;
-  m->name = "arm";
-  m->nbody = 3;
-  m->njoint = 2;
-  m->gravity[2] = (qmb_real)-9.81;
-  qmb_default_options(&m->opt);
-  for (int i = 0; i < 3; i++) tm_body(&r, &m->body[i]);
+  tm_model(m, "arm", 3, 2, &r);
   for (int j = 0; j < 2; j++) {
     qmb_joint *jt = &m->joint[j];
     jt->parent = j;

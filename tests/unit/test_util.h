@@ -13,6 +13,8 @@
 #include "qmb_la.h"
 #include "qmb_quat.h"
 
+#include "../check_main.h"
+
 #ifdef QMB_USE_FLOAT
 #define TOL(d, f) (f)
 #else
@@ -71,17 +73,24 @@ static inline void tm_body(rng_t *r, qmb_body *b) {
   b->vel_std0 = (qmb_real)0.1;
 }
 
+/* the start of every test model: zeros, the configuration tag, the name,
+ * nbody random bodies (tm_body, drawn from r in order) and njoint joints
+ * to be filled in, gravity -9.81 m/s^2 along z, the default options */
+static inline void tm_model(qmb_model *m, const char *name, int nbody, int njoint, rng_t *r) {
+  memset(m, 0, sizeof *m);
+  m->config_tag = QMB_CONFIG_TAG;
+  m->name = name;
+  m->nbody = nbody;
+  m->njoint = njoint;
+  m->gravity[2] = (qmb_real)-9.81;
+  qmb_default_options(&m->opt);
+  for (int i = 0; i < nbody; i++) tm_body(r, &m->body[i]);
+}
+
 /* a tree model: parent[i] for bodies 1..n-1 (parent[i] < i), random joint
  * frames, 1..max_hinge hinges with random axes, each measured */
 static inline void tm_tree(rng_t *r, qmb_model *m, int n, const int *parent, int max_hinge) {
-  memset(m, 0, sizeof *m);
-  m->config_tag = QMB_CONFIG_TAG;
-  m->name = "test";
-  m->nbody = n;
-  m->njoint = n - 1;
-  m->gravity[2] = (qmb_real)-9.81;
-  qmb_default_options(&m->opt);
-  for (int i = 0; i < n; i++) tm_body(r, &m->body[i]);
+  tm_model(m, "test", n, n - 1, r);
   int ne = 0;
   for (int j = 0; j < n - 1; j++) {
     qmb_joint *jt = &m->joint[j];
@@ -147,14 +156,7 @@ static inline void tm_contact_forces(qmb_model *m, qmb_real on, qmb_real off) {
  * under each foot with four force sensors; an IMU (3-axis acc, x-y gyro) */
 static inline void tm_biped(qmb_model *m) {
   rng_t r = {7};
-  memset(m, 0, sizeof *m);
-  m->config_tag = QMB_CONFIG_TAG;
-  m->name = "biped";
-  m->nbody = 7;
-  m->njoint = 6;
-  m->gravity[2] = (qmb_real)-9.81;
-  qmb_default_options(&m->opt);
-  for (int i = 0; i < 7; i++) tm_body(&r, &m->body[i]);
+  tm_model(m, "biped", 7, 6, &r);
   const qmb_real ex[3] = {1, 0, 0}, ey[3] = {0, 1, 0}, ez[3] = {0, 0, 1};
   int e = 0;
   for (int leg = 0; leg < 2; leg++) {
@@ -256,13 +258,6 @@ static inline void tm_biped_input(qmb_input *in, const qmb_real enc[12], qmb_rea
   }
 }
 
-#define RUN_SUITE(fn)                   \
-  int main(void) {                      \
-    SRunner *sr = srunner_create(fn()); \
-    srunner_run_all(sr, CK_NORMAL);     \
-    int nf = srunner_ntests_failed(sr); \
-    srunner_free(sr);                   \
-    return nf == 0 ? 0 : 1;             \
-  }
+#define RUN_SUITE(fn) CHECK_MAIN(fn)
 
 #endif /* QMB_TEST_UTIL_H */
