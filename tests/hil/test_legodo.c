@@ -176,6 +176,15 @@ static void walk_start(walk *w, double p0[3]) {
   p0[2] = 0.33;
 }
 
+/* the walk's start (p0: the torso's position) and leg odometry reset there,
+ * torso level */
+static void start_walk(legodo *lo, walk *w, double p0[3]) {
+  walk_start(w, p0);
+  qmb_real rp[3] = {p0[0], p0[1], p0[2]}, rq[4] = {1, 0, 0, 0}, e[QMB_MAX_ENCODERS];
+  for (int i = 0; i < M()->nenc; i++) e[i] = w->enc[i];
+  ck_assert_int_eq(legodo_reset(lo, rp, rq, e), QMB_OK);
+}
+
 /* runs the walk; returns the largest deviation from the truth (torso pose,
  * CoM) and the support switches; support[s] = the support in the middle of
  * single support s */
@@ -191,10 +200,7 @@ static void run_walk(const legodo_params *par, const double *offset, walk_result
   ck_assert_int_eq(legodo_init(&lo, M(), par), QMB_OK);
   walk w;
   double p[3], sp[2][3], sq[2][4];
-  walk_start(&w, p);
-  qmb_real rp[3] = {p[0], p[1], p[2]}, rq[4] = {1, 0, 0, 0}, e[QMB_MAX_ENCODERS];
-  for (int i = 0; i < M()->nenc; i++) e[i] = w.enc[i];
-  ck_assert_int_eq(legodo_reset(&lo, rp, rq, e), QMB_OK);
+  start_walk(&lo, &w, p);
   /* the truth: the stance sole stays where it was at the start (left foot) */
   soles(w.enc, sp, sq);
   double anchor[3] = {p[0] + sp[0][0], p[1] + sp[0][1], p[2] + sp[0][2]};
@@ -227,7 +233,7 @@ static void run_walk(const legodo_params *par, const double *offset, walk_result
       for (int k = 0; k < 3; k++) dp = fmax(dp, fabs(o.frame_pos[k] - tp[k]));
       r->err_pos = fmax(r->err_pos, dp);
       r->err_rot = fmax(r->err_rot, qt_quat_angle(o.body[0].quat));
-      qmb_real tq[4] = {1, 0, 0, 0}, tpr[3] = {tp[0], tp[1], tp[2]}, com[3];
+      qmb_real tq[4] = {1, 0, 0, 0}, tpr[3] = {tp[0], tp[1], tp[2]}, com[3], e[QMB_MAX_ENCODERS];
       for (int i = 0; i < M()->nenc; i++) e[i] = w.enc[i];
       ck_assert_int_eq(qmb_kinematic_com(M(), tpr, tq, e, com), QMB_OK);
       for (int k = 0; k < 3; k++) r->err_com = fmax(r->err_com, fabs(o.com[k] - com[k]));
@@ -319,10 +325,7 @@ START_TEST(standing_still) {
   ck_assert_int_eq(legodo_init(&lo, M(), NULL), QMB_OK);
   walk w;
   double p[3];
-  walk_start(&w, p);
-  qmb_real rp[3] = {p[0], p[1], p[2]}, rq[4] = {1, 0, 0, 0}, e[QMB_MAX_ENCODERS];
-  for (int i = 0; i < M()->nenc; i++) e[i] = w.enc[i];
-  ck_assert_int_eq(legodo_reset(&lo, rp, rq, e), QMB_OK);
+  start_walk(&lo, &w, p);
   g_rng = 99;
   sense se = {.gyro_bias = {0.01, -0.012}, .gyro_noise = 0.0087, .acc_noise = 0.15};
   memcpy(se.enc, w.enc, sizeof se.enc);
@@ -365,10 +368,7 @@ START_TEST(switch_hysteresis) {
   ck_assert_int_eq(legodo_init(&lo, M(), &par), QMB_OK);
   walk w;
   double p[3];
-  walk_start(&w, p);
-  qmb_real rp[3] = {p[0], p[1], p[2]}, rq[4] = {1, 0, 0, 0}, e[QMB_MAX_ENCODERS];
-  for (int i = 0; i < M()->nenc; i++) e[i] = w.enc[i];
-  ck_assert_int_eq(legodo_reset(&lo, rp, rq, e), QMB_OK);
+  start_walk(&lo, &w, p);
   sense se;
   memset(&se, 0, sizeof se);
   memcpy(se.enc, w.enc, sizeof se.enc);
@@ -420,10 +420,7 @@ START_TEST(bad_dt_and_gaps) {
   ck_assert_int_eq(legodo_step(&lo, &in), QMB_ERR_NOT_INIT);
   walk w;
   double p[3];
-  walk_start(&w, p);
-  qmb_real rp[3] = {p[0], p[1], p[2]}, rq[4] = {1, 0, 0, 0}, e[QMB_MAX_ENCODERS];
-  for (int i = 0; i < M()->nenc; i++) e[i] = w.enc[i];
-  ck_assert_int_eq(legodo_reset(&lo, rp, rq, e), QMB_OK);
+  start_walk(&lo, &w, p);
   sense se;
   memset(&se, 0, sizeof se);
   memcpy(se.enc, w.enc, sizeof se.enc);

@@ -175,6 +175,44 @@ static void solution(const qmb_model *m, double *xi) {
 }
 #endif
 
+#ifndef QMB_USE_FLOAT
+#define DMAX (12 * QMB_MAX_BODIES + QMB_NC) /* the dense reference's dimension */
+static double Sig[DMAX][DMAX], SJ[DMAX][QMB_MAX_ROWS];
+static qmb_real A[QMB_MAX_ROWS * QMB_MAX_ROWS];
+
+/* the dense reference of one update with the rows J (nrow of them, D
+ * columns) and compliances alpha: the structured prior Sig (every body's own
+ * block N0, the active common mode Pc0), SJ = Sig J^T and A = J Sig J^T +
+ * alpha, factorised */
+static void prior_and_gain(int nbody, int D, int nrow, double J[][DMAX], const double *alpha) {
+  memset(Sig, 0, sizeof Sig);
+  for (int b = 1; b < nbody; b++) {
+    for (int i = 0; i < 12; i++) {
+      for (int j = 0; j < 12; j++) Sig[12 * (b - 1) + i][12 * (b - 1) + j] = N0[b][i * 12 + j];
+    }
+  }
+  const int o = 12 * (nbody - 1);
+  for (int a = 0; a < nact; a++) {
+    for (int bb = 0; bb < nact; bb++) Sig[o + a][o + bb] = Pc0[act[a] * QMB_NC + act[bb]];
+  }
+  for (int k = 0; k < D; k++) {
+    for (int r = 0; r < nrow; r++) {
+      double s = 0;
+      for (int l = 0; l < D; l++) s += Sig[k][l] * J[r][l];
+      SJ[k][r] = s;
+    }
+  }
+  for (int r = 0; r < nrow; r++) {
+    for (int q = 0; q < nrow; q++) {
+      double s = r == q ? alpha[r] : 0;
+      for (int k = 0; k < D; k++) s += J[r][k] * SJ[k][q];
+      A[r * nrow + q] = (qmb_real)s;
+    }
+  }
+  ck_assert_int_eq(qmb_la_chol(A, nrow, nrow, NULL), 0);
+}
+#endif
+
 static void check_projection(const qmb_model *m, double gtol) {
   (void)gtol; /* (float builds skip the optimality checks) */
   qmb_status st = qmb_project_pos(m, &d);
@@ -230,8 +268,7 @@ static void check_projection(const qmb_model *m, double gtol) {
   /* covariance update: Sigma - Sigma J^T (J Sigma J^T + alpha)^-1 J Sigma with
    * J numerical at the solution; the library keeps the exact blocks of
    * every body's own part and of the common mode */
-  static double J[QMB_MAX_ROWS][12 * QMB_MAX_BODIES + QMB_NC],
-      Sig[12 * QMB_MAX_BODIES + QMB_NC][12 * QMB_MAX_BODIES + QMB_NC];
+  static double J[QMB_MAX_ROWS][DMAX];
   double cp[QMB_MAX_ROWS], cm[QMB_MAX_ROWS], alpha[QMB_MAX_ROWS];
   int nrow = eval(m, xi, c, alpha);
   for (int k = 0; k < D; k++) {
@@ -243,34 +280,8 @@ static void check_projection(const qmb_model *m, double gtol) {
     xi[k] = keep;
     for (int r = 0; r < nrow; r++) J[r][k] = (cp[r] - cm[r]) / (2 * h);
   }
-  memset(Sig, 0, sizeof Sig);
-  for (int b = 1; b < m->nbody; b++) {
-    for (int i = 0; i < 12; i++) {
-      for (int j = 0; j < 12; j++) Sig[12 * (b - 1) + i][12 * (b - 1) + j] = N0[b][i * 12 + j];
-    }
-  }
   const int o = 12 * (m->nbody - 1);
-  for (int a = 0; a < nact; a++) {
-    for (int bb = 0; bb < nact; bb++) Sig[o + a][o + bb] = Pc0[act[a] * QMB_NC + act[bb]];
-  }
-  /* A = J Sig J^T + alpha, SJ = Sig J^T */
-  static double SJ[12 * QMB_MAX_BODIES + QMB_NC][QMB_MAX_ROWS];
-  static qmb_real A[QMB_MAX_ROWS * QMB_MAX_ROWS];
-  for (int k = 0; k < D; k++) {
-    for (int r = 0; r < nrow; r++) {
-      double s = 0;
-      for (int l = 0; l < D; l++) s += Sig[k][l] * J[r][l];
-      SJ[k][r] = s;
-    }
-  }
-  for (int r = 0; r < nrow; r++) {
-    for (int q = 0; q < nrow; q++) {
-      double s = r == q ? alpha[r] : 0;
-      for (int k = 0; k < D; k++) s += J[r][k] * SJ[k][q];
-      A[r * nrow + q] = (qmb_real)s;
-    }
-  }
-  ck_assert_int_eq(qmb_la_chol(A, nrow, nrow, NULL), 0);
+  prior_and_gain(m->nbody, D, nrow, J, alpha);
   /* posterior block (k, l) = Sig - SJ_k A^-1 SJ_l^T, compared for the own
    * blocks and the common mode */
   static double W[12 * QMB_MAX_BODIES + QMB_NC][QMB_MAX_ROWS];
@@ -374,7 +385,7 @@ START_TEST(test_motion_kalman) {
   memcpy(d.anchor_pos, apos0, sizeof apos0);
   memcpy(d.anchor_quat, aquat0, sizeof aquat0);
   int nrow, nblk = qmb_constraint_vel(&m, &d, &nrow, 0);
-  static double J[QMB_MAX_ROWS][12 * QMB_MAX_BODIES + QMB_NC], c[QMB_MAX_ROWS], alpha[QMB_MAX_ROWS];
+  static double J[QMB_MAX_ROWS][DMAX], c[QMB_MAX_ROWS], alpha[QMB_MAX_ROWS];
   memset(J, 0, sizeof J);
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &d.scratch.blk[k];
@@ -401,33 +412,7 @@ START_TEST(test_motion_kalman) {
       }
     }
   }
-  static double Sig[12 * QMB_MAX_BODIES + QMB_NC][12 * QMB_MAX_BODIES + QMB_NC];
-  memset(Sig, 0, sizeof Sig);
-  for (int b = 1; b < m.nbody; b++) {
-    for (int i = 0; i < 12; i++) {
-      for (int j = 0; j < 12; j++) Sig[12 * (b - 1) + i][12 * (b - 1) + j] = N0[b][i * 12 + j];
-    }
-  }
-  for (int a = 0; a < nact; a++) {
-    for (int bb = 0; bb < nact; bb++) Sig[o + a][o + bb] = Pc0[act[a] * QMB_NC + act[bb]];
-  }
-  static double SJ[12 * QMB_MAX_BODIES + QMB_NC][QMB_MAX_ROWS];
-  static qmb_real A[QMB_MAX_ROWS * QMB_MAX_ROWS];
-  for (int k = 0; k < D; k++) {
-    for (int row = 0; row < nrow; row++) {
-      double s = 0;
-      for (int l = 0; l < D; l++) s += Sig[k][l] * J[row][l];
-      SJ[k][row] = s;
-    }
-  }
-  for (int a = 0; a < nrow; a++) {
-    for (int b = 0; b < nrow; b++) {
-      double s = a == b ? alpha[a] : 0;
-      for (int k = 0; k < D; k++) s += J[a][k] * SJ[k][b];
-      A[a * nrow + b] = (qmb_real)s;
-    }
-  }
-  ck_assert_int_eq(qmb_la_chol(A, nrow, nrow, NULL), 0);
+  prior_and_gain(m.nbody, D, nrow, J, alpha);
   qmb_real lam[QMB_MAX_ROWS];
   for (int a = 0; a < nrow; a++) lam[a] = (qmb_real)-c[a];
   qmb_la_chol_solve(A, nrow, nrow, lam);
