@@ -113,6 +113,95 @@ static void parse(int argc, char **argv, opts *o) {
   o->late = qt_opt_long("LATE", argv[optind + 3], 0, 1000000);
 }
 
+/* what was done, for the summary line */
+typedef struct counts_ {
+  long drop, late, burst, offset, extra;
+} counts;
+
+/* whether sample s is kept (not dropped alone or in a burst) and held back
+ * to come late; its force readings offset */
+static void judge(const opts *o, qmb_sensor_t *s, const double *offset, counts *n, int *keep,
+                  int *hold) {
+  long q = (long)s->seq;
+  *keep = 1;
+  *hold = 0;
+  if (o->drop > 0 && q % o->drop == o->drop - 1) {
+    *keep = 0;
+    n->drop++;
+  } else if (o->burst_period > 0 && q % o->burst_period >= o->burst_period - o->burst_len) {
+    *keep = 0;
+    n->burst++;
+  }
+  if (*keep && o->late > 0 && q > 0 && q % o->late == o->late / 2) *hold = 1;
+  if (o->fsr_offset > 0) {
+    for (int i = 0; i < s->nfsr && i < MAX_FSR; i++) s->fsr[i] += offset[i];
+    n->offset++;
+  }
+}
+
+/* the corrupt copies of sample s asked for, right before the good one */
+static void put_corrupt_copies(const opts *o, const lcm_eventlog_event_t *ev, const qmb_sensor_t *s,
+                               counts *n) {
+  qmb_sensor_t c = *s;
+  if (s->seq == o->seq_max) {
+    c.seq = INT64_MAX;
+    put_sensor(ev, &c);
+    n->extra++;
+  }
+  c = *s;
+  if (s->seq == o->seq_neg) {
+    c.seq = -s->seq - 1;
+    put_sensor(ev, &c);
+    n->extra++;
+  }
+  c = *s;
+  if (s->seq == o->utime_min) {
+    c.utime = INT64_MIN;
+    put_sensor(ev, &c);
+    n->extra++;
+  }
+}
+
+/* one pass over the input log; 1 if it stopped at --restart's sample (pass 0) */
+static int mangle_pass(const opts *o, const char *inpath, int pass, const double *offset,
+                       counts *n) {
+  lcm_eventlog_t *in = lcm_eventlog_create(inpath, "r");
+  if (!in) qt_die("cannot read %s", inpath);
+  lcm_eventlog_event_t *ev, *held = NULL;
+  int stop = 0;
+  while (!stop && (ev = lcm_eventlog_read_next_event(in)) != NULL) {
+    int is_sensor = strcmp(ev->channel, "QMB_SENSOR") == 0;
+    qmb_sensor_t s;
+    int ok = is_sensor && qmb_sensor_t_decode_checked(ev->data, ev->datalen, &s) == 0;
+    int keep = 1, hold = 0;
+    if (ok) judge(o, &s, offset, n, &keep, &hold);
+    if (ok && keep) put_corrupt_copies(o, ev, &s, n);
+    if (keep) {
+      if (ok && o->fsr_offset > 0)
+        put_sensor(ev, &s);
+      else
+        put(ev);
+    }
+    if (ok && keep) {
+      if (held) {
+        put(held); /* the held sample again, now older than the one just sent */
+        lcm_eventlog_free_event(held);
+        held = NULL;
+        n->late++;
+      }
+      if (pass == 0 && s.seq == o->restart) stop = 1;
+    }
+    if (ok) qmb_sensor_t_decode_cleanup(&s);
+    if (hold)
+      held = ev;
+    else
+      lcm_eventlog_free_event(ev);
+  }
+  if (held) lcm_eventlog_free_event(held);
+  lcm_eventlog_destroy(in);
+  return stop;
+}
+
 int main(int argc, char **argv) {
   qt_set_prog("hil_log_mangle");
   opts o;
@@ -127,82 +216,14 @@ int main(int argc, char **argv) {
     for (int i = 0; i < 8; i++) printf(" %.3f", offset[i]);
     printf(" ...\n");
   }
-  long ndrop = 0, nlate = 0, nburst = 0, noffset = 0, nextra = 0;
+  counts n = {0, 0, 0, 0, 0};
   int restarted = 0;
   for (int pass = 0; pass < 2; pass++) {
-    lcm_eventlog_t *in = lcm_eventlog_create(inpath, "r");
-    if (!in) qt_die("cannot read %s", inpath);
-    lcm_eventlog_event_t *ev, *held = NULL;
-    int stop = 0;
-    while (!stop && (ev = lcm_eventlog_read_next_event(in)) != NULL) {
-      int is_sensor = strcmp(ev->channel, "QMB_SENSOR") == 0;
-      qmb_sensor_t s;
-      int ok = is_sensor && qmb_sensor_t_decode_checked(ev->data, ev->datalen, &s) == 0;
-      int keep = 1, hold = 0;
-      if (ok) {
-        long q = (long)s.seq;
-        if (o.drop > 0 && q % o.drop == o.drop - 1) {
-          keep = 0;
-          ndrop++;
-        } else if (o.burst_period > 0 && q % o.burst_period >= o.burst_period - o.burst_len) {
-          keep = 0;
-          nburst++;
-        }
-        if (keep && o.late > 0 && q > 0 && q % o.late == o.late / 2) hold = 1;
-        if (o.fsr_offset > 0) {
-          for (int i = 0; i < s.nfsr && i < MAX_FSR; i++) s.fsr[i] += offset[i];
-          noffset++;
-        }
-      }
-      if (ok && keep) {
-        /* the corrupt copies go right before the good sample */
-        qmb_sensor_t c = s;
-        if (s.seq == o.seq_max) {
-          c.seq = INT64_MAX;
-          put_sensor(ev, &c);
-          nextra++;
-        }
-        c = s;
-        if (s.seq == o.seq_neg) {
-          c.seq = -s.seq - 1;
-          put_sensor(ev, &c);
-          nextra++;
-        }
-        c = s;
-        if (s.seq == o.utime_min) {
-          c.utime = INT64_MIN;
-          put_sensor(ev, &c);
-          nextra++;
-        }
-      }
-      if (keep) {
-        if (ok && o.fsr_offset > 0)
-          put_sensor(ev, &s);
-        else
-          put(ev);
-      }
-      if (ok && keep) {
-        if (held) {
-          put(held); /* the held sample again, now older than the one just sent */
-          lcm_eventlog_free_event(held);
-          held = NULL;
-          nlate++;
-        }
-        if (pass == 0 && s.seq == o.restart) stop = 1;
-      }
-      if (ok) qmb_sensor_t_decode_cleanup(&s);
-      if (hold)
-        held = ev;
-      else
-        lcm_eventlog_free_event(ev);
-    }
-    if (held) lcm_eventlog_free_event(held);
-    lcm_eventlog_destroy(in);
-    if (!stop) break;
+    if (!mangle_pass(&o, inpath, pass, offset, &n)) break;
     restarted = 1;
   }
   lcm_eventlog_destroy(g_out);
-  printf("dropped %ld late %ld burst-dropped %ld offset %ld corrupt %ld restarted %d\n", ndrop,
-         nlate, nburst, noffset, nextra, restarted);
+  printf("dropped %ld late %ld burst-dropped %ld offset %ld corrupt %ld restarted %d\n", n.drop,
+         n.late, n.burst, n.offset, n.extra, restarted);
   return 0;
 }

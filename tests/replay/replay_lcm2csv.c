@@ -31,6 +31,66 @@ static double uniform(void) { /* [-1, 1) */
   return (double)((g_rng * 2685821657736338717ull) >> 11) / 4503599627370496.0 - 1.0;
 }
 
+/* the CSV's metadata and header line from the log's meta_t; truth: the
+ * root's truth columns, com: the CoM's too */
+static void write_header(FILE *out, const qmb_meta_t *m, int truth, int com) {
+  fprintf(out, "# qmb-csv 1\n# robot=nao\n# dt=%.9g\n# source=qmb-sim %s seed %lld\n", m->dt,
+          m->scenario, (long long)m->seed);
+  fputs("t,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z", out);
+  for (int i = 0; i < m->nenc; i++) fprintf(out, ",enc:%s", m->enc_name[i]);
+  for (int i = 0; i < m->nfsr; i++) fprintf(out, ",fsr:%s", m->fsr_name[i]);
+  if (truth) {
+    fputs(
+        ",truth_px,truth_py,truth_pz,truth_qw,truth_qx,truth_qy,truth_qz,truth_vx,"
+        "truth_vy,truth_vz,truth_wx,truth_wy,truth_wz",
+        out);
+    if (com)
+      fputs(
+          ",truth_com_x,truth_com_y,truth_com_z,truth_comvel_x,truth_comvel_y,"
+          "truth_comvel_z",
+          out);
+  }
+  fputc('\n', out);
+}
+
+/* one sample with its truth as a CSV row, its time late by jitter s */
+static void write_row(FILE *out, const qmb_sensor_t *s, const qmb_truth_t *t, int nenc, int nfsr,
+                      int truth, int com, double jitter) {
+  double tt = (double)s->utime * 1e-6 + jitter;
+  fprintf(out, "%.9f", tt);
+  for (int k = 0; k < 3; k++) fprintf(out, s->acc_valid ? ",%.9g" : ",", s->acc[k]);
+  for (int k = 0; k < 3; k++) {
+    if (s->gyro_valid[k])
+      fprintf(out, ",%.9g", s->gyro[k]);
+    else
+      fputc(',', out);
+  }
+  for (int i = 0; i < nenc; i++) {
+    if (s->enc_valid[i])
+      fprintf(out, ",%.9g", s->enc[i]);
+    else
+      fputs(",nan", out);
+  }
+  for (int i = 0; i < nfsr; i++) fprintf(out, ",%.9g", s->fsr[i]);
+  if (truth) {
+    const double *p = t->frame_pos[0], *q = t->quat[0], *w = t->angvel[0];
+    double r[3], v[3];
+    for (int k = 0; k < 3; k++) r[k] = t->pos[0][k] - p[k];
+    double cr[3] = {w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2],
+                    w[0] * r[1] - w[1] * r[0]};
+    for (int k = 0; k < 3; k++) v[k] = t->vel[0][k] - cr[k];
+    for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", p[k]);
+    for (int k = 0; k < 4; k++) fprintf(out, ",%.17g", q[k]);
+    for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", v[k]);
+    for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", w[k]);
+    if (com) {
+      for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", t->com[k]);
+      for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", t->com_vel[k]);
+    }
+  }
+  fputc('\n', out);
+}
+
 int main(int argc, char **argv) {
   qt_set_prog("replay_lcm2csv");
   double jitter = 0;
@@ -58,7 +118,6 @@ int main(int argc, char **argv) {
   FILE *out = fopen(argv[optind + 1], "w");
   if (!in || !out) qt_die("cannot open the files");
   int have_meta = 0, nenc = 0, nfsr = 0;
-  double dt = 0.005;
   static qmb_sensor_t s;
   int have_s = 0;
   long rows = 0;
@@ -70,24 +129,7 @@ int main(int argc, char **argv) {
         have_meta = 1;
         nenc = m.nenc;
         nfsr = m.nfsr;
-        dt = m.dt;
-        fprintf(out, "# qmb-csv 1\n# robot=nao\n# dt=%.9g\n# source=qmb-sim %s seed %lld\n", dt,
-                m.scenario, (long long)m.seed);
-        fputs("t,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z", out);
-        for (int i = 0; i < nenc; i++) fprintf(out, ",enc:%s", m.enc_name[i]);
-        for (int i = 0; i < nfsr; i++) fprintf(out, ",fsr:%s", m.fsr_name[i]);
-        if (truth) {
-          fputs(
-              ",truth_px,truth_py,truth_pz,truth_qw,truth_qx,truth_qy,truth_qz,truth_vx,"
-              "truth_vy,truth_vz,truth_wx,truth_wy,truth_wz",
-              out);
-          if (com)
-            fputs(
-                ",truth_com_x,truth_com_y,truth_com_z,truth_comvel_x,truth_comvel_y,"
-                "truth_comvel_z",
-                out);
-        }
-        fputc('\n', out);
+        write_header(out, &m, truth, com);
         qmb_meta_t_decode_cleanup(&m);
       }
     } else if (strcmp(ev->channel, "QMB_SENSOR") == 0 && have_meta) {
@@ -98,39 +140,7 @@ int main(int argc, char **argv) {
       qmb_truth_t t;
       if (qmb_truth_t_decode_checked(ev->data, ev->datalen, &t) == 0 && t.seq == s.seq &&
           t.nbody > 0) {
-        double tt = (double)s.utime * 1e-6 + jitter * uniform();
-        fprintf(out, "%.9f", tt);
-        for (int k = 0; k < 3; k++) fprintf(out, s.acc_valid ? ",%.9g" : ",", s.acc[k]);
-        for (int k = 0; k < 3; k++) {
-          if (s.gyro_valid[k])
-            fprintf(out, ",%.9g", s.gyro[k]);
-          else
-            fputc(',', out);
-        }
-        for (int i = 0; i < nenc; i++) {
-          if (s.enc_valid[i])
-            fprintf(out, ",%.9g", s.enc[i]);
-          else
-            fputs(",nan", out);
-        }
-        for (int i = 0; i < nfsr; i++) fprintf(out, ",%.9g", s.fsr[i]);
-        if (truth) {
-          const double *p = t.frame_pos[0], *q = t.quat[0], *w = t.angvel[0];
-          double r[3], v[3];
-          for (int k = 0; k < 3; k++) r[k] = t.pos[0][k] - p[k];
-          double cr[3] = {w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2],
-                          w[0] * r[1] - w[1] * r[0]};
-          for (int k = 0; k < 3; k++) v[k] = t.vel[0][k] - cr[k];
-          for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", p[k]);
-          for (int k = 0; k < 4; k++) fprintf(out, ",%.17g", q[k]);
-          for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", v[k]);
-          for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", w[k]);
-          if (com) {
-            for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", t.com[k]);
-            for (int k = 0; k < 3; k++) fprintf(out, ",%.17g", t.com_vel[k]);
-          }
-        }
-        fputc('\n', out);
+        write_row(out, &s, &t, nenc, nfsr, truth, com, jitter * uniform());
         rows++;
       }
       qmb_truth_t_decode_cleanup(&t);

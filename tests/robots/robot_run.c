@@ -435,16 +435,29 @@ static void usage(FILE *f) {
       qt_prog());
 }
 
-int main(int argc, char **argv) {
-  static qmb_data est;
-  static double tstep[MAX_STEPS];
-  const char *model = NULL, *csv_path = NULL;
-  double duration = 12.5, max_pos = 0.01, max_tilt = 1, max_yaw = 1, max_com = 0.01;
-  double fsr_scale[QMB_MAX_CONTACTS], fsr_offset[QMB_MAX_CONTACTS], upper_factor = 1,
-                                                                    max_single = 0.05, enc_gain = 1;
-  double acc_bias = 0, gyro_bias = 0;
-  int flip = -1, bad_dt = -1, nstep, c;
-  const script *sc = NULL;
+/* the command line */
+typedef struct {
+  const char *model, *csv_path;
+  double duration, max_pos, max_tilt, max_yaw, max_com, upper_factor, max_single;
+  double fsr_scale[QMB_MAX_CONTACTS], fsr_offset[QMB_MAX_CONTACTS];
+  double enc_gain, acc_bias, gyro_bias;
+  int flip, bad_dt;
+} run_opts;
+
+/* --fsr-scale / --fsr-offset C:V */
+static void parse_fsr(run_opts *o, int c, char *arg) {
+  const char *opt = c == 's' ? "--fsr-scale" : "--fsr-offset";
+  char *colon = strchr(arg, ':');
+  if (!colon) qt_usage_error("%s: expected C:V, got '%s'", opt, arg);
+  *colon = 0;
+  int ci = qt_opt_int(opt, arg, 0, TABLE.ncontact - 1);
+  if (c == 's')
+    o->fsr_scale[ci] = qt_opt_double(opt, colon + 1, 0, 100);
+  else
+    o->fsr_offset[ci] = qt_opt_double(opt, colon + 1, -1000, 1000);
+}
+
+static void parse_args(int argc, char **argv, run_opts *o) {
   static const struct option lo[] = {{"model", 1, 0, 'm'},
                                      {"duration", 1, 0, 'd'},
                                      {"max-pos-err", 1, 0, 'p'},
@@ -464,60 +477,268 @@ int main(int argc, char **argv) {
                                      {"single-pos-err", 1, 0, 'g'},
                                      {"help", 0, 0, 'h'},
                                      {0, 0, 0, 0}};
+  *o = (run_opts){.duration = 12.5,
+                  .max_pos = 0.01,
+                  .max_tilt = 1,
+                  .max_yaw = 1,
+                  .max_com = 0.01,
+                  .upper_factor = 1,
+                  .max_single = 0.05,
+                  .enc_gain = 1,
+                  .flip = -1,
+                  .bad_dt = -1};
+  for (int c = 0; c < QMB_MAX_CONTACTS; c++) o->fsr_scale[c] = 1, o->fsr_offset[c] = 0;
+  for (int c; (c = getopt_long(argc, argv, "", lo, NULL)) != -1;) {
+    switch (c) {
+      case 'm': o->model = optarg; break;
+      case 'd': o->duration = qt_opt_double("--duration", optarg, 0.1, MAX_STEPS * DT); break;
+      case 'p': o->max_pos = qt_opt_double("--max-pos-err", optarg, 0, 100); break;
+      case 't': o->max_tilt = qt_opt_double("--max-tilt-err", optarg, 0, 180); break;
+      case 'y': o->max_yaw = qt_opt_double("--max-yaw-err", optarg, 0, 180); break;
+      case 'c': o->max_com = qt_opt_double("--max-com-err", optarg, 0, 100); break;
+      case 'o': o->csv_path = optarg; break;
+      case 'u': o->upper_factor = qt_opt_double("--upper-factor", optarg, 1, 1000); break;
+      case 'g': o->max_single = qt_opt_double("--single-pos-err", optarg, 0, 100); break;
+      case 'e': o->enc_gain = qt_opt_double("--enc-gain", optarg, 0.5, 2); break;
+      case 'A': o->acc_bias = qt_opt_double("--acc-bias", optarg, -10, 10); break;
+      case 'G': o->gyro_bias = qt_opt_double("--gyro-bias", optarg, -10, 10); break;
+      case 'a': arm_scale = qt_opt_double("--arm-scale", optarg, 0, 10); break;
+      case 'f': o->flip = qt_opt_int("--flip-encoder", optarg, 0, TABLE.nenc - 1); break;
+      case 'b': o->bad_dt = qt_opt_int("--bad-dt-step", optarg, 0, MAX_STEPS - 1); break;
+      case 's':
+      case 'F': parse_fsr(o, c, optarg); break;
+      case 'h': usage(stdout); exit(0);
+      default: usage(stderr); exit(2);
+    }
+  }
+  if (optind != argc) qt_usage_error("unexpected argument '%s'", argv[optind]);
+  if (!o->model) qt_usage_error("--model is required");
+}
+
+/* the sensors of step k with the command line's faults: a flipped
+ * encoder, an encoder gain, IMU biases */
+static void perturb(const run_opts *o, qmb_input *in) {
+  if (o->flip >= 0) in->enc[o->flip] = -in->enc[o->flip];
+  for (int i = 0; i < TABLE.nenc; i++) in->enc[i] *= o->enc_gain;
+  for (int i = 0; i < 3; i++) {
+    in->imu[0].acc[i] += o->acc_bias;
+    in->imu[0].gyro[i] += o->gyro_bias;
+  }
+}
+
+/* what the run found, step by step */
+typedef struct {
+  int nstep, nbad_status, first_bad, nnonfinite, nboth, nsingle, nboth_noncontact, nair_contact;
+  /* per phase: max root position error with both feet loaded, in single
+   * support, tilt, yaw, CoM error */
+  double e[NPHASE][5], zmin, zmax, ttilt, ba_max;
+  double est_contact_frac[QMB_MAX_CONTACTS];
+} tally;
+
+/* one step's errors against MuJoCo's truth (root frame pose rp, rq, CoM) */
+typedef struct {
+  double ep, ec, etilt, eyaw;
+  int finite;
+} step_err;
+
+static step_err step_errors(const qmb_data *est, const double rp[3], const double rq[4],
+                            const double com_true[3]) {
+  step_err r = {0, 0, 0, 0, 1};
+  qmb_body_out root;
+  qmb_real com[3], comv[3];
+  for (int b = 0; b < TABLE.nbody; b++) {
+    qmb_body_out o;
+    qmb_get_body(&TABLE, est, b, &o);
+    r.finite &= finite_n(o.x.p, 3) && finite_n(o.x.q, 4) && finite_n(o.x.v, 3) &&
+                finite_n(o.x.w, 3) && finite_n(o.frame_pos, 3) && finite_n(o.std, QMB_NX);
+  }
+  qmb_get_body(&TABLE, est, 0, &root);
+  qmb_get_com(est, com, comv);
+  r.finite &= finite_n(com, 3) && finite_n(comv, 3);
+  double eq[4];
+  for (int i = 0; i < 3; i++) {
+    r.ep += (root.frame_pos[i] - rp[i]) * (root.frame_pos[i] - rp[i]);
+    r.ec += (com[i] - com_true[i]) * (com[i] - com_true[i]);
+  }
+  r.ep = sqrt(r.ep);
+  r.ec = sqrt(r.ec);
+  for (int i = 0; i < 4; i++) eq[i] = root.x.q[i];
+  r.etilt = qt_tilt_between(eq, rq) * 180 / PI;
+  r.eyaw = fabs(remainder(qt_quat_yaw(eq) - qt_quat_yaw(rq), 2 * PI)) * 180 / PI;
+  return r;
+}
+
+/* one step into the tally: its errors by phase and support (MuJoCo's
+ * truth: a sole carrying > 10 % of the weight is loaded), the contacts */
+static void tally_step(tally *tl, const sim *S, const qmb_data *est, double t, const double *force,
+                       const step_err *r, const double rp[3], const double rq[4]) {
+  int both = 1;
+  for (int cc = 0; cc < TABLE.ncontact; cc++) {
+    both &= force[cc] > 0.1 * S->weight;
+    tl->est_contact_frac[cc] += est->contact_active[cc] ? 1.0 / tl->nstep : 0;
+  }
+  int ph = phase_of(t), nloaded = 0;
+  for (int cc = 0; cc < TABLE.ncontact; cc++) nloaded += force[cc] > 0.1 * S->weight;
+  if (both) {
+    tl->nboth++;
+    if (r->ep > tl->e[ph][0]) tl->e[ph][0] = r->ep;
+    for (int cc = 0; cc < TABLE.ncontact; cc++)
+      if (!est->contact_active[cc]) {
+        tl->nboth_noncontact++;
+        break;
+      }
+  } else if (nloaded == 1) {
+    tl->nsingle++;
+    /* a foot in the air (MuJoCo: no contact force) is not a contact */
+    for (int cc = 0; cc < TABLE.ncontact; cc++)
+      tl->nair_contact += force[cc] == 0 && est->contact_active[cc];
+    if (r->ep > tl->e[ph][1]) tl->e[ph][1] = r->ep;
+  }
+  if (r->etilt > tl->e[ph][2]) tl->e[ph][2] = r->etilt;
+  if (r->eyaw > tl->e[ph][3]) tl->e[ph][3] = r->eyaw;
+  if (r->ec > tl->e[ph][4]) tl->e[ph][4] = r->ec;
+  static const double level[4] = {1, 0, 0, 0};
+  double tt = qt_tilt_between(rq, level);
+  if (tt > tl->ttilt) tl->ttilt = tt;
+  for (int i = 0; i < 3; i++)
+    if (fabs(est->acc_bias[i]) > tl->ba_max) tl->ba_max = fabs(est->acc_bias[i]);
+  if (rp[2] < tl->zmin) tl->zmin = rp[2];
+  if (rp[2] > tl->zmax) tl->zmax = rp[2];
+}
+
+/* the physics steps of one control step from t; the reference moves every
+ * physics step: a reference held for a control step would jerk the joints
+ * at every sample instant */
+static void advance(sim *S, double t, double *ref) {
+  for (int s = 0; s < NSUB; s++) {
+    if (s) {
+      reference(S, t + s * DT / NSUB, ref);
+      apply_pd(S, ref);
+    }
+    mj_step(S->m, S->d);
+  }
+}
+
+/* the estimate: qmb_reset at the true start, qmb_step every control step,
+ * tallied (and written to csv, NULL: not); tstep the wall-clock per step */
+static void run_estimate(sim *S, const run_opts *o, double *ref, FILE *csv, double *tstep,
+                         tally *tl) {
+  static qmb_data est;
+  mjData *d = S->d;
+  for (int k = 0; k < tl->nstep; k++) {
+    double t = k * DT;
+    qmb_input in;
+    double force[QMB_MAX_CONTACTS] = {0};
+    reference(S, t, ref);
+    apply_pd(S, ref);
+    mj_forward(S->m, d);
+    mj_rnePostConstraint(S->m, d);
+    qmb_input_clear(&in, k == o->bad_dt ? 0 : DT);
+    sensors(S, &in, o->fsr_scale, o->fsr_offset, force);
+    perturb(o, &in);
+    double rp[3], rq[4], com_true[3];
+    mju_copy3(rp, d->xpos + 3 * S->root);
+    mju_copy4(rq, d->xquat + 4 * S->root);
+    mju_copy3(com_true, d->subtree_com + 3 * S->root);
+    if (k == 0) {
+      qmb_real p[3], q[4], enc[QMB_MAX_ENCODERS];
+      for (int i = 0; i < 3; i++) p[i] = rp[i];
+      for (int i = 0; i < 4; i++) q[i] = rq[i];
+      for (int i = 0; i < TABLE.nenc; i++) enc[i] = in.enc[i];
+      if (qmb_reset(&TABLE, &est, p, q, enc) != QMB_OK) qt_die("qmb_reset refused the start pose");
+    }
+    double t0 = now_s();
+    qmb_status st = qmb_step(&TABLE, &est, &in);
+    tstep[k] = now_s() - t0;
+    if (st < 0) {
+      tl->nbad_status++;
+      if (tl->first_bad < 0) tl->first_bad = k;
+    }
+    step_err r = step_errors(&est, rp, rq, com_true);
+    if (!r.finite) tl->nnonfinite++;
+    tally_step(tl, S, &est, t, force, &r, rp, rq);
+    if (csv)
+      fprintf(csv, "%.3f,%d,%d,%d,%.4f,%.4f,%.6f,%.6f,%.6f,%.6e,%.6e,%.6e,%.6e,%.2f\n", t, (int)st,
+              est.contact_active[0], TABLE.ncontact > 1 ? est.contact_active[1] : 0, force[0],
+              force[1], rp[0], rp[1], rp[2], r.ep, r.etilt, r.eyaw, r.ec, tstep[k] * 1e6);
+    advance(S, t, ref);
+  }
+}
+
+/* the checks: every failed one appended to why (empty: all passed); all[i]
+ * the largest error i over the phases */
+static void checks(const run_opts *o, const tally *tl, const mjData *d, char *why, size_t cap,
+                   double all[5]) {
+  size_t wl = 0;
+  why[0] = 0;
+#define FAIL(...) wl += (size_t)snprintf(why + wl, wl < cap ? cap - wl : 0, __VA_ARGS__)
+  if (warnings_total(d)) FAIL(" mujoco-warnings=%d", warnings_total(d));
+  if (tl->nnonfinite) FAIL(" nonfinite-steps=%d", tl->nnonfinite);
+  if (tl->nbad_status) FAIL(" refused-steps=%d(first %d)", tl->nbad_status, tl->first_bad);
+  /* the robot did what the script says: no fall, both feet loaded most of
+   * the time, a foot lifted when the script lifts one */
+  if (tl->ttilt > 20 * PI / 180 || tl->zmin < 0.8 * tl->zmax)
+    FAIL(" fell(tilt %.3g deg)", tl->ttilt * 180 / PI);
+  if (tl->nboth < tl->nstep / 2) FAIL(" both-feet-loaded-only=%d/%d", tl->nboth, tl->nstep);
+  if (o->duration > phases[PH_BACK].t0 && tl->nsingle < (int)(0.5 / DT))
+    FAIL(" single-support-only=%d", tl->nsingle);
+  for (int i = 0; i < 5; i++) all[i] = 0;
+  for (int ph = 0; ph < NPHASE; ph++) {
+    const double *e = tl->e[ph];
+    double f = ph == PH_UPPER ? o->upper_factor : 1;
+    const char *n = phases[ph].name;
+    if (e[0] > f * o->max_pos) FAIL(" %s:pos-err=%.4g>%.4g", n, e[0], f * o->max_pos);
+    if (e[1] > f * o->max_single) FAIL(" %s:single-pos-err=%.4g>%.4g", n, e[1], f * o->max_single);
+    if (e[2] > f * o->max_tilt) FAIL(" %s:tilt-err=%.3g>%.3g", n, e[2], f * o->max_tilt);
+    if (e[3] > f * o->max_yaw) FAIL(" %s:yaw-err=%.3g>%.3g", n, e[3], f * o->max_yaw);
+    if (e[4] > f * o->max_com) FAIL(" %s:com-err=%.4g>%.4g", n, e[4], f * o->max_com);
+    for (int i = 0; i < 5; i++)
+      if (e[i] > all[i]) all[i] = e[i];
+  }
+  if (tl->nboth_noncontact) FAIL(" loaded-without-contact-steps=%d", tl->nboth_noncontact);
+  if (tl->nair_contact) FAIL(" contact-in-the-air-steps=%d", tl->nair_contact);
+#undef FAIL
+}
+
+/* the summary line; tstep sorted */
+static void print_summary(const script *sc, const run_opts *o, const tally *tl, const sim *S,
+                          const double *tstep, const char *why, const double all[5]) {
+  int nstep = tl->nstep;
+  printf(
+      "%s %s: %d steps (%d both feet loaded, %d single), max errors: root pos %.3g mm (both "
+      "loaded) %.3g mm (single), tilt %.3g deg, yaw %.3g deg, CoM %.3g mm; per phase "
+      "[pos mm/single mm/tilt deg/yaw deg/CoM mm]:",
+      sc->label, why[0] ? "FAILED" : "ok", nstep, tl->nboth, tl->nsingle, all[0] * 1e3,
+      all[1] * 1e3, all[2], all[3], all[4] * 1e3);
+  for (int ph = 0; ph < NPHASE && phases[ph].t0 < o->duration; ph++)
+    printf(" %s %.2g/%.2g/%.2g/%.2g/%.2g", phases[ph].name, tl->e[ph][0] * 1e3, tl->e[ph][1] * 1e3,
+           tl->e[ph][2], tl->e[ph][3], tl->e[ph][4] * 1e3);
+  printf(
+      "; |acc bias est| max %.3g m/s^2, true tilt max %.3g deg, root z %.4f..%.4f m, contact "
+      "%.2f/%.2f, qmb_step median %.1f us p99 %.1f us max %.1f us, mass %.3f kg%s%s\n",
+      tl->ba_max, tl->ttilt * 180 / PI, tl->zmin, tl->zmax, tl->est_contact_frac[0],
+      tl->est_contact_frac[1], tstep[nstep / 2] * 1e6, tstep[nstep * 99 / 100] * 1e6,
+      tstep[nstep - 1] * 1e6, S->weight / 9.81, why[0] ? ":" : "", why);
+}
+
+int main(int argc, char **argv) {
+  static double tstep[MAX_STEPS];
+  const script *sc = NULL;
+  run_opts o;
   qt_set_prog(argv[0]);
   for (size_t i = 0; i < sizeof scripts / sizeof scripts[0]; i++)
     if (strcmp(scripts[i]->label, TABLE.name) == 0) sc = scripts[i];
   if (!sc) qt_die("no motion script for the table %s", TABLE.name);
-  for (c = 0; c < QMB_MAX_CONTACTS; c++) fsr_scale[c] = 1, fsr_offset[c] = 0;
-  while ((c = getopt_long(argc, argv, "", lo, NULL)) != -1) {
-    switch (c) {
-      case 'm': model = optarg; break;
-      case 'd': duration = qt_opt_double("--duration", optarg, 0.1, MAX_STEPS * DT); break;
-      case 'p': max_pos = qt_opt_double("--max-pos-err", optarg, 0, 100); break;
-      case 't': max_tilt = qt_opt_double("--max-tilt-err", optarg, 0, 180); break;
-      case 'y': max_yaw = qt_opt_double("--max-yaw-err", optarg, 0, 180); break;
-      case 'c': max_com = qt_opt_double("--max-com-err", optarg, 0, 100); break;
-      case 'o': csv_path = optarg; break;
-      case 'u': upper_factor = qt_opt_double("--upper-factor", optarg, 1, 1000); break;
-      case 'g': max_single = qt_opt_double("--single-pos-err", optarg, 0, 100); break;
-      case 'e': enc_gain = qt_opt_double("--enc-gain", optarg, 0.5, 2); break;
-      case 'A': acc_bias = qt_opt_double("--acc-bias", optarg, -10, 10); break;
-      case 'G': gyro_bias = qt_opt_double("--gyro-bias", optarg, -10, 10); break;
-      case 'a': arm_scale = qt_opt_double("--arm-scale", optarg, 0, 10); break;
-      case 'f': flip = qt_opt_int("--flip-encoder", optarg, 0, TABLE.nenc - 1); break;
-      case 'b': bad_dt = qt_opt_int("--bad-dt-step", optarg, 0, MAX_STEPS - 1); break;
-      case 's':
-      case 'F': {
-        const char *opt = c == 's' ? "--fsr-scale" : "--fsr-offset";
-        char *colon = strchr(optarg, ':');
-        int ci;
-        if (!colon) qt_usage_error("%s: expected C:V, got '%s'", opt, optarg);
-        *colon = 0;
-        ci = qt_opt_int(opt, optarg, 0, TABLE.ncontact - 1);
-        if (c == 's')
-          fsr_scale[ci] = qt_opt_double(opt, colon + 1, 0, 100);
-        else
-          fsr_offset[ci] = qt_opt_double(opt, colon + 1, -1000, 1000);
-        break;
-      }
-      case 'h': usage(stdout); return 0;
-      default: usage(stderr); return 2;
-    }
-  }
-  if (optind != argc) qt_usage_error("unexpected argument '%s'", argv[optind]);
-  if (!model) qt_usage_error("--model is required");
+  parse_args(argc, argv, &o);
   if (qmb_model_check(&TABLE) != QMB_OK) qt_die("the table %s fails qmb_model_check", TABLE.name);
-  nstep = (int)lround(duration / DT);
 
   sim S;
   double ref[256];
-  sim_open(&S, model, sc);
+  sim_open(&S, o.model, sc);
   if (S.m->njnt > 256) qt_die("too many joints");
-  mjModel *m = S.m;
-  mjData *d = S.d;
   FILE *csv = NULL;
-  if (csv_path) {
-    if (!(csv = fopen(csv_path, "w"))) qt_die("cannot write %s", csv_path);
+  if (o.csv_path) {
+    if (!(csv = fopen(o.csv_path, "w"))) qt_die("cannot write %s", o.csv_path);
     fprintf(
         csv,
         "t,status,contact_l,contact_r,force_0,force_1,root_x,root_y,root_z,pos_err,tilt_err_deg,"
@@ -528,173 +749,20 @@ int main(int argc, char **argv) {
   first_pose(&S, ref);
   for (int k = 0; k < (int)lround(SETTLE / DT) * NSUB; k++) {
     apply_pd(&S, ref);
-    mj_step(m, d);
+    mj_step(S.m, S.d);
   }
-  if (warnings_total(d)) qt_die("MuJoCo warnings while settling: unstable");
+  if (warnings_total(S.d)) qt_die("MuJoCo warnings while settling: unstable");
 
-  /* the estimate */
-  int nbad_status = 0, nnonfinite = 0, nboth = 0, nsingle = 0, nboth_noncontact = 0,
-      nair_contact = 0;
-  int first_bad = -1;
-  /* per phase: max root position error with both feet loaded, in single
-   * support, tilt, yaw, CoM error */
-  double e[NPHASE][5] = {{0}}, zmin = 1e9, zmax = -1e9, ttilt = 0, ba_max = 0;
-  double est_contact_frac[QMB_MAX_CONTACTS] = {0};
-  for (int k = 0; k < nstep; k++) {
-    double t = k * DT;
-    qmb_input in;
-    qmb_status st;
-    double force[QMB_MAX_CONTACTS] = {0};
-    reference(&S, t, ref);
-    apply_pd(&S, ref);
-    mj_forward(m, d);
-    mj_rnePostConstraint(m, d);
-    qmb_input_clear(&in, k == bad_dt ? 0 : DT);
-    sensors(&S, &in, fsr_scale, fsr_offset, force);
-    if (flip >= 0) in.enc[flip] = -in.enc[flip];
-    for (int i = 0; i < TABLE.nenc; i++) in.enc[i] *= enc_gain;
-    for (int i = 0; i < 3; i++) {
-      in.imu[0].acc[i] += acc_bias;
-      in.imu[0].gyro[i] += gyro_bias;
-    }
-    double rp[3], rq[4], com_true[3];
-    mju_copy3(rp, d->xpos + 3 * S.root);
-    mju_copy4(rq, d->xquat + 4 * S.root);
-    mju_copy3(com_true, d->subtree_com + 3 * S.root);
-    if (k == 0) {
-      qmb_real p[3], q[4], enc[QMB_MAX_ENCODERS];
-      for (int i = 0; i < 3; i++) p[i] = rp[i];
-      for (int i = 0; i < 4; i++) q[i] = rq[i];
-      for (int i = 0; i < TABLE.nenc; i++) enc[i] = in.enc[i];
-      if (qmb_reset(&TABLE, &est, p, q, enc) != QMB_OK) qt_die("qmb_reset refused the start pose");
-    }
-    double t0 = now_s();
-    st = qmb_step(&TABLE, &est, &in);
-    tstep[k] = now_s() - t0;
-    if (st < 0) {
-      nbad_status++;
-      if (first_bad < 0) first_bad = k;
-    }
-    /* outputs */
-    qmb_body_out root;
-    qmb_real com[3], comv[3];
-    int fin = 1;
-    for (int b = 0; b < TABLE.nbody; b++) {
-      qmb_body_out o;
-      qmb_get_body(&TABLE, &est, b, &o);
-      fin &= finite_n(o.x.p, 3) && finite_n(o.x.q, 4) && finite_n(o.x.v, 3) && finite_n(o.x.w, 3) &&
-             finite_n(o.frame_pos, 3) && finite_n(o.std, QMB_NX);
-    }
-    qmb_get_body(&TABLE, &est, 0, &root);
-    qmb_get_com(&est, com, comv);
-    fin &= finite_n(com, 3) && finite_n(comv, 3);
-    if (!fin) nnonfinite++;
-    double eq[4], ep = 0, ec = 0, etilt, eyaw;
-    for (int i = 0; i < 3; i++) {
-      ep += (root.frame_pos[i] - rp[i]) * (root.frame_pos[i] - rp[i]);
-      ec += (com[i] - com_true[i]) * (com[i] - com_true[i]);
-    }
-    ep = sqrt(ep);
-    ec = sqrt(ec);
-    for (int i = 0; i < 4; i++) eq[i] = root.x.q[i];
-    etilt = qt_tilt_between(eq, rq) * 180 / PI;
-    eyaw = fabs(remainder(qt_quat_yaw(eq) - qt_quat_yaw(rq), 2 * PI)) * 180 / PI;
-    int both = 1; /* MuJoCo's truth: every sole carries > 10 % of the weight */
-    for (int cc = 0; cc < TABLE.ncontact; cc++) {
-      both &= force[cc] > 0.1 * S.weight;
-      est_contact_frac[cc] += est.contact_active[cc] ? 1.0 / nstep : 0;
-    }
-    int ph = phase_of(t), nloaded = 0;
-    for (int cc = 0; cc < TABLE.ncontact; cc++) nloaded += force[cc] > 0.1 * S.weight;
-    if (both) {
-      nboth++;
-      if (ep > e[ph][0]) e[ph][0] = ep;
-      for (int cc = 0; cc < TABLE.ncontact; cc++)
-        if (!est.contact_active[cc]) {
-          nboth_noncontact++;
-          break;
-        }
-    } else if (nloaded == 1) {
-      nsingle++;
-      /* a foot in the air (MuJoCo: no contact force) is not a contact */
-      for (int cc = 0; cc < TABLE.ncontact; cc++)
-        nair_contact += force[cc] == 0 && est.contact_active[cc];
-      if (ep > e[ph][1]) e[ph][1] = ep;
-    }
-    if (etilt > e[ph][2]) e[ph][2] = etilt;
-    if (eyaw > e[ph][3]) e[ph][3] = eyaw;
-    if (ec > e[ph][4]) e[ph][4] = ec;
-    {
-      static const double level[4] = {1, 0, 0, 0};
-      double tt = qt_tilt_between(rq, level);
-      if (tt > ttilt) ttilt = tt;
-    }
-    for (int i = 0; i < 3; i++)
-      if (fabs(est.acc_bias[i]) > ba_max) ba_max = fabs(est.acc_bias[i]);
-    if (rp[2] < zmin) zmin = rp[2];
-    if (rp[2] > zmax) zmax = rp[2];
-    if (csv)
-      fprintf(csv, "%.3f,%d,%d,%d,%.4f,%.4f,%.6f,%.6f,%.6f,%.6e,%.6e,%.6e,%.6e,%.2f\n", t, (int)st,
-              est.contact_active[0], TABLE.ncontact > 1 ? est.contact_active[1] : 0, force[0],
-              force[1], rp[0], rp[1], rp[2], ep, etilt, eyaw, ec, tstep[k] * 1e6);
-    for (int s = 0; s < NSUB; s++) {
-      if (s) {
-        /* the reference moves every physics step: a reference held for a
-         * control step would jerk the joints at every sample instant */
-        reference(&S, t + s * DT / NSUB, ref);
-        apply_pd(&S, ref);
-      }
-      mj_step(m, d);
-    }
-  }
-  if (csv && fclose(csv) != 0) qt_die("cannot write %s", csv_path);
-  qsort(tstep, (size_t)nstep, sizeof tstep[0], cmp_double);
+  tally tl = {.nstep = (int)lround(o.duration / DT), .first_bad = -1, .zmin = 1e9, .zmax = -1e9};
+  run_estimate(&S, &o, ref, csv, tstep, &tl);
+  if (csv && fclose(csv) != 0) qt_die("cannot write %s", o.csv_path);
+  qsort(tstep, (size_t)tl.nstep, sizeof tstep[0], cmp_double);
 
-  /* checks */
-  char why[512] = "";
-  size_t wl = 0;
-#define FAIL(...) \
-  wl += (size_t)snprintf(why + wl, wl < sizeof why ? sizeof why - wl : 0, __VA_ARGS__)
-  if (warnings_total(d)) FAIL(" mujoco-warnings=%d", warnings_total(d));
-  if (nnonfinite) FAIL(" nonfinite-steps=%d", nnonfinite);
-  if (nbad_status) FAIL(" refused-steps=%d(first %d)", nbad_status, first_bad);
-  /* the robot did what the script says: no fall, both feet loaded most of
-   * the time, a foot lifted when the script lifts one */
-  if (ttilt > 20 * PI / 180 || zmin < 0.8 * zmax) FAIL(" fell(tilt %.3g deg)", ttilt * 180 / PI);
-  if (nboth < nstep / 2) FAIL(" both-feet-loaded-only=%d/%d", nboth, nstep);
-  if (duration > phases[PH_BACK].t0 && nsingle < (int)(0.5 / DT))
-    FAIL(" single-support-only=%d", nsingle);
-  double all[5] = {0};
-  for (int ph = 0; ph < NPHASE; ph++) {
-    double f = ph == PH_UPPER ? upper_factor : 1;
-    const char *n = phases[ph].name;
-    if (e[ph][0] > f * max_pos) FAIL(" %s:pos-err=%.4g>%.4g", n, e[ph][0], f * max_pos);
-    if (e[ph][1] > f * max_single)
-      FAIL(" %s:single-pos-err=%.4g>%.4g", n, e[ph][1], f * max_single);
-    if (e[ph][2] > f * max_tilt) FAIL(" %s:tilt-err=%.3g>%.3g", n, e[ph][2], f * max_tilt);
-    if (e[ph][3] > f * max_yaw) FAIL(" %s:yaw-err=%.3g>%.3g", n, e[ph][3], f * max_yaw);
-    if (e[ph][4] > f * max_com) FAIL(" %s:com-err=%.4g>%.4g", n, e[ph][4], f * max_com);
-    for (int i = 0; i < 5; i++)
-      if (e[ph][i] > all[i]) all[i] = e[ph][i];
-  }
-  if (nboth_noncontact) FAIL(" loaded-without-contact-steps=%d", nboth_noncontact);
-  if (nair_contact) FAIL(" contact-in-the-air-steps=%d", nair_contact);
-  printf(
-      "%s %s: %d steps (%d both feet loaded, %d single), max errors: root pos %.3g mm (both "
-      "loaded) %.3g mm (single), tilt %.3g deg, yaw %.3g deg, CoM %.3g mm; per phase "
-      "[pos mm/single mm/tilt deg/yaw deg/CoM mm]:",
-      sc->label, why[0] ? "FAILED" : "ok", nstep, nboth, nsingle, all[0] * 1e3, all[1] * 1e3,
-      all[2], all[3], all[4] * 1e3);
-  for (int ph = 0; ph < NPHASE && phases[ph].t0 < duration; ph++)
-    printf(" %s %.2g/%.2g/%.2g/%.2g/%.2g", phases[ph].name, e[ph][0] * 1e3, e[ph][1] * 1e3,
-           e[ph][2], e[ph][3], e[ph][4] * 1e3);
-  printf(
-      "; |acc bias est| max %.3g m/s^2, true tilt max %.3g deg, root z %.4f..%.4f m, contact "
-      "%.2f/%.2f, qmb_step median %.1f us p99 %.1f us max %.1f us, mass %.3f kg%s%s\n",
-      ba_max, ttilt * 180 / PI, zmin, zmax, est_contact_frac[0], est_contact_frac[1],
-      tstep[nstep / 2] * 1e6, tstep[nstep * 99 / 100] * 1e6, tstep[nstep - 1] * 1e6,
-      S.weight / 9.81, why[0] ? ":" : "", why);
-  mj_deleteData(d);
-  mj_deleteModel(m);
+  char why[512];
+  double all[5];
+  checks(&o, &tl, S.d, why, sizeof why, all);
+  print_summary(sc, &o, &tl, &S, tstep, why, all);
+  mj_deleteData(S.d);
+  mj_deleteModel(S.m);
   return why[0] ? 1 : 0;
 }
