@@ -104,8 +104,7 @@ static void parse(int argc, char **argv, opts *o) {
       case 's':
         g_rng ^= (uint64_t)qt_opt_long("--seed", optarg, 0, 1000000000) * 0x9e3779b97f4a7c15ull;
         break;
-      case ':': qt_usage_error("option %s needs a value", argv[optind - 1]);
-      default: qt_usage_error("unknown option %s", argv[optind - 1]);
+      default: qt_option_error(c, argv);
     }
   }
   if (argc - optind != 4) qt_usage_error("usage: hil_log_mangle IN OUT DROP LATE [options]");

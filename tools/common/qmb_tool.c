@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const char *g_prog = "qmb";
 
@@ -39,6 +40,12 @@ void qt_usage_error(const char *fmt, ...) {
   va_end(ap);
   fprintf(stderr, "%s: see --help\n", g_prog);
   exit(2);
+}
+
+void qt_option_error(int c, char *const argv[]) {
+  const char *opt = optind > 0 ? argv[optind - 1] : "?";
+  if (c == ':') qt_usage_error("option %s needs a value", opt);
+  qt_usage_error("unknown option %s", opt);
 }
 
 void qt_warn(const char *fmt, ...) {

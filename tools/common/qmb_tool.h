@@ -21,6 +21,11 @@ const char *qt_prog(void);
 /* print "prog: message" on stderr and exit(1) / exit(2) */
 __attribute__((noreturn, format(printf, 1, 2))) void qt_die(const char *fmt, ...);
 __attribute__((noreturn, format(printf, 1, 2))) void qt_usage_error(const char *fmt, ...);
+/* the usage error for what getopt_long (opterr = 0, optstring starting
+ * with ':') returned as c = ':' (an option without its value) or any other
+ * unhandled value (an unknown option): "option X needs a value" or
+ * "unknown option X", exit 2 */
+__attribute__((noreturn)) void qt_option_error(int c, char *const argv[]);
 /* "prog: message" on stderr, no exit */
 __attribute__((format(printf, 1, 2))) void qt_warn(const char *fmt, ...);
 

@@ -483,8 +483,7 @@ void gen_args_parse(gen_args *a, int argc, char **argv) {
     if (model_option(a, c, v) || sensor_option(a, c, v) || noise_option(a, c, v)) continue;
     switch (c) {
       case 'h': usage(stdout); exit(0);
-      case ':': qt_usage_error("option %s needs a value", av.v[optind - 1]);
-      default: qt_usage_error("unknown option '%s'", av.v[optind - 1]);
+      default: qt_option_error(c, av.v);
     }
   }
   check_args(a, &av);

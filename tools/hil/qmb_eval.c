@@ -94,8 +94,7 @@ static void parse_options(int argc, char **argv, options *o) {
       case 'q': o->quiet = 1; break;
       case 'l': o->list = 1; break;
       case 'h': usage(stdout); exit(0);
-      case ':': qt_usage_error("%s needs a value", argv[optind - 1]);
-      default: qt_usage_error("unknown option %s", argv[optind - 1]);
+      default: qt_option_error(c, argv);
     }
   }
   if (optind >= argc) {

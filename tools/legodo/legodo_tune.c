@@ -258,8 +258,7 @@ int main(int argc, char **argv) {
       case 'm': model = optarg; break;
       case 't': g_trace = 1; break;
       case 'h': usage(stdout); return 0;
-      case ':': qt_usage_error("option %s needs a value", argv[optind - 1]);
-      default: qt_usage_error("unknown option %s (see --help)", argv[optind - 1]);
+      default: qt_option_error(c, argv);
     }
   }
   if (optind >= argc) qt_usage_error("no log given (see --help)");

@@ -122,8 +122,7 @@ static void parse_options(int argc, char **argv, options *o) {
       case O_KEEP: o->keep = 1; break;
       case 'h':
       case O_HELP: usage(stdout); exit(0);
-      case ':': qt_usage_error("option %s needs a value (see --help)", argv[optind - 1]);
-      default: qt_usage_error("unknown option %s (see --help)", argv[optind - 1]);
+      default: qt_option_error(c, argv);
     }
   }
   if (optind == argc) qt_usage_error("no input file (see --help)");
