@@ -358,123 +358,147 @@ static int find_root(const mjModel *mm, const char *name) {
   return b;
 }
 
-START_TEST(test_fk_com) {
-  const model_case *c = &cases[_i];
+/* the largest errors over the random configurations: qmb's FK and CoM
+ * against MuJoCo (max_*), the reference implementation of the table against
+ * MuJoCo (ref_*), qmb against the reference (lr), MuJoCo's equality residual */
+typedef struct fk_err_ {
+  double max_p, max_q, max_c, ref_p, ref_q, ref_c, max_eq, lr;
+  int nreport, neq_rows;
+} fk_err;
+
+/* the case's bodies and encoders as MuJoCo ids and qpos addresses */
+static void map_names(const model_case *c, const mjModel *mm, int *body_id, int *enc_adr) {
   const qmb_model *m = c->m;
-  char err[512] = "";
-  mjModel *mm = mj_loadXML(c->xml, NULL, err, (int)sizeof err);
-  mjData *md;
-  int body_id[QMB_MAX_BODIES], enc_adr[QMB_MAX_ENCODERS];
-  int root, i, k, t;
-  double max_p = 0, max_q = 0, max_c = 0, ref_p = 0, ref_q = 0, ref_c = 0, max_eq = 0;
-  double lr = 0; /* library against the reference implementation of the table */
-  int nreport = 0, neq_rows = 0;
-  ck_assert_msg(mm != NULL, "cannot load %s: %s", c->xml, err);
-  md = mj_makeData(mm);
-  ck_assert_ptr_nonnull(md);
-  ck_assert_int_eq(qmb_model_check(m), QMB_OK);
-  /* names -> MuJoCo ids */
-  for (i = 0; i < m->nbody; i++) {
+  for (int i = 0; i < m->nbody; i++) {
     ck_assert_ptr_nonnull(c->body_name[i]);
     body_id[i] = mj_name2id(mm, mjOBJ_BODY, c->body_name[i]);
     ck_assert_msg(body_id[i] > 0, "%s: no body %s", c->label, c->body_name[i]);
   }
   ck_assert_ptr_null(c->body_name[m->nbody]);
-  root = find_root(mm, c->body_name[0]);
   /* encoder i reads the hinge enc_name[i] (what its jointpos sensor would) */
-  for (i = 0; i < m->nenc; i++) {
-    int j;
+  for (int i = 0; i < m->nenc; i++) {
     ck_assert_ptr_nonnull(c->enc_name[i]);
-    j = mj_name2id(mm, mjOBJ_JOINT, c->enc_name[i]);
+    int j = mj_name2id(mm, mjOBJ_JOINT, c->enc_name[i]);
     ck_assert_msg(j >= 0 && mm->jnt_type[j] == mjJNT_HINGE, "%s: encoder %d: no hinge %s", c->label,
                   i, c->enc_name[i]);
     enc_adr[i] = mm->jnt_qposadr[j];
   }
   ck_assert_ptr_null(c->enc_name[m->nenc]);
+}
 
-  rng_state = 0x9e3779b97f4a7c15ULL ^ (unsigned long long)(_i + 1);
-  for (t = 0; t < NTRIAL; t++) {
-    qmb_real enc[QMB_MAX_ENCODERS], rp[3], rq[4], pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4];
-    qmb_real com[3];
-    double enc_d[QMB_MAX_ENCODERS], p0[3], q0[4], fp[QMB_MAX_BODIES][3], fq[QMB_MAX_BODIES][4],
-        fc[3], lc[3];
-    random_qpos(mm, md, c);
-    mj_forward(mm, md);
-    {
-      double e = equality_residual(mm, md);
-      if (e > max_eq) max_eq = e;
-      for (i = 0; i < md->nefc; i++) neq_rows += md->efc_type[i] == mjCNSTR_EQUALITY;
+/* every body of trial t (MuJoCo's state in md): qmb's FK (pos, quat) and
+ * the reference's (fp, fq) against MuJoCo */
+static void body_errors(const model_case *c, const mjData *md, const int *body_id, int t,
+                        qmb_real pos[][3], qmb_real quat[][4], double fp[][3], double fq[][4],
+                        fk_err *r) {
+  for (int i = 0; i < c->m->nbody; i++) {
+    double lp[3], lq[4], dp, dq;
+    const double *xp = md->xpos + 3 * body_id[i], *xq = md->xquat + 4 * body_id[i];
+    for (int k = 0; k < 3; k++) lp[k] = (double)pos[i][k];
+    for (int k = 0; k < 4; k++) lq[k] = (double)quat[i][k];
+    dp = dist3(lp, xp);
+    dq = qangle(lq, xq);
+    if (dp > r->max_p) r->max_p = dp;
+    if (dq > r->max_q) r->max_q = dq;
+    if (dist3(fp[i], xp) > r->ref_p) r->ref_p = dist3(fp[i], xp);
+    if (qangle(fq[i], xq) > r->ref_q) r->ref_q = qangle(fq[i], xq);
+    if (dist3(lp, fp[i]) > r->lr) r->lr = dist3(lp, fp[i]);
+    if (qangle(lq, fq[i]) > r->lr) r->lr = qangle(lq, fq[i]);
+    if (!c->approx && (dp > TOL_POS || dq > TOL_ROT) && r->nreport++ < 8) {
+      fprintf(stderr,
+              "%s trial %d body %d (%s): qmb_forward_kinematics pos err %.3g m, rot err %.3g rad; "
+              "reference pos err %.3g, rot err %.3g\n",
+              c->label, t, i, c->body_name[i], dp, dq, dist3(fp[i], xp), qangle(fq[i], xq));
     }
-    for (i = 0; i < m->nenc; i++) {
-      enc_d[i] = md->qpos[enc_adr[i]];
-      enc[i] = (qmb_real)enc_d[i];
-    }
-    for (k = 0; k < 3; k++) {
-      p0[k] = md->xpos[3 * root + k];
-      rp[k] = (qmb_real)p0[k];
-    }
-    for (k = 0; k < 4; k++) {
-      q0[k] = md->xquat[4 * root + k];
-      rq[k] = (qmb_real)q0[k];
-    }
-
-    ck_assert_int_eq(qmb_forward_kinematics(m, rp, rq, enc, pos, quat), QMB_OK);
-    ck_assert_int_eq(qmb_kinematic_com(m, rp, rq, enc, com), QMB_OK);
-    ref_fk(m, p0, q0, enc_d, fp, fq, fc);
-    for (i = 0; i < m->nbody; i++) {
-      double lp[3], lq[4], dp, dq;
-      const double *xp = md->xpos + 3 * body_id[i], *xq = md->xquat + 4 * body_id[i];
-      for (k = 0; k < 3; k++) lp[k] = (double)pos[i][k];
-      for (k = 0; k < 4; k++) lq[k] = (double)quat[i][k];
-      dp = dist3(lp, xp);
-      dq = qangle(lq, xq);
-      if (dp > max_p) max_p = dp;
-      if (dq > max_q) max_q = dq;
-      if (dist3(fp[i], xp) > ref_p) ref_p = dist3(fp[i], xp);
-      if (qangle(fq[i], xq) > ref_q) ref_q = qangle(fq[i], xq);
-      if (dist3(lp, fp[i]) > lr) lr = dist3(lp, fp[i]);
-      if (qangle(lq, fq[i]) > lr) lr = qangle(lq, fq[i]);
-      if (!c->approx && (dp > TOL_POS || dq > TOL_ROT) && nreport++ < 8) {
-        fprintf(
-            stderr,
-            "%s trial %d body %d (%s): qmb_forward_kinematics pos err %.3g m, rot err %.3g rad; "
-            "reference pos err %.3g, rot err %.3g\n",
-            c->label, t, i, c->body_name[i], dp, dq, dist3(fp[i], xp), qangle(fq[i], xq));
-      }
-    }
-    for (k = 0; k < 3; k++) lc[k] = (double)com[k];
-    if (dist3(lc, md->subtree_com + 3 * root) > max_c)
-      max_c = dist3(lc, md->subtree_com + 3 * root);
-    if (dist3(fc, md->subtree_com + 3 * root) > ref_c)
-      ref_c = dist3(fc, md->subtree_com + 3 * root);
-    if (dist3(lc, fc) > lr) lr = dist3(lc, fc);
   }
+}
+
+/* one random configuration through MuJoCo, qmb and the reference */
+static void fk_trial(const model_case *c, const mjModel *mm, mjData *md, const int *body_id,
+                     const int *enc_adr, int root, int t, fk_err *r) {
+  const qmb_model *m = c->m;
+  qmb_real enc[QMB_MAX_ENCODERS], rp[3], rq[4], pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4];
+  qmb_real com[3];
+  double enc_d[QMB_MAX_ENCODERS], p0[3], q0[4], fp[QMB_MAX_BODIES][3], fq[QMB_MAX_BODIES][4], fc[3],
+      lc[3];
+  random_qpos(mm, md, c);
+  mj_forward(mm, md);
+  double e = equality_residual(mm, md);
+  if (e > r->max_eq) r->max_eq = e;
+  for (int i = 0; i < md->nefc; i++) r->neq_rows += md->efc_type[i] == mjCNSTR_EQUALITY;
+  for (int i = 0; i < m->nenc; i++) {
+    enc_d[i] = md->qpos[enc_adr[i]];
+    enc[i] = (qmb_real)enc_d[i];
+  }
+  for (int k = 0; k < 3; k++) {
+    p0[k] = md->xpos[3 * root + k];
+    rp[k] = (qmb_real)p0[k];
+  }
+  for (int k = 0; k < 4; k++) {
+    q0[k] = md->xquat[4 * root + k];
+    rq[k] = (qmb_real)q0[k];
+  }
+  ck_assert_int_eq(qmb_forward_kinematics(m, rp, rq, enc, pos, quat), QMB_OK);
+  ck_assert_int_eq(qmb_kinematic_com(m, rp, rq, enc, com), QMB_OK);
+  ref_fk(m, p0, q0, enc_d, fp, fq, fc);
+  body_errors(c, md, body_id, t, pos, quat, fp, fq, r);
+  for (int k = 0; k < 3; k++) lc[k] = (double)com[k];
+  if (dist3(lc, md->subtree_com + 3 * root) > r->max_c)
+    r->max_c = dist3(lc, md->subtree_com + 3 * root);
+  if (dist3(fc, md->subtree_com + 3 * root) > r->ref_c)
+    r->ref_c = dist3(fc, md->subtree_com + 3 * root);
+  if (dist3(lc, fc) > r->lr) r->lr = dist3(lc, fc);
+}
+
+/* the figures on stdout and the assertions on them */
+static void fk_verdict(const model_case *c, const mjModel *mm, const fk_err *r) {
   printf(
       "gen %-16s %d trials: qmb FK max err %.2e m, %.2e rad; qmb CoM max err %.2e m | "
       "reference FK %.2e m, %.2e rad, CoM %.2e m | qmb vs reference %.1e | MuJoCo equality "
       "residual %.1e\n",
-      c->label, NTRIAL, max_p, max_q, max_c, ref_p, ref_q, ref_c, lr, max_eq);
+      c->label, NTRIAL, r->max_p, r->max_q, r->max_c, r->ref_p, r->ref_q, r->ref_c, r->lr,
+      r->max_eq);
   fflush(stdout);
-  ck_assert_msg(max_eq < 1e-12, "%s: the test's equality handling is wrong (%g)", c->label, max_eq);
-  ck_assert_msg(mm->neq == 0 || neq_rows > 0, "%s: MuJoCo made no equality rows", c->label);
+  ck_assert_msg(r->max_eq < 1e-12, "%s: the test's equality handling is wrong (%g)", c->label,
+                r->max_eq);
+  ck_assert_msg(mm->neq == 0 || r->neq_rows > 0, "%s: MuJoCo made no equality rows", c->label);
   /* the library computes what the table says */
-  ck_assert_msg(lr <= TOL_POS, "%s: qmb's kinematics differ from the table's by %g", c->label, lr);
+  ck_assert_msg(r->lr <= TOL_POS, "%s: qmb's kinematics differ from the table's by %g", c->label,
+                r->lr);
   if (c->approx > 0) {
     /* an approximated table: off by about what the generator reported */
-    ck_assert_msg(ref_p > 1e-6 && ref_p <= 2 * c->approx && ref_c <= 2 * c->approx,
+    ck_assert_msg(r->ref_p > 1e-6 && r->ref_p <= 2 * c->approx && r->ref_c <= 2 * c->approx,
                   "%s: approximation error %g m (CoM %g m), the generator reported %g m", c->label,
-                  ref_p, ref_c, c->approx);
+                  r->ref_p, r->ref_c, c->approx);
   } else {
     /* the table first (reference implementation vs MuJoCo), then the library */
-    ck_assert_msg(ref_p <= TOL_POS && ref_q <= TOL_ROT && ref_c <= TOL_POS,
+    ck_assert_msg(r->ref_p <= TOL_POS && r->ref_q <= TOL_ROT && r->ref_c <= TOL_POS,
                   "%s: the generated table disagrees with MuJoCo: %g m, %g rad, CoM %g m", c->label,
-                  ref_p, ref_q, ref_c);
-    ck_assert_msg(max_p <= TOL_POS && max_q <= TOL_ROT,
-                  "%s: qmb_forward_kinematics disagrees with MuJoCo: %g m, %g rad", c->label, max_p,
-                  max_q);
-    ck_assert_msg(max_c <= TOL_POS, "%s: qmb_kinematic_com disagrees with subtree_com: %g m",
-                  c->label, max_c);
+                  r->ref_p, r->ref_q, r->ref_c);
+    ck_assert_msg(r->max_p <= TOL_POS && r->max_q <= TOL_ROT,
+                  "%s: qmb_forward_kinematics disagrees with MuJoCo: %g m, %g rad", c->label,
+                  r->max_p, r->max_q);
+    ck_assert_msg(r->max_c <= TOL_POS, "%s: qmb_kinematic_com disagrees with subtree_com: %g m",
+                  c->label, r->max_c);
   }
+}
+
+START_TEST(test_fk_com) {
+  const model_case *c = &cases[_i];
+  char err[512] = "";
+  mjModel *mm = mj_loadXML(c->xml, NULL, err, (int)sizeof err);
+  int body_id[QMB_MAX_BODIES], enc_adr[QMB_MAX_ENCODERS];
+  ck_assert_msg(mm != NULL, "cannot load %s: %s", c->xml, err);
+  mjData *md = mj_makeData(mm);
+  ck_assert_ptr_nonnull(md);
+  ck_assert_int_eq(qmb_model_check(c->m), QMB_OK);
+  map_names(c, mm, body_id, enc_adr);
+  int root = find_root(mm, c->body_name[0]);
+  fk_err r;
+  memset(&r, 0, sizeof r);
+  rng_state = 0x9e3779b97f4a7c15ULL ^ (unsigned long long)(_i + 1);
+  for (int t = 0; t < NTRIAL; t++) fk_trial(c, mm, md, body_id, enc_adr, root, t, &r);
+  fk_verdict(c, mm, &r);
   mj_deleteData(md);
   mj_deleteModel(mm);
 }

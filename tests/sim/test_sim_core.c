@@ -439,58 +439,62 @@ static double **rows(double *flat, int n, int w) {
   return r;
 }
 
-START_TEST(lcm_types_roundtrip_memq) {
-  lcm_t *lcm = lcm_create("memq://");
-  ck_assert_ptr_nonnull(lcm);
-  qmb_sensor_t_subscribe(lcm, "QMB_SENSOR", h_sensor, NULL);
-  qmb_truth_t_subscribe(lcm, "QMB_TRUTH", h_truth, NULL);
-  qmb_meta_t_subscribe(lcm, "QMB_META", h_meta, NULL);
-  qmb_estimate_t_subscribe(lcm, "QMB_ESTIMATE", h_est, NULL);
+/* the values the round trip sends (the messages point into them) */
+enum { NB = 3 };
+static double rt_enc[3] = {0.1, -0.2, 0.3}, rt_fsr[2] = {1.5, 2.5};
+static int8_t rt_ev[3] = {1, 0, 1};
+static double rt_pos[NB * 3], rt_quat[NB * 4], rt_vel[NB * 3], rt_av[NB * 3], rt_fp[NB * 3],
+    rt_cov[NB * 12];
+static char *rt_bn[NB] = {"torso", "a", "b"};
 
-  /* sensor */
-  double enc[3] = {0.1, -0.2, 0.3}, fsr[2] = {1.5, 2.5};
-  int8_t ev[3] = {1, 0, 1};
-  qmb_sensor_t s = {.utime = 12345,
-                    .seq = 7,
-                    .dt = 0.005,
-                    .acc_valid = 1,
-                    .acc = {0.1, 0.2, 9.81},
-                    .gyro_valid = {1, 1, 0},
-                    .gyro = {0.01, -0.02, 0},
-                    .nenc = 3,
-                    .enc = enc,
-                    .enc_valid = ev,
-                    .nfsr = 2,
-                    .fsr = fsr};
-  ck_assert_int_eq(qmb_sensor_t_publish(lcm, "QMB_SENSOR", &s), 0);
-  /* truth */
-  enum { NB = 3 };
-  double pos[NB * 3], quat[NB * 4], vel[NB * 3], av[NB * 3], fp[NB * 3];
+static void rt_values(void) {
   for (int i = 0; i < NB * 3; i++) {
-    pos[i] = i + 0.5;
-    vel[i] = -i;
-    av[i] = 0.1 * i;
-    fp[i] = 2 * i;
+    rt_pos[i] = i + 0.5;
+    rt_vel[i] = -i;
+    rt_av[i] = 0.1 * i;
+    rt_fp[i] = 2 * i;
   }
-  for (int i = 0; i < NB * 4; i++) quat[i] = 0.25 * i;
-  int8_t con[2] = {1, 0};
-  double cf[2] = {50.0, 0.0};
-  qmb_truth_t t = {.utime = 5,
-                   .seq = 1,
-                   .nbody = NB,
-                   .pos = rows(pos, NB, 3),
-                   .quat = rows(quat, NB, 4),
-                   .vel = rows(vel, NB, 3),
-                   .angvel = rows(av, NB, 3),
-                   .frame_pos = rows(fp, NB, 3),
-                   .com = {1, 2, 3},
-                   .com_vel = {4, 5, 6},
-                   .ncontact = 2,
-                   .contact = con,
-                   .contact_force = cf};
-  ck_assert_int_eq(qmb_truth_t_publish(lcm, "QMB_TRUTH", &t), 0);
-  /* meta */
-  char *en[2] = {"HeadYaw", "HeadPitch"}, *fn[1] = {"fsr_l_fl"}, *bn[NB] = {"torso", "a", "b"};
+  for (int i = 0; i < NB * 4; i++) rt_quat[i] = 0.25 * i;
+  for (int i = 0; i < NB * 12; i++) rt_cov[i] = 1e-3 * i;
+}
+
+static void rt_send_sensor(lcm_t *lcm, qmb_sensor_t *s) {
+  *s = (qmb_sensor_t){.utime = 12345,
+                      .seq = 7,
+                      .dt = 0.005,
+                      .acc_valid = 1,
+                      .acc = {0.1, 0.2, 9.81},
+                      .gyro_valid = {1, 1, 0},
+                      .gyro = {0.01, -0.02, 0},
+                      .nenc = 3,
+                      .enc = rt_enc,
+                      .enc_valid = rt_ev,
+                      .nfsr = 2,
+                      .fsr = rt_fsr};
+  ck_assert_int_eq(qmb_sensor_t_publish(lcm, "QMB_SENSOR", s), 0);
+}
+
+static void rt_send_truth(lcm_t *lcm, qmb_truth_t *t) {
+  static int8_t con[2] = {1, 0};
+  static double cf[2] = {50.0, 0.0};
+  *t = (qmb_truth_t){.utime = 5,
+                     .seq = 1,
+                     .nbody = NB,
+                     .pos = rows(rt_pos, NB, 3),
+                     .quat = rows(rt_quat, NB, 4),
+                     .vel = rows(rt_vel, NB, 3),
+                     .angvel = rows(rt_av, NB, 3),
+                     .frame_pos = rows(rt_fp, NB, 3),
+                     .com = {1, 2, 3},
+                     .com_vel = {4, 5, 6},
+                     .ncontact = 2,
+                     .contact = con,
+                     .contact_force = cf};
+  ck_assert_int_eq(qmb_truth_t_publish(lcm, "QMB_TRUTH", t), 0);
+}
+
+static void rt_send_meta(lcm_t *lcm) {
+  char *en[2] = {"HeadYaw", "HeadPitch"}, *fn[1] = {"fsr_l_fl"};
   qmb_meta_t mt = {.utime = 9,
                    .model = "nao.xml",
                    .scenario = "walk",
@@ -502,70 +506,73 @@ START_TEST(lcm_types_roundtrip_memq) {
                    .nfsr = 1,
                    .fsr_name = fn,
                    .nbody = NB,
-                   .body_name = bn,
+                   .body_name = rt_bn,
                    .options = "seed=42"};
   ck_assert_int_eq(qmb_meta_t_publish(lcm, "QMB_META", &mt), 0);
-  /* estimate */
-  double cov[NB * 12];
-  for (int i = 0; i < NB * 12; i++) cov[i] = 1e-3 * i;
-  qmb_estimate_t e = {.utime = 5,
-                      .seq = 1,
-                      .filter = "qmb",
-                      .nbody = NB,
-                      .body_name = bn,
-                      .pos = rows(pos, NB, 3),
-                      .quat = rows(quat, NB, 4),
-                      .vel = rows(vel, NB, 3),
-                      .angvel = rows(av, NB, 3),
-                      .cov_diag = rows(cov, NB, 12),
-                      .com = {1, 1, 1},
-                      .com_vel = {2, 2, 2},
-                      .res_pos_before = 0.1,
-                      .res_pos_after = 0.01,
-                      .res_vel_before = 0.2,
-                      .res_vel_after = 0.02,
-                      .iter = 3,
-                      .status = -2,
-                      .faults = 5,
-                      .compute_ns = 123456789};
-  ck_assert_int_eq(qmb_estimate_t_publish(lcm, "QMB_ESTIMATE", &e), 0);
+}
 
-  for (int i = 0; i < 10 && got < 4; i++) lcm_handle_timeout(lcm, 100);
-  ck_assert_int_eq(got, 4);
+static void rt_send_estimate(lcm_t *lcm, qmb_estimate_t *e) {
+  *e = (qmb_estimate_t){.utime = 5,
+                        .seq = 1,
+                        .filter = "qmb",
+                        .nbody = NB,
+                        .body_name = rt_bn,
+                        .pos = rows(rt_pos, NB, 3),
+                        .quat = rows(rt_quat, NB, 4),
+                        .vel = rows(rt_vel, NB, 3),
+                        .angvel = rows(rt_av, NB, 3),
+                        .cov_diag = rows(rt_cov, NB, 12),
+                        .com = {1, 1, 1},
+                        .com_vel = {2, 2, 2},
+                        .res_pos_before = 0.1,
+                        .res_pos_after = 0.01,
+                        .res_vel_before = 0.2,
+                        .res_vel_after = 0.02,
+                        .iter = 3,
+                        .status = -2,
+                        .faults = 5,
+                        .compute_ns = 123456789};
+  ck_assert_int_eq(qmb_estimate_t_publish(lcm, "QMB_ESTIMATE", e), 0);
+}
 
+static void rt_check_sensor(const qmb_sensor_t *s) {
   ck_assert_int_eq(rx_sensor->utime, 12345);
   ck_assert_int_eq(rx_sensor->seq, 7);
   ck_assert_double_eq(rx_sensor->dt, 0.005);
   ck_assert_int_eq(rx_sensor->acc_valid, 1);
   for (int i = 0; i < 3; i++) {
-    ck_assert_double_eq(rx_sensor->acc[i], s.acc[i]);
-    ck_assert_double_eq(rx_sensor->gyro[i], s.gyro[i]);
-    ck_assert_int_eq(rx_sensor->gyro_valid[i], s.gyro_valid[i]);
-    ck_assert_double_eq(rx_sensor->enc[i], enc[i]);
-    ck_assert_int_eq(rx_sensor->enc_valid[i], ev[i]);
+    ck_assert_double_eq(rx_sensor->acc[i], s->acc[i]);
+    ck_assert_double_eq(rx_sensor->gyro[i], s->gyro[i]);
+    ck_assert_int_eq(rx_sensor->gyro_valid[i], s->gyro_valid[i]);
+    ck_assert_double_eq(rx_sensor->enc[i], rt_enc[i]);
+    ck_assert_int_eq(rx_sensor->enc_valid[i], rt_ev[i]);
   }
   ck_assert_int_eq(rx_sensor->nfsr, 2);
   ck_assert_double_eq(rx_sensor->fsr[1], 2.5);
+}
 
+static void rt_check_truth(const qmb_truth_t *t) {
   ck_assert_int_eq(rx_truth->nbody, NB);
   for (int b = 0; b < NB; b++) {
     for (int i = 0; i < 3; i++) {
-      ck_assert_double_eq(rx_truth->pos[b][i], pos[3 * b + i]);
-      ck_assert_double_eq(rx_truth->vel[b][i], vel[3 * b + i]);
-      ck_assert_double_eq(rx_truth->angvel[b][i], av[3 * b + i]);
-      ck_assert_double_eq(rx_truth->frame_pos[b][i], fp[3 * b + i]);
+      ck_assert_double_eq(rx_truth->pos[b][i], rt_pos[3 * b + i]);
+      ck_assert_double_eq(rx_truth->vel[b][i], rt_vel[3 * b + i]);
+      ck_assert_double_eq(rx_truth->angvel[b][i], rt_av[3 * b + i]);
+      ck_assert_double_eq(rx_truth->frame_pos[b][i], rt_fp[3 * b + i]);
     }
-    for (int i = 0; i < 4; i++) ck_assert_double_eq(rx_truth->quat[b][i], quat[4 * b + i]);
+    for (int i = 0; i < 4; i++) ck_assert_double_eq(rx_truth->quat[b][i], rt_quat[4 * b + i]);
   }
   for (int i = 0; i < 3; i++) {
-    ck_assert_double_eq(rx_truth->com[i], t.com[i]);
-    ck_assert_double_eq(rx_truth->com_vel[i], t.com_vel[i]);
+    ck_assert_double_eq(rx_truth->com[i], t->com[i]);
+    ck_assert_double_eq(rx_truth->com_vel[i], t->com_vel[i]);
   }
   ck_assert_int_eq(rx_truth->ncontact, 2);
   ck_assert_int_eq(rx_truth->contact[0], 1);
   ck_assert_int_eq(rx_truth->contact[1], 0);
   ck_assert_double_eq(rx_truth->contact_force[0], 50.0);
+}
 
+static void rt_check_meta_estimate(void) {
   ck_assert_str_eq(rx_meta->model, "nao.xml");
   ck_assert_str_eq(rx_meta->scenario, "walk");
   ck_assert_int_eq(rx_meta->seed, 42);
@@ -581,14 +588,37 @@ START_TEST(lcm_types_roundtrip_memq) {
   ck_assert_int_eq(rx_est->nbody, NB);
   ck_assert_str_eq(rx_est->body_name[0], "torso");
   for (int b = 0; b < NB; b++)
-    for (int i = 0; i < 12; i++) ck_assert_double_eq(rx_est->cov_diag[b][i], cov[12 * b + i]);
-  ck_assert_double_eq(rx_est->quat[2][3], quat[11]);
+    for (int i = 0; i < 12; i++) ck_assert_double_eq(rx_est->cov_diag[b][i], rt_cov[12 * b + i]);
+  ck_assert_double_eq(rx_est->quat[2][3], rt_quat[11]);
   ck_assert_double_eq(rx_est->res_vel_after, 0.02);
   ck_assert_int_eq(rx_est->iter, 3);
   ck_assert_int_eq(rx_est->status, -2);
   ck_assert_int_eq(rx_est->faults, 5);
   ck_assert_int_eq(rx_est->compute_ns, 123456789);
   ck_assert_double_eq(rx_est->com_vel[2], 2);
+}
+
+START_TEST(lcm_types_roundtrip_memq) {
+  lcm_t *lcm = lcm_create("memq://");
+  ck_assert_ptr_nonnull(lcm);
+  qmb_sensor_t_subscribe(lcm, "QMB_SENSOR", h_sensor, NULL);
+  qmb_truth_t_subscribe(lcm, "QMB_TRUTH", h_truth, NULL);
+  qmb_meta_t_subscribe(lcm, "QMB_META", h_meta, NULL);
+  qmb_estimate_t_subscribe(lcm, "QMB_ESTIMATE", h_est, NULL);
+  rt_values();
+  qmb_sensor_t s;
+  qmb_truth_t t;
+  qmb_estimate_t e;
+  rt_send_sensor(lcm, &s);
+  rt_send_truth(lcm, &t);
+  rt_send_meta(lcm);
+  rt_send_estimate(lcm, &e);
+
+  for (int i = 0; i < 10 && got < 4; i++) lcm_handle_timeout(lcm, 100);
+  ck_assert_int_eq(got, 4);
+  rt_check_sensor(&s);
+  rt_check_truth(&t);
+  rt_check_meta_estimate();
 
   qmb_sensor_t_destroy(rx_sensor);
   qmb_truth_t_destroy(rx_truth);

@@ -17,15 +17,11 @@ static const char *const truth_cols[] = {
     "truth_qy",    "truth_qz",       "truth_vx",       "truth_vy",      "truth_vz",
     "truth_wx",    "truth_wy",       "truth_wz",       "truth_com_x",   "truth_com_y",
     "truth_com_z", "truth_comvel_x", "truth_comvel_y", "truth_comvel_z"};
+static const char *const imu_cols[6] = {"acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "gyro_z"};
 
-START_TEST(csv_equals_the_lcm_samples) {
-  ck_assert_int_eq(st_run(sim_exe,
-                          "--duration 5 --seed 4 --time-jitter 0.5 --drop 0.01 "
-                          "--drop-burst 3 --csv rt.csv --log rt.lcm"),
-                   0);
-  st_csv *c = st_csv_read("rt.csv");
-  st_log *l = st_log_read("rt.lcm");
-  /* metadata comments and the column set */
+/* the metadata comments and the column set: the IMU, every encoder and
+ * force sensor of the log's meta_t, the truth */
+static void check_columns(const st_csv *c, const st_log *l) {
   ck_assert_int_ge(c->ncomment, 2);
   ck_assert_str_eq(c->comment[0], "# qmb-csv 1\n");
   int has_dt = 0;
@@ -33,8 +29,7 @@ START_TEST(csv_equals_the_lcm_samples) {
   ck_assert(has_dt);
   ck_assert_int_eq(c->ncol, 7 + 21 + 8 + 19);
   ck_assert_str_eq(c->name[0], "t");
-  const char *imu[6] = {"acc_x", "acc_y", "acc_z", "gyro_x", "gyro_y", "gyro_z"};
-  for (int i = 0; i < 6; i++) ck_assert_int_ge(st_csv_col(c, imu[i]), 0);
+  for (int i = 0; i < 6; i++) ck_assert_int_ge(st_csv_col(c, imu_cols[i]), 0);
   char name[64];
   ck_assert_int_eq(l->nenc, 21);
   for (int i = 0; i < l->nenc; i++) {
@@ -47,6 +42,61 @@ START_TEST(csv_equals_the_lcm_samples) {
   }
   for (size_t i = 0; i < sizeof truth_cols / sizeof truth_cols[0]; i++)
     ck_assert_msg(st_csv_col(c, truth_cols[i]) >= 0, "no column %s", truth_cols[i]);
+}
+
+/* row r holds the values of the sample s and the truth t */
+static void check_row_values(const st_csv *c, const st_log *l, int r, const st_sample *s,
+                             const st_truth *t) {
+  char name[64];
+  for (int k = 0; k < 3; k++) ck_assert_double_eq(st_csv_get(c, r, imu_cols[k]), s->acc[k]);
+  for (int k = 0; k < 3; k++) {
+    double g = st_csv_get(c, r, imu_cols[3 + k]);
+    if (s->gyro_valid[k])
+      ck_assert_double_eq(g, s->gyro[k]);
+    else
+      ck_assert(isnan(g));
+  }
+  for (int k = 0; k < 21; k++) {
+    snprintf(name, sizeof name, "enc:%s", l->enc_name[k]);
+    ck_assert_double_eq(st_csv_get(c, r, name), s->enc[k]);
+  }
+  for (int k = 0; k < 8; k++) {
+    snprintf(name, sizeof name, "fsr:%s", l->fsr_name[k]);
+    ck_assert_double_eq(st_csv_get(c, r, name), s->fsr[k]);
+  }
+  /* truth_cols: p x y z, q w x y z, v x y z, w x y z, com, comvel */
+  for (int k = 0; k < 3; k++) {
+    ck_assert_double_eq(st_csv_get(c, r, truth_cols[k]), t->frame_pos[k]);
+    ck_assert_double_eq(st_csv_get(c, r, truth_cols[10 + k]), t->angvel[k]);
+    ck_assert_double_eq(st_csv_get(c, r, truth_cols[13 + k]), t->com[k]);
+    ck_assert_double_eq(st_csv_get(c, r, truth_cols[16 + k]), t->com_vel[k]);
+  }
+  for (int k = 0; k < 4; k++) ck_assert_double_eq(st_csv_get(c, r, truth_cols[3 + k]), t->quat[k]);
+}
+
+/* the largest difference between the root frame origin's velocity and the
+ * central difference of its position */
+static double frame_velocity_error(const st_csv *c, const st_log *l) {
+  double verr = 0;
+  for (int r = 1; r + 1 < c->nrow; r++) {
+    if (l->s[r + 1].seq - l->s[r - 1].seq != 2) continue;
+    double h = st_csv_get(c, r + 1, "t") - st_csv_get(c, r - 1, "t");
+    for (int k = 0; k < 3; k++) {
+      double fd = (st_csv_get(c, r + 1, truth_cols[k]) - st_csv_get(c, r - 1, truth_cols[k])) / h;
+      verr = fmax(verr, fabs(fd - st_csv_get(c, r, truth_cols[7 + k])));
+    }
+  }
+  return verr;
+}
+
+START_TEST(csv_equals_the_lcm_samples) {
+  ck_assert_int_eq(st_run(sim_exe,
+                          "--duration 5 --seed 4 --time-jitter 0.5 --drop 0.01 "
+                          "--drop-burst 3 --csv rt.csv --log rt.lcm"),
+                   0);
+  st_csv *c = st_csv_read("rt.csv");
+  st_log *l = st_log_read("rt.lcm");
+  check_columns(c, l);
 
   /* one row per published sample, the same values */
   ck_assert_int_eq(c->nrow, l->nsensor);
@@ -76,47 +126,9 @@ START_TEST(csv_equals_the_lcm_samples) {
         uneven += fabs(dt - 0.005) > 1e-9;
       }
     }
-    for (int k = 0; k < 3; k++) ck_assert_double_eq(st_csv_get(c, r, imu[k]), s->acc[k]);
-    for (int k = 0; k < 3; k++) {
-      double g = st_csv_get(c, r, imu[3 + k]);
-      if (s->gyro_valid[k])
-        ck_assert_double_eq(g, s->gyro[k]);
-      else
-        ck_assert(isnan(g));
-    }
-    for (int k = 0; k < 21; k++) {
-      snprintf(name, sizeof name, "enc:%s", l->enc_name[k]);
-      ck_assert_double_eq(st_csv_get(c, r, name), s->enc[k]);
-    }
-    for (int k = 0; k < 8; k++) {
-      snprintf(name, sizeof name, "fsr:%s", l->fsr_name[k]);
-      ck_assert_double_eq(st_csv_get(c, r, name), s->fsr[k]);
-    }
-    const char *pk[3] = {"truth_px", "truth_py", "truth_pz"};
-    const char *wk[3] = {"truth_wx", "truth_wy", "truth_wz"};
-    const char *ck[3] = {"truth_com_x", "truth_com_y", "truth_com_z"};
-    const char *vk[3] = {"truth_comvel_x", "truth_comvel_y", "truth_comvel_z"};
-    const char *qk[4] = {"truth_qw", "truth_qx", "truth_qy", "truth_qz"};
-    for (int k = 0; k < 3; k++) {
-      ck_assert_double_eq(st_csv_get(c, r, pk[k]), t->frame_pos[k]);
-      ck_assert_double_eq(st_csv_get(c, r, wk[k]), t->angvel[k]);
-      ck_assert_double_eq(st_csv_get(c, r, ck[k]), t->com[k]);
-      ck_assert_double_eq(st_csv_get(c, r, vk[k]), t->com_vel[k]);
-    }
-    for (int k = 0; k < 4; k++) ck_assert_double_eq(st_csv_get(c, r, qk[k]), t->quat[k]);
+    check_row_values(c, l, r, s, t);
   }
-  /* the root frame origin's velocity = the derivative of its position */
-  double verr = 0;
-  const char *pk[3] = {"truth_px", "truth_py", "truth_pz"},
-             *vk[3] = {"truth_vx", "truth_vy", "truth_vz"};
-  for (int r = 1; r + 1 < c->nrow; r++) {
-    if (l->s[r + 1].seq - l->s[r - 1].seq != 2) continue;
-    double h = st_csv_get(c, r + 1, "t") - st_csv_get(c, r - 1, "t");
-    for (int k = 0; k < 3; k++) {
-      double fd = (st_csv_get(c, r + 1, pk[k]) - st_csv_get(c, r - 1, pk[k])) / h;
-      verr = fmax(verr, fabs(fd - st_csv_get(c, r, vk[k])));
-    }
-  }
+  double verr = frame_velocity_error(c, l);
   fprintf(stderr,
           "csv: %d rows = published samples, %d gaps (bursts of 3), %d uneven intervals, "
           "dt %.3f .. %.3f s, frame velocity vs differences %.4f m/s\n",

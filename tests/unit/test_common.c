@@ -51,6 +51,79 @@ static void imu_sample(const qmb_model *m, const qmb_state *t, const qmb_real a[
 
 static void root_cov(qmb_real P[144]) { ck_assert_int_eq(qmb_get_cov(d.model, &d, 0, P), QMB_OK); }
 
+/* the reference Kalman filter on (p, v), its prediction: F = [I dt I; 0 I],
+ * Q = sa^2 [dt^4/4 dt^3/2; dt^3/2 dt^2] */
+static void ref_kf_predict(const double x[6], const double K6[36], double dt, double sa,
+                           double xn[6], double Pn[36]) {
+  for (int i = 0; i < 3; i++) {
+    xn[i] = x[i] + dt * x[3 + i];
+    xn[3 + i] = x[3 + i];
+  }
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      double v = K6[i * 6 + j];
+      if (i < 3) v += dt * K6[(i + 3) * 6 + j];
+      if (j < 3) v += dt * K6[i * 6 + j + 3];
+      if (i < 3 && j < 3) v += dt * dt * K6[(i + 3) * 6 + j + 3];
+      Pn[i * 6 + j] = v;
+    }
+  }
+  double va = sa * sa;
+  for (int i = 0; i < 3; i++) {
+    Pn[i * 6 + i] += va * dt * dt * dt * dt / 4;
+    Pn[i * 6 + 3 + i] += va * dt * dt * dt / 2;
+    Pn[(3 + i) * 6 + i] += va * dt * dt * dt / 2;
+    Pn[(3 + i) * 6 + 3 + i] += va * dt * dt;
+  }
+}
+
+/* its update with the position z (noise sz per axis), H = [I 0] */
+static void ref_kf_update(const double xn[6], const double Pn[36], const double z[3], double sz,
+                          double x[6], double K6[36]) {
+  qmb_real Sm[9];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) Sm[i * 3 + j] = (qmb_real)(Pn[i * 6 + j] + (i == j ? sz * sz : 0));
+  }
+  ck_assert_int_eq(qmb_la_chol(Sm, 3, 3, NULL), 0);
+  double Kg[6][3];
+  for (int i = 0; i < 6; i++) {
+    qmb_real row[3] = {(qmb_real)Pn[i * 6], (qmb_real)Pn[i * 6 + 1], (qmb_real)Pn[i * 6 + 2]};
+    qmb_la_chol_solve(Sm, 3, 3, row);
+    for (int j = 0; j < 3; j++) Kg[i][j] = row[j];
+  }
+  double nu[3];
+  for (int i = 0; i < 3; i++) nu[i] = z[i] - xn[i];
+  for (int i = 0; i < 6; i++) {
+    x[i] = xn[i];
+    for (int j = 0; j < 3; j++) x[i] += Kg[i][j] * nu[j];
+  }
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      double s = 0;
+      for (int l = 0; l < 3; l++) s += Kg[i][l] * Pn[l * 6 + j];
+      K6[i * 6 + j] = Pn[i * 6 + j] - s;
+    }
+  }
+}
+
+/* the root's state and its (p, v) covariance (rows idx of the 12) equal the
+ * reference's (x, K6) after step k */
+static void check_root_is_kf(const double x[6], const double K6[36], const int idx[6], int k) {
+  qmb_real Pq[144];
+  root_cov(Pq);
+  for (int i = 0; i < 3; i++) {
+    ck_assert_msg(fabs(d.x[0].p[i] - x[i]) < TOL(1e-11, 1e-5), "p step %d", k);
+    ck_assert_msg(fabs(d.x[0].v[i] - x[3 + i]) < TOL(1e-10, 1e-4), "v step %d", k);
+  }
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      double u = Pq[idx[i] * 12 + idx[j]], ref = K6[i * 6 + j];
+      ck_assert_msg(fabs(u - ref) <= TOL(1e-9, 1e-3) * fabs(K6[i * 6 + i]) + TOL(1e-15, 1e-9),
+                    "P[%d][%d] step %d: %g vs %g", i, j, k, u, ref);
+    }
+  }
+}
+
 /* On a linear-Gaussian system the filter must be the Kalman filter: a body
  * without accelerometer (zero-mean acceleration input) is a constant-velocity
  * model in (p, v), and a position fix of a point off its centre of mass
@@ -104,68 +177,12 @@ START_TEST(test_linear_kf_equivalence) {
     for (int i = 0; i < 3; i++)
       in.posfix[0][i] = (qmb_real)(p0[i] + lever[i] + 0.02 * k * dt + sz * rng_n(&r));
     ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
-
-    /* predict: F = [I dt I; 0 I], Q = sa^2 [dt^4/4 dt^3/2; dt^3/2 dt^2] */
-    double Pn[36], xn[6];
-    for (int i = 0; i < 3; i++) {
-      xn[i] = x[i] + dt * x[3 + i];
-      xn[3 + i] = x[3 + i];
-    }
-    for (int i = 0; i < 6; i++) {
-      for (int j = 0; j < 6; j++) {
-        double v = K6[i * 6 + j];
-        if (i < 3) v += dt * K6[(i + 3) * 6 + j];
-        if (j < 3) v += dt * K6[i * 6 + j + 3];
-        if (i < 3 && j < 3) v += dt * dt * K6[(i + 3) * 6 + j + 3];
-        Pn[i * 6 + j] = v;
-      }
-    }
-    double va = sa * sa;
-    for (int i = 0; i < 3; i++) {
-      Pn[i * 6 + i] += va * dt * dt * dt * dt / 4;
-      Pn[i * 6 + 3 + i] += va * dt * dt * dt / 2;
-      Pn[(3 + i) * 6 + i] += va * dt * dt * dt / 2;
-      Pn[(3 + i) * 6 + 3 + i] += va * dt * dt;
-    }
-    /* update with H = [I 0] (the lever arm is a constant offset) */
-    qmb_real Sm[9];
-    for (int i = 0; i < 3; i++) {
-      for (int j = 0; j < 3; j++)
-        Sm[i * 3 + j] = (qmb_real)(Pn[i * 6 + j] + (i == j ? sz * sz : 0));
-    }
-    ck_assert_int_eq(qmb_la_chol(Sm, 3, 3, NULL), 0);
-    double Kg[6][3];
-    for (int i = 0; i < 6; i++) {
-      qmb_real row[3] = {(qmb_real)Pn[i * 6], (qmb_real)Pn[i * 6 + 1], (qmb_real)Pn[i * 6 + 2]};
-      qmb_la_chol_solve(Sm, 3, 3, row);
-      for (int j = 0; j < 3; j++) Kg[i][j] = row[j];
-    }
-    double nu[3];
-    for (int i = 0; i < 3; i++) nu[i] = in.posfix[0][i] - lever[i] - xn[i];
-    for (int i = 0; i < 6; i++) {
-      x[i] = xn[i];
-      for (int j = 0; j < 3; j++) x[i] += Kg[i][j] * nu[j];
-    }
-    for (int i = 0; i < 6; i++) {
-      for (int j = 0; j < 6; j++) {
-        double s = 0;
-        for (int l = 0; l < 3; l++) s += Kg[i][l] * Pn[l * 6 + j];
-        K6[i * 6 + j] = Pn[i * 6 + j] - s;
-      }
-    }
-    qmb_real Pq[144];
-    root_cov(Pq);
-    for (int i = 0; i < 3; i++) {
-      ck_assert_msg(fabs(d.x[0].p[i] - x[i]) < TOL(1e-11, 1e-5), "p step %d", k);
-      ck_assert_msg(fabs(d.x[0].v[i] - x[3 + i]) < TOL(1e-10, 1e-4), "v step %d", k);
-    }
-    for (int i = 0; i < 6; i++) {
-      for (int j = 0; j < 6; j++) {
-        double u = Pq[idx[i] * 12 + idx[j]], ref = K6[i * 6 + j];
-        ck_assert_msg(fabs(u - ref) <= TOL(1e-9, 1e-3) * fabs(K6[i * 6 + i]) + TOL(1e-15, 1e-9),
-                      "P[%d][%d] step %d: %g vs %g", i, j, k, u, ref);
-      }
-    }
+    double Pn[36], xn[6], z[3];
+    ref_kf_predict(x, K6, dt, sa, xn, Pn);
+    /* the lever arm is a constant offset */
+    for (int i = 0; i < 3; i++) z[i] = in.posfix[0][i] - lever[i];
+    ref_kf_update(xn, Pn, z, sz, x, K6);
+    check_root_is_kf(x, K6, idx, k);
   }
 }
 END_TEST

@@ -211,36 +211,11 @@ static void prior_and_gain(int nbody, int D, int nrow, double J[][DMAX], const d
   }
   ck_assert_int_eq(qmb_la_chol(A, nrow, nrow, NULL), 0);
 }
-#endif
-
-static void check_projection(const qmb_model *m, double gtol) {
-  (void)gtol; /* (float builds skip the optimality checks) */
-  qmb_status st = qmb_project_pos(m, &d);
-  ck_assert_int_eq(st, QMB_OK);
-  ck_assert(d.res_pos_before > 1e-4);
-  ck_assert(d.iter >= 1 && d.iter <= QMB_MAX_ITER);
-  /* soft constraints: the residual is what the compliance allows */
-  ck_assert_msg(d.res_pos_after < 0.5 * d.res_pos_before, "residual %g of %g",
-                (double)d.res_pos_after, (double)d.res_pos_before);
-#ifndef QMB_USE_FLOAT
-  static qmb_state xs[QMB_MAX_BODIES];
-  static qmb_real Ns[QMB_MAX_BODIES][144], Pcs[QMB_NC * QMB_NC];
-  memcpy(xs, d.x, sizeof xs);
-  memcpy(Ns, d.N, sizeof Ns);
-  memcpy(Pcs, d.Pc, sizeof Pcs);
+/* optimality at the solution xi: the gradient of F vanishes (central
+ * differences) to gtol of its scale, the prior term's gradient */
+static void check_optimality(const qmb_model *m, double *xi, double gtol) {
+  static double g[DMAX];
   const int D = ndim(m);
-  static double xi[12 * QMB_MAX_BODIES + QMB_NC], g[12 * QMB_MAX_BODIES + QMB_NC];
-  solution(m, xi);
-  /* the parametrisation reproduces the solver's states */
-  double c[QMB_MAX_ROWS];
-  eval(m, xi, c, NULL);
-  for (int b = 0; b < m->nbody; b++) {
-    qmb_real dx[12];
-    tm_boxminus(dx, &d.x[b], &xs[b]);
-    for (int i = 0; i < 12; i++) ck_assert_msg(fabs(dx[i]) < 1e-12, "body %d %d %g", b, i, dx[i]);
-  }
-  /* optimality: the gradient of F vanishes (central differences); its scale
-   * is the prior term's gradient */
   double gmax = 0, scale = 0, y[QMB_NC];
   const double h = 1e-6;
   for (int k = 0; k < D; k++) {
@@ -264,27 +239,15 @@ static void check_projection(const qmb_model *m, double gtol) {
       if (fabs(g[k]) > 1e-3 * scale) printf("g[%d] = %g (xi %g)\n", k, g[k], xi[k]);
   }
   ck_assert_msg(gmax < gtol * scale, "gradient %g of prior scale %g", gmax, scale);
+}
 
-  /* covariance update: Sigma - Sigma J^T (J Sigma J^T + alpha)^-1 J Sigma with
-   * J numerical at the solution; the library keeps the exact blocks of
-   * every body's own part and of the common mode */
-  static double J[QMB_MAX_ROWS][DMAX];
-  double cp[QMB_MAX_ROWS], cm[QMB_MAX_ROWS], alpha[QMB_MAX_ROWS];
-  int nrow = eval(m, xi, c, alpha);
-  for (int k = 0; k < D; k++) {
-    double keep = xi[k];
-    xi[k] = keep + h;
-    eval(m, xi, cp, NULL);
-    xi[k] = keep - h;
-    eval(m, xi, cm, NULL);
-    xi[k] = keep;
-    for (int r = 0; r < nrow; r++) J[r][k] = (cp[r] - cm[r]) / (2 * h);
-  }
+/* the library's kept covariance blocks (every body's own part Ns, the
+ * common mode Pcs) against the dense posterior Sig - SJ A^-1 SJ^T of
+ * prior_and_gain */
+static void check_posterior(const qmb_model *m, int D, int nrow, qmb_real Ns[][144],
+                            const qmb_real *Pcs, double gtol) {
+  static double W[DMAX][QMB_MAX_ROWS];
   const int o = 12 * (m->nbody - 1);
-  prior_and_gain(m->nbody, D, nrow, J, alpha);
-  /* posterior block (k, l) = Sig - SJ_k A^-1 SJ_l^T, compared for the own
-   * blocks and the common mode */
-  static double W[12 * QMB_MAX_BODIES + QMB_NC][QMB_MAX_ROWS];
   for (int k = 0; k < D; k++) {
     qmb_real v[QMB_MAX_ROWS];
     for (int r = 0; r < nrow; r++) v[r] = (qmb_real)SJ[k][r];
@@ -308,6 +271,55 @@ static void check_projection(const qmb_model *m, double gtol) {
                     "posterior [%d][%d]: %g vs %g (sc %g)", k, l, lib, post, sc);
     }
   }
+}
+#endif
+
+static void check_projection(const qmb_model *m, double gtol) {
+  (void)gtol; /* (float builds skip the optimality checks) */
+  qmb_status st = qmb_project_pos(m, &d);
+  ck_assert_int_eq(st, QMB_OK);
+  ck_assert(d.res_pos_before > 1e-4);
+  ck_assert(d.iter >= 1 && d.iter <= QMB_MAX_ITER);
+  /* soft constraints: the residual is what the compliance allows */
+  ck_assert_msg(d.res_pos_after < 0.5 * d.res_pos_before, "residual %g of %g",
+                (double)d.res_pos_after, (double)d.res_pos_before);
+#ifndef QMB_USE_FLOAT
+  static qmb_state xs[QMB_MAX_BODIES];
+  static qmb_real Ns[QMB_MAX_BODIES][144], Pcs[QMB_NC * QMB_NC];
+  memcpy(xs, d.x, sizeof xs);
+  memcpy(Ns, d.N, sizeof Ns);
+  memcpy(Pcs, d.Pc, sizeof Pcs);
+  const int D = ndim(m);
+  static double xi[12 * QMB_MAX_BODIES + QMB_NC];
+  solution(m, xi);
+  /* the parametrisation reproduces the solver's states */
+  double c[QMB_MAX_ROWS];
+  eval(m, xi, c, NULL);
+  for (int b = 0; b < m->nbody; b++) {
+    qmb_real dx[12];
+    tm_boxminus(dx, &d.x[b], &xs[b]);
+    for (int i = 0; i < 12; i++) ck_assert_msg(fabs(dx[i]) < 1e-12, "body %d %d %g", b, i, dx[i]);
+  }
+  check_optimality(m, xi, gtol);
+
+  /* covariance update: Sigma - Sigma J^T (J Sigma J^T + alpha)^-1 J Sigma with
+   * J numerical at the solution; the library keeps the exact blocks of
+   * every body's own part and of the common mode */
+  static double J[QMB_MAX_ROWS][DMAX];
+  double cp[QMB_MAX_ROWS], cm[QMB_MAX_ROWS], alpha[QMB_MAX_ROWS];
+  const double h = 1e-6;
+  int nrow = eval(m, xi, c, alpha);
+  for (int k = 0; k < D; k++) {
+    double keep = xi[k];
+    xi[k] = keep + h;
+    eval(m, xi, cp, NULL);
+    xi[k] = keep - h;
+    eval(m, xi, cm, NULL);
+    xi[k] = keep;
+    for (int r = 0; r < nrow; r++) J[r][k] = (cp[r] - cm[r]) / (2 * h);
+  }
+  prior_and_gain(m->nbody, D, nrow, J, alpha);
+  check_posterior(m, D, nrow, Ns, Pcs, gtol);
 #endif
 }
 
