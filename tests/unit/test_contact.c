@@ -77,11 +77,7 @@ END_TEST
  * slip model allows (2 mm/sqrt(s): 2.8 mm in 2 s), even though the torso's
  * accelerometer reads a wrong acceleration (0.2 m/s^2: 0.4 m in 2 s) */
 START_TEST(test_anchor_holds_foot) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
   qmb_real a0[3];
@@ -132,11 +128,7 @@ static void lift_cycle(qmb_model *m, qmb_real *enc, qmb_input *in, int steps, in
 }
 
 START_TEST(test_zero_tracking_converges) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   unsigned f = 0;
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
@@ -160,11 +152,7 @@ END_TEST
 /* a contact whose force sensors stay loaded while the kinematics lifts the
  * foot: released and flagged within 0.5 s, never held silently */
 START_TEST(test_stuck_contact_flagged) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
   ck_assert(d.contact_active[0] && d.contact_active[1]);
@@ -187,11 +175,7 @@ END_TEST
  * 0.05 s, 0.5 m/s, while the other foot and the IMU hold the torso) is
  * re-anchored and flagged; a foot that stands still is not */
 START_TEST(test_slip_detected) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   for (int k = 0; k < 400; k++) {
     tm_biped_input(&in, enc, 30, 30);
     ck_assert_int_ge(qmb_step(&m, &d, &in), 0);

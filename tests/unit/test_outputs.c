@@ -37,11 +37,7 @@ static void one_body_reset(const qmb_model *m) {
  * rejected (QMB_FAULT_FSR, QMB_WARN_INPUT), and its foot keeps its contact
  * state and its load */
 START_TEST(test_fsr_out_of_range) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   for (int k = 0; k < 20; k++) {
     tm_biped_input(&in, enc, 30, 30);
     ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
@@ -461,11 +457,7 @@ END_TEST
  * the foot moved by (v, w) over a short h changes the position residual by
  * h times the velocity residual */
 START_TEST(test_contact_velocity_rows) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   for (int k = 0; k < 10; k++) {
     tm_biped_input(&in, enc, 30, 30);
     ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);

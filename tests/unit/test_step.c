@@ -161,11 +161,7 @@ START_TEST(test_capacity_and_model_errors) {
 END_TEST
 
 START_TEST(test_bad_dt_leaves_state) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
   /* below dt_min (1e-4 s), above dt_max (1 s), not a number */
@@ -184,11 +180,7 @@ START_TEST(test_bad_dt_leaves_state) {
 END_TEST
 
 START_TEST(test_bad_sensor_values_skipped) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   /* a NaN accelerometer: skipped, the torso predicted without it */
   tm_biped_input(&in, enc, 30, 30);
   in.imu[0].acc[1] = NAN;
@@ -294,11 +286,7 @@ END_TEST
  * robot after 0.5 s and after 1 s (dt_max) is where it was, with grown
  * uncertainty of what the contacts do not hold */
 START_TEST(test_gap_predicted) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   for (int k = 0; k < 20; k++) {
     tm_biped_input(&in, enc, 30, 30);
     ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
@@ -336,11 +324,7 @@ END_TEST
  * (a spike no joint can make is held, flagged) and weighted by their
  * variance (2 noise^2 / dt^2), so they do not throw the velocities */
 START_TEST(test_rates_robust_to_time) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   rng_t r = {99};
   const qmb_real lsb = (qmb_real)(2 * 3.14159265358979 / 4096);
   for (int k = 0; k < 400; k++) {
@@ -371,11 +355,7 @@ END_TEST
  * again by the kinematics of its neighbours and flagged; a broken root
  * goes back to its state of the step's start */
 START_TEST(test_absurd_state_repaired) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
   qmb_state shin = d.x[5];

@@ -258,6 +258,16 @@ static inline void tm_biped_input(qmb_input *in, const qmb_real enc[12], qmb_rea
   }
 }
 
+/* the set-up of most biped tests: the model m (tm_biped), the data d
+ * standing on both feet (tm_biped_stand), its encoder angles enc and an
+ * input in to fill */
+#define TM_BIPED_STANDING(m, d, enc, in) \
+  qmb_model m;                           \
+  tm_biped(&m);                          \
+  qmb_real enc[12];                      \
+  tm_biped_stand(&m, &d, enc);           \
+  qmb_input in
+
 #define RUN_SUITE(fn) CHECK_MAIN(fn)
 
 #endif /* QMB_TEST_UTIL_H */
