@@ -18,6 +18,7 @@
 #include "sim_rng.h"
 #include "sim_robot.h"
 #include "sim_sensors.h"
+#include "sim_mujoco_test.h"
 #include "sim_test_util.h"
 #include "sim_walk.h"
 
@@ -297,9 +298,7 @@ END_TEST
 
 /* ---- robot conventions, FSR split on the standing model ----------------- */
 START_TEST(robot_fsr_split_standing) {
-  char err[512];
-  mjModel *m = mj_loadXML(QMB_TEST_NAO_XML, NULL, err, sizeof err);
-  ck_assert_msg(m != NULL, "%s", err);
+  mjModel *m = st_load_nao();
   mjData *d = mj_makeData(m);
   static sim_robot r;
   ck_assert_msg(sim_robot_init(&r, m) == 0, "%s", r.err);
@@ -347,9 +346,7 @@ END_TEST
 
 START_TEST(truth_velocity_matches_finite_difference) {
   /* mj_objectVelocity(mjOBJ_BODY, world) = CoM velocity and angular velocity */
-  char err[512];
-  mjModel *m = mj_loadXML(QMB_TEST_NAO_XML, NULL, err, sizeof err);
-  ck_assert_msg(m != NULL, "%s", err);
+  mjModel *m = st_load_nao();
   mjData *d = mj_makeData(m);
   sim_rng rng;
   sim_rng_seed(&rng, 1, 0);
@@ -638,10 +635,8 @@ START_TEST(lcm_types_roundtrip_memq) {
 }
 END_TEST
 
-static void quiet_warning(const char *msg) { ck_abort_msg("MuJoCo warning: %s", msg); }
-
 int main(void) {
-  mju_user_warning = quiet_warning;
+  st_fail_on_mujoco_warnings();
   const TTest *const tests[] = {rng_reproducible,
                                 rng_gauss_moments,
                                 preview_tracks_step,

@@ -15,15 +15,9 @@
 #include "sim_servo.h"
 #include "sim_slip.h"
 #include "sim_timing.h"
+#include "sim_mujoco_test.h"
 #include "sim_test_util.h"
 #include "sim_walk.h"
-
-static mjModel *load(void) {
-  char err[512];
-  mjModel *m = mj_loadXML(QMB_TEST_NAO_XML, NULL, err, sizeof err);
-  ck_assert_msg(m != NULL, "%s", err);
-  return m;
-}
 
 /* ---- two legs, one HipYawPitch -------------------------------------------- */
 START_TEST(legs_ik_shared_hip_yaw_pitch) {
@@ -177,7 +171,7 @@ END_TEST
 
 /* ---- servo: play, elasticity, motor limits ------------------------------------------ */
 START_TEST(servo_play_elasticity_limits) {
-  mjModel *m = load();
+  mjModel *m = st_load_nao();
   mjData *d = mj_makeData(m);
   static sim_robot r;
   ck_assert_msg(sim_robot_init(&r, m) == 0, "%s", r.err);
@@ -364,7 +358,7 @@ END_TEST
 
 /* ---- model mismatch ------------------------------------------------------------------------ */
 START_TEST(mismatch_within_bounds) {
-  mjModel *m = load(), *n = load();
+  mjModel *m = st_load_nao(), *n = st_load_nao();
   mjData *d = mj_makeData(m);
   sim_mismatch_cfg c = {0.1, 0.015, 0.003};
   int torso = mj_name2id(m, mjOBJ_BODY, "torso");
@@ -399,10 +393,8 @@ START_TEST(mismatch_within_bounds) {
 }
 END_TEST
 
-static void quiet_warning(const char *msg) { ck_abort_msg("MuJoCo warning: %s", msg); }
-
 int main(void) {
-  mju_user_warning = quiet_warning;
+  st_fail_on_mujoco_warnings();
   const TTest *const tests[] = {legs_ik_shared_hip_yaw_pitch,
                                 gait_variation_keeps_the_mean,
                                 fsr_offset_gain_clip,

@@ -13,6 +13,20 @@ static void two_bodies(qmb_model *m, rng_t *r) {
   ck_assert_int_eq(qmb_model_check(m), QMB_OK);
 }
 
+/* body 1 at a random state (turned by up to 3 rad, velocity in [-1, 1) m/s,
+ * angular velocity in [-3, 3) rad/s per axis) with a random covariance P
+ * (rng_spd with scale and eps) */
+static void random_body1(rng_t *r, const qmb_model *m, qmb_real P[144], double scale, double eps) {
+  rng_spd(r, P, 12, scale, eps);
+  qmb_state x = d.x[1];
+  rng_quat(r, x.q, 3.0);
+  for (int i = 0; i < 3; i++) {
+    x.v[i] = (qmb_real)rng_s(r);
+    x.w[i] = (qmb_real)(3 * rng_s(r));
+  }
+  ck_assert_int_eq(qmb_set_body(m, &d, 1, &x, P), QMB_OK);
+}
+
 /* the partitioned transform agrees with the unscented transform over all 12
  * error states, for a free limb and for one driven by an accelerometer
  * mounted off its centre of mass with a rotated mount */
@@ -36,14 +50,7 @@ START_TEST(test_partitioned_matches_full) {
   const qmb_real p0[3] = {0.1, 0.2, 0.3}, q0[4] = {1, 0, 0, 0};
   ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
   qmb_real P[144];
-  rng_spd(&r, P, 12, 0.03, 1e-6);
-  qmb_state x = d.x[1];
-  rng_quat(&r, x.q, 3.0);
-  for (int i = 0; i < 3; i++) {
-    x.v[i] = (qmb_real)rng_s(&r);
-    x.w[i] = (qmb_real)(3 * rng_s(&r));
-  }
-  ck_assert_int_eq(qmb_set_body(&m, &d, 1, &x, P), QMB_OK);
+  random_body1(&r, &m, P, 0.03, 1e-6);
   /* the library's own copy after hygiene is the reference's start */
   qmb_state xr = d.x[1];
   qmb_real Pr[144];
@@ -85,14 +92,7 @@ START_TEST(test_first_order_matches_ukf) {
   ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
   const double scale = _i == 0 ? 1e-3 : 0.03;
   qmb_real P[144];
-  rng_spd(&r, P, 12, scale, 1e-8);
-  qmb_state x = d.x[1];
-  rng_quat(&r, x.q, 3.0);
-  for (int i = 0; i < 3; i++) {
-    x.v[i] = (qmb_real)rng_s(&r);
-    x.w[i] = (qmb_real)(3 * rng_s(&r));
-  }
-  ck_assert_int_eq(qmb_set_body(&m, &d, 1, &x, P), QMB_OK);
+  random_body1(&r, &m, P, scale, 1e-8);
   static qmb_data e;
   e = d;
   for (int k = 0; k < 20; k++) {
