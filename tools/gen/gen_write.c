@@ -45,15 +45,23 @@ static void pvec(FILE *f, const double *v, int n) {
   fputs(" }", f);
 }
 
+/* the text before a field, then its value */
+static void pnum_at(FILE *f, const char *before, double v) {
+  fputs(before, f);
+  pnum(f, v);
+}
+
+static void pvec_at(FILE *f, const char *before, const double *v, int n) {
+  fputs(before, f);
+  pvec(f, v, n);
+}
+
 static void phinge(FILE *f, const g_hinge *h) {
-  fputs("{ .axis = ", f);
-  pvec(f, h->axis, 3);
-  fputs(", .pos = ", f);
-  pvec(f, h->pos, 3);
+  pvec_at(f, "{ .axis = ", h->axis, 3);
+  pvec_at(f, ", .pos = ", h->pos, 3);
   fprintf(f, ", .encoder = %d, .scale = ", h->encoder);
   pnum(f, h->scale);
-  fputs(", .offset = ", f);
-  pnum(f, h->offset);
+  pnum_at(f, ", .offset = ", h->offset);
   fputs(" }", f);
 }
 
@@ -361,18 +369,12 @@ static void write_bodies(FILE *f, const gen *g) {
     const g_body *B = &g->body[i];
     fprintf(f, "    [%d] = { /* %s */\n      .mass = ", i, bname(g->m, B->bid));
     pnum(f, B->mass);
-    fputs(", .ipos = ", f);
-    pvec(f, B->ipos, 3);
-    fputs(",\n      .inertia = ", f);
-    pvec(f, B->inertia, 9);
-    fputs(",\n      .acc_std = ", f);
-    pnum(f, B->acc_std);
-    fputs(", .angacc_std = ", f);
-    pnum(f, B->angacc_std);
-    fputs(", .vel_std0 = ", f);
-    pnum(f, B->vel_std0);
-    fputs(", .pos_std0 = ", f);
-    pnum(f, B->pos_std0);
+    pvec_at(f, ", .ipos = ", B->ipos, 3);
+    pvec_at(f, ",\n      .inertia = ", B->inertia, 9);
+    pnum_at(f, ",\n      .acc_std = ", B->acc_std);
+    pnum_at(f, ", .angacc_std = ", B->angacc_std);
+    pnum_at(f, ", .vel_std0 = ", B->vel_std0);
+    pnum_at(f, ", .pos_std0 = ", B->pos_std0);
     fputs(" },\n", f);
   }
   fprintf(f, "  },\n");
@@ -387,12 +389,9 @@ static void write_joints(FILE *f, const gen *g) {
         f, "    [%d] = { /* %s -> %s */\n      .parent = %d, .child = %d,\n      .pos_parent = ", i,
         bname(m, g->body[J->parent].bid), bname(m, g->body[J->child].bid), J->parent, J->child);
     pvec(f, J->pos_parent, 3);
-    fputs(", .quat_parent = ", f);
-    pvec(f, J->quat_parent, 4);
-    fputs(",\n      .pos_child = ", f);
-    pvec(f, J->pos_child, 3);
-    fputs(", .quat_child = ", f);
-    pvec(f, J->quat_child, 4);
+    pvec_at(f, ", .quat_parent = ", J->quat_parent, 4);
+    pvec_at(f, ",\n      .pos_child = ", J->pos_child, 3);
+    pvec_at(f, ", .quat_child = ", J->quat_child, 4);
     fprintf(f, ",\n      .nhinge = %d", J->nhinge);
     if (J->nhinge) {
       fputs(", .hinge = {", f);
@@ -415,14 +414,11 @@ static void write_kins(FILE *f, const gen *g) {
     fprintf(f, "    [%d] = { /* %s */\n      .body = %d, .parent = %d, .pos = ", i, K->name,
             K->body, K->parent);
     pvec(f, K->pos, 3);
-    fputs(", .quat = ", f);
-    pvec(f, K->quat, 4);
+    pvec_at(f, ", .quat = ", K->quat, 4);
     fputs(",\n      .hinge = ", f);
     phinge(f, &K->hinge);
-    fputs(",\n      .mass = ", f);
-    pnum(f, K->mass);
-    fputs(", .ipos = ", f);
-    pvec(f, K->ipos, 3);
+    pnum_at(f, ",\n      .mass = ", K->mass);
+    pvec_at(f, ", .ipos = ", K->ipos, 3);
     fputs(" },\n", f);
   }
   if (g->nkin) fprintf(f, "  },\n");
@@ -434,17 +430,13 @@ static void write_imu_contacts(FILE *f, const gen *g) {
     fprintf(f, "  .imu = {\n    [0] = { /* site %s */\n      .body = %d, .pos = ", I->site.name,
             I->site.body);
     pvec(f, I->site.pos, 3);
-    fputs(", .quat = ", f);
-    pvec(f, I->site.quat, 4);
+    pvec_at(f, ", .quat = ", I->site.quat, 4);
     fprintf(f, ",\n      .has_acc = %d, .gyro_axes = %uu,\n      .acc_noise = ", I->has_acc,
             I->gyro_axes);
     pnum(f, I->acc_noise);
-    fputs(", .gyro_noise = ", f);
-    pnum(f, I->gyro_noise);
-    fputs(", .acc_range = ", f);
-    pnum(f, I->acc_range);
-    fputs(", .gyro_range = ", f);
-    pnum(f, I->gyro_range);
+    pnum_at(f, ", .gyro_noise = ", I->gyro_noise);
+    pnum_at(f, ", .acc_range = ", I->acc_range);
+    pnum_at(f, ", .gyro_range = ", I->gyro_range);
     fputs(" },\n  },\n", f);
   }
   if (g->ncontact) fprintf(f, "  .contact = {\n");
@@ -453,8 +445,7 @@ static void write_imu_contacts(FILE *f, const gen *g) {
     fprintf(f, "    [%d] = { /* site %s */\n      .body = %d, .pos = ", i, C->site.name,
             C->site.body);
     pvec(f, C->site.pos, 3);
-    fputs(", .quat = ", f);
-    pvec(f, C->site.quat, 4);
+    pvec_at(f, ", .quat = ", C->site.quat, 4);
     fprintf(f, ",\n      .nfsr = %d, .fsr = {", C->nfsr);
     for (int k = 0; k < C->nfsr; k++) fprintf(f, "%s%d", k ? ", " : " ", C->fsr[k]);
     fputs(" } },\n", f);
@@ -465,8 +456,7 @@ static void write_imu_contacts(FILE *f, const gen *g) {
 static void write_options(FILE *f, const gen *g) {
   double gr[3];
   for (int k = 0; k < 3; k++) gr[k] = (double)g->m->opt.gravity[k];
-  fputs("  .gravity = ", f);
-  pvec(f, gr, 3);
+  pvec_at(f, "  .gravity = ", gr, 3);
   fputs(",\n", f);
   fprintf(f, "  .opt = {\n");
   for (int k = 0; k < gen_nopt_fields; k++) {
