@@ -195,7 +195,7 @@ set_tests_properties(unit_est_seq PROPERTIES LABELS unit TIMEOUT 30)
 # bursts of lost samples, command lines (scripts in this folder) ----------------
 if(TARGET qmb-sim AND TARGET qmb-estimator AND TARGET hil_log_mangle)
   add_executable(hil_hostile_log hil_hostile_log.c)
-  target_link_libraries(hil_hostile_log PRIVATE qmb_lcm)
+  target_link_libraries(hil_hostile_log PRIVATE qmb_lcm qmb_toolcommon)
   target_compile_options(hil_hostile_log PRIVATE ${QMB_WARNINGS})
   if(TARGET qmb-estimator-asan)
     set(_asan $<TARGET_FILE:qmb-estimator-asan>)

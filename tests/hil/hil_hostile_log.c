@@ -22,6 +22,7 @@
 #include "qmb_meta_t.h"
 #include "qmb_sensor_t.h"
 #include "qmb_truth_t.h"
+#include "qmb_tool.h"
 
 #define BUF (1 << 16)
 #define NRANDOM 100 /* random payloads per message type and kind */
@@ -40,10 +41,7 @@ static uint64_t rnd(void) { /* xorshift64* */
 
 static void put_event(lcm_eventlog_event_t *ev) {
   ev->eventnum = g_eventnum++;
-  if (lcm_eventlog_write_event(g_out, ev) != 0) {
-    fprintf(stderr, "hil_hostile_log: write failed\n");
-    exit(1);
-  }
+  if (lcm_eventlog_write_event(g_out, ev) != 0) qt_die("write failed");
 }
 
 /* one hostile payload on a channel, counted */
@@ -183,8 +181,7 @@ static void meta_set(const uint8_t *mt, int len) {
   random_payloads(ch, mt, 8 + 8 + 5 + 5 + 24 + 12 + 5, model_off, 1);
   /* a payload of 2 MB with the fingerprint */
   size_t big = 2u << 20;
-  uint8_t *p = calloc(big, 1);
-  if (!p) exit(1);
+  uint8_t *p = qt_calloc(big, 1);
   memcpy(p, mt, 8);
   hostile(ch, p, (int)big);
   free(p);
@@ -193,17 +190,13 @@ static void meta_set(const uint8_t *mt, int len) {
 }
 
 int main(int argc, char **argv) {
-  if (argc != 3 && argc != 4) {
-    fprintf(stderr, "usage: hil_hostile_log IN OUT [SEED]\n");
-    return 2;
-  }
-  if (argc == 4) g_rng ^= strtoull(argv[3], NULL, 10) * 0xbf58476d1ce4e5b9ull;
+  qt_set_prog("hil_hostile_log");
+  if (argc != 3 && argc != 4) qt_usage_error("usage: hil_hostile_log IN OUT [SEED]");
+  if (argc == 4)
+    g_rng ^= (uint64_t)qt_opt_i64("SEED", argv[3], 0, INT64_MAX) * 0xbf58476d1ce4e5b9ull;
   lcm_eventlog_t *in = lcm_eventlog_create(argv[1], "r");
   g_out = lcm_eventlog_create(argv[2], "w");
-  if (!in || !g_out) {
-    fprintf(stderr, "hil_hostile_log: cannot open the logs\n");
-    return 1;
-  }
+  if (!in || !g_out) qt_die("cannot open the logs");
   static uint8_t sensor[BUF], truth[BUF], meta[BUF];
   int slen = 0, tlen = 0, mlen = 0, nsensor = 0, done = 0, first_meta = 1;
   lcm_eventlog_event_t *ev;
@@ -225,10 +218,7 @@ int main(int argc, char **argv) {
     put_event(ev);
     lcm_eventlog_free_event(ev);
     if (is_sensor && ++nsensor == 50 && !done) {
-      if (!slen || !tlen || !mlen) {
-        fprintf(stderr, "hil_hostile_log: no sensor, truth and meta before sample 50\n");
-        return 1;
-      }
+      if (!slen || !tlen || !mlen) qt_die("no sensor, truth and meta before sample 50");
       sensor_set(sensor, slen);
       truth_set(truth, tlen);
       meta_set(meta, mlen);
@@ -237,10 +227,7 @@ int main(int argc, char **argv) {
   }
   lcm_eventlog_destroy(in);
   lcm_eventlog_destroy(g_out);
-  if (!done) {
-    fprintf(stderr, "hil_hostile_log: fewer than 50 samples in %s\n", argv[1]);
-    return 1;
-  }
+  if (!done) qt_die("fewer than 50 samples in %s", argv[1]);
   printf("hostile %ld sensor %ld truth %ld meta %ld\n", g_n_sensor + g_n_truth + g_n_meta,
          g_n_sensor, g_n_truth, g_n_meta);
   return 0;
