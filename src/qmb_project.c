@@ -98,7 +98,9 @@ static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
 static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
   qmb_real T[NX * NX], Jl[9];
-  qmb_so3_jl(Jl, dc + 3);
+  /* Jl = I exactly when the rotation is 0 (to_x0_coords would change nothing) */
+  const int turned = dc[3] != 0 || dc[4] != 0 || dc[5] != 0;
+  if (turned) qmb_so3_jl(Jl, dc + 3);
   s->ncblk = 0;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
@@ -106,14 +108,33 @@ static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
     qmb_cblock *cb = &s->cblk[s->ncblk++];
     cb->blk = k;
     qmb_cm_transport(d, bk->body[0], T);
+    /* J T on the rows sub..sub+5 of T, its structure (qmb_cm_transport_x):
+     * rows 0-2 [I, -[r]x, 0, 0], 3-5 [0, I, 0, 0], 6-8 [0, Dv, I, -[r]x],
+     * 9-11 [0, -[dw]x, 0, I]; the products with its zeros and ones left out
+     * (the sums keep their order) */
     for (int i = 0; i < bk->nrow; i++) {
       const qmb_real *Ji = bk->J[0][i];
-      for (int c = 0; c < NX; c++) {
-        qmb_real t = 0;
-        for (int l = 0; l < 6; l++) t += Ji[l] * T[(sub + l) * NX + c];
-        cb->Ur[i][c] = t;
+      qmb_real *u = cb->Ur[i];
+      if (sub == 0) {
+        for (int c = 0; c < 3; c++) {
+          u[c] = Ji[c];
+          u[3 + c] =
+              Ji[0] * T[3 + c] + Ji[1] * T[NX + 3 + c] + Ji[2] * T[2 * NX + 3 + c] + Ji[3 + c];
+          u[6 + c] = 0;
+          u[9 + c] = 0;
+        }
+      } else {
+        const qmb_real *T6 = T + 6 * NX, *T9 = T + 9 * NX;
+        for (int c = 0; c < 3; c++) {
+          u[c] = 0;
+          u[3 + c] = Ji[0] * T6[3 + c] + Ji[1] * T6[NX + 3 + c] + Ji[2] * T6[2 * NX + 3 + c] +
+                     Ji[3] * T9[3 + c] + Ji[4] * T9[NX + 3 + c] + Ji[5] * T9[2 * NX + 3 + c];
+          u[6 + c] = Ji[c];
+          u[9 + c] =
+              Ji[0] * T6[9 + c] + Ji[1] * T6[NX + 9 + c] + Ji[2] * T6[2 * NX + 9 + c] + Ji[3 + c];
+        }
       }
-      to_x0_coords(cb->Ur[i], Jl);
+      if (turned) to_x0_coords(u, Jl);
     }
     /* the root columns the rows depend on (position rows: the root's pose,
      * motion rows: its rotation and velocities) */
@@ -130,6 +151,30 @@ static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
   }
 }
 
+/* the non-zero entries of a contact block's common-mode rows: per row the
+ * root columns of Ur, then the anchor's columns (J[1][.][3..5]); a product
+ * with a structural zero changes no sum, so the sums over these keep
+ * their value */
+typedef struct {
+  signed char n[3], na[3]; /* root columns, anchor columns per row */
+  signed char c[3][NX], a[3][3];
+} qmb_unz;
+
+static void u_nonzeros(const qmb_block *bk, const qmb_cblock *cb, qmb_unz *z) {
+  const int a0 = qmb_cblock_anchor_col(bk);
+  for (int j = 0; j < bk->nrow; j++) {
+    int n = 0, na = 0;
+    for (int c = cb->uc0; c < cb->uc1; c++) {
+      if (cb->Ur[j][c] != 0) z->c[j][n++] = (signed char)c;
+    }
+    for (int c = 0; c < 3 && a0 >= 0; c++) {
+      if (bk->J[1][j][3 + c] != 0) z->a[j][na++] = (signed char)c;
+    }
+    z->n[j] = (signed char)n;
+    z->na[j] = (signed char)na;
+  }
+}
+
 /* Gc = Pc U^T for every contact block (after the anchor columns in J[1] are
  * in their final coordinates) */
 static void compute_Gc(qmb_data *d) {
@@ -140,28 +185,36 @@ static void compute_Gc(qmb_data *d) {
     qmb_cblock *cb = &s->cblk[k];
     const qmb_block *bk = &s->blk[cb->blk];
     const int a0 = qmb_cblock_anchor_col(bk);
+    qmb_unz z;
+    u_nonzeros(bk, cb, &z);
     qmb_la_zero(&cb->Gc[0][0], NC * 3); /* the rows of states not in use */
-    for (int a = 0; a < na; a++) {
-      const qmb_real *P = d->Pc + act[a] * NC;
-      for (int j = 0; j < bk->nrow; j++) {
+    for (int j = 0; j < bk->nrow; j++) {
+      const qmb_real *u = cb->Ur[j], *ja = &bk->J[1][j][3];
+      const signed char *zc = z.c[j], *za = z.a[j];
+      const int n = z.n[j], nz = z.na[j];
+      for (int a = 0; a < na; a++) {
+        const qmb_real *P = d->Pc + act[a] * NC;
         qmb_real t = 0;
-        for (int c = cb->uc0; c < cb->uc1; c++) t += P[c] * cb->Ur[j][c];
-        if (a0 >= 0)
-          t += P[a0] * bk->J[1][j][3] + P[a0 + 1] * bk->J[1][j][4] + P[a0 + 2] * bk->J[1][j][5];
+        for (int c = 0; c < n; c++) t += P[zc[c]] * u[zc[c]];
+        if (nz > 0) {
+          const qmb_real *Pa = P + a0;
+          qmb_real ta = Pa[za[0]] * ja[za[0]];
+          for (int c = 1; c < nz; c++) ta += Pa[za[c]] * ja[za[c]];
+          t += ta;
+        }
         cb->Gc[act[a]][j] = t;
       }
     }
   }
 }
 
-/* (U_k Pc U_l^T)[i][j] */
-static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_cblock *cl, int i, int j) {
+/* (U_k Pc U_l^T)[i][j] (z: the non-zeros of block k) */
+static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
+                    const qmb_cblock *cl, int i, int j) {
   qmb_real t = 0;
-  for (int c = ck->uc0; c < ck->uc1; c++) t += ck->Ur[i][c] * cl->Gc[c][j];
+  for (int c = 0; c < z->n[i]; c++) t += ck->Ur[i][z->c[i][c]] * cl->Gc[z->c[i][c]][j];
   const int a0 = qmb_cblock_anchor_col(bk);
-  if (a0 >= 0) {
-    for (int c = 0; c < 3; c++) t += bk->J[1][i][3 + c] * cl->Gc[a0 + c][j];
-  }
+  for (int c = 0; c < z->na[i]; c++) t += bk->J[1][i][3 + z->a[i][c]] * cl->Gc[a0 + z->a[i][c]][j];
   return t;
 }
 
@@ -192,7 +245,7 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
     for (int i = 0; i < bk->nrow; i++) {
       int r = bk->row0 + i;
       s->first[r] = f;
-      for (int c = f; c <= r; c++) A[AT(r, c)] = 0;
+      qmb_la_zero(A + AT(r, f), r - f + 1);
     }
   }
   for (int k = 0; k < nblk; k++) {
@@ -219,6 +272,8 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
   for (int k = 0; k < s->ncblk; k++) {
     const qmb_cblock *ck = &s->cblk[k];
     const qmb_block *bk = &s->blk[ck->blk];
+    qmb_unz z;
+    u_nonzeros(bk, ck, &z);
     for (int l = 0; l < s->ncblk; l++) {
       const qmb_cblock *cl = &s->cblk[l];
       const qmb_block *bl = &s->blk[cl->blk];
@@ -226,7 +281,7 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
       for (int i = 0; i < bk->nrow; i++) {
         qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
         int jmax = (bl == bk) ? i + 1 : bl->nrow;
-        for (int j = 0; j < jmax; j++) Arow[j] += upu(bk, ck, cl, i, j);
+        for (int j = 0; j < jmax; j++) Arow[j] += upu(bk, ck, &z, cl, i, j);
       }
     }
   }
@@ -311,6 +366,8 @@ static inline qmb_real zinv(const qmb_scratch *s, int n, int i, int j) {
  * a quarter fewer products than G Z G^T and no limit on the number of
  * blocks at a body. A body whose result is not positive definite keeps its
  * covariance (flagged). */
+enum { QMB_PC_ZERO, QMB_PC_DIAG, QMB_PC_GEN };
+
 static void cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
   inverse(d, n, 0);
@@ -322,26 +379,57 @@ static void cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) 
       }
     }
     if (nk == 0) continue; /* body not constrained */
+    /* the structure of each block's position columns: zero (rotation rows),
+     * diagonal (point rows [+-I, -[r]x] not turned) or general; a product
+     * with a structural zero changes no sum, so the sums that leave them
+     * out keep their value */
+    unsigned char pc[QMB_MAX_BLOCKS];
+    for (int a = 0; a < nk; a++) {
+      const qmb_block *bk = &s->blk[kb[a]];
+      const qmb_real(*J)[6] = bk->Jlin[sb[a]];
+      int off = 0, dg = 0;
+      for (int i = 0; i < bk->nrow; i++) {
+        for (int p = 0; p < 3; p++) {
+          if (J[i][p] == 0) continue;
+          if (i == p)
+            dg = 1;
+          else
+            off = 1;
+        }
+      }
+      pc[a] = off || (dg && bk->nrow != 3) ? QMB_PC_GEN : dg ? QMB_PC_DIAG : QMB_PC_ZERO;
+    }
     qmb_real M[6][6] = {{0}};
     for (int a = 0; a < nk; a++) {
       const qmb_block *bk = &s->blk[kb[a]];
       const qmb_real(*Jk)[6] = bk->Jlin[sb[a]];
-      /* Y = sum_l Z_kl J_l (rows of k) */
+      /* Y = sum_l Z_kl J_l (rows of k; M needs no position column of Y
+       * when k has none) */
+      const int pm = pc[a] == QMB_PC_ZERO ? 3 : 0;
       qmb_real Y[3][6] = {{0}};
       for (int c = 0; c < nk; c++) {
         const qmb_block *bl = &s->blk[kb[c]];
         const qmb_real(*Jl)[6] = bl->Jlin[sb[c]];
+        const int p1 = pc[c] == QMB_PC_GEN ? 0 : 3; /* dense from p1 on */
         for (int i = 0; i < bk->nrow; i++) {
           qmb_real z[3];
           for (int j = 0; j < bl->nrow; j++) z[j] = zinv(s, n, bk->row0 + i, bl->row0 + j);
-          for (int p = 0; p < 6; p++) {
+          if (pc[c] == QMB_PC_DIAG && pm == 0) {
+            for (int p = 0; p < 3; p++) Y[i][p] += z[p] * Jl[p][p];
+          }
+          for (int p = p1 > pm ? p1 : pm; p < 6; p++) {
             qmb_real t = Y[i][p];
             for (int j = 0; j < bl->nrow; j++) t += z[j] * Jl[j][p];
             Y[i][p] = t;
           }
         }
       }
-      for (int p = 0; p < 6; p++) {
+      /* M += J_k^T Y (upper triangle) */
+      for (int p = pm; p < 6; p++) {
+        if (p < 3 && pc[a] == QMB_PC_DIAG) {
+          for (int q = p; q < 6; q++) M[p][q] += Jk[p][p] * Y[p][q];
+          continue;
+        }
         for (int q = p; q < 6; q++) {
           qmb_real t = M[p][q];
           for (int i = 0; i < bk->nrow; i++) t += Jk[i][p] * Y[i][q];
