@@ -371,7 +371,8 @@ int qmb_cm_active(const qmb_data *d, int *act) {
 }
 
 int qmb_cm_check(const qmb_model *m, qmb_data *d) {
-  if (!qmb_la_finite(d->Pc, NC * NC)) return -1;
+  /* (the hygiene mirrors the upper triangle: the lower one does not count) */
+  if (!qmb_la_finite_upper(d->Pc, NC)) return -1;
   for (int i = 0; i < NC; i++) {
     if (d->Pc[i * NC + i] < 0) return -1;
   }
@@ -471,11 +472,16 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
     qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
     for (int i = 0; i < 6; i++) K[i][j] = col[i];
   }
-  /* W = P[:, z] K (all rows; the z rows are overwritten below): Cov(s, z')
-   * in columns 0..5 (before F), Cov(s, a) in 6..8 */
+  /* W = P[:, z] K (the z rows are overwritten below): Cov(s, z') in
+   * columns 0..5 (before F), Cov(s, a) in 6..8; the rows of the states not
+   * in use are zero */
   static const int nz = 6;
   qmb_real(*WK)[9] = d->scratch.cm.WK;
-  for (int i = 0; i < NC; i++) {
+  int act[NC];
+  const int na = qmb_cm_active(d, act);
+  qmb_la_zero(&WK[0][0], NC * 9);
+  for (int ia = 0; ia < na; ia++) {
+    const int i = act[ia];
     for (int j = 0; j < nf; j++) {
       qmb_real t = 0;
       for (int k = 0; k < nz; k++) t += P[i * NC + ZI[k]] * K[k][j];
@@ -483,33 +489,36 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
     }
   }
   apply_F(&WK[0][0], 9, 1, nf, dt, C, acc != NULL);
-  /* Pn = F P F^T on the r block (rows then columns) */
+  /* Pn = F P F^T on the r block (rows then columns; F keeps a zero column
+   * or row zero) */
   qmb_la_copy(Pn, P, NC * NC);
-  apply_F(Pn, NC, 1, NC, dt, C, acc != NULL);
-  apply_F(Pn, 1, NC, NC, dt, C, acc != NULL);
+  for (int ia = 0; ia < na; ia++) apply_F(Pn + act[ia], NC, 1, 1, dt, C, acc != NULL);
+  for (int ia = 0; ia < na; ia++) apply_F(Pn + act[ia] * NC, 1, NC, 1, dt, C, acc != NULL);
+  /* the z columns (and rows), then the r r terms of the input:
+   * + F Cov(r, a) B^T + B Cov(a, r) F^T + B Saa B^T, non-zero where B is on
+   * the row or the column (p and v of the root) */
   for (int i = 0; i < NC; i++) {
     const qmb_real Bi = (i < 3) ? h2 : (i >= 6 && i < 9) ? dt : 0;
+    if (is_z(i)) {
+      const int iz = (i < 6) ? i - 3 : i - 6; /* z index 0..5 */
+      for (int jz = 0; jz < 6; jz++) Pn[i * NC + ZI[jz]] = S[iz * 9 + jz];
+      continue;
+    }
+    for (int jz = 0; jz < 6; jz++) {
+      qmb_real t = WK[i][jz];
+      if (acc && Bi != 0) t += Bi * S[(6 + i % 3) * 9 + jz];
+      Pn[i * NC + ZI[jz]] = t;
+      Pn[ZI[jz] * NC + i] = t;
+    }
+    if (!acc) continue;
     for (int j = 0; j < NC; j++) {
       const qmb_real Bj = (j < 3) ? h2 : (j >= 6 && j < 9) ? dt : 0;
-      if (is_z(j)) {
-        int jz = (j < 6) ? j - 3 : j - 6; /* z index 0..5 */
-        if (is_z(i)) {
-          int iz = (i < 6) ? i - 3 : i - 6;
-          Pn[i * NC + j] = S[iz * 9 + jz];
-        } else {
-          qmb_real t = WK[i][jz];
-          if (acc && Bi != 0) t += Bi * S[(6 + i % 3) * 9 + jz];
-          Pn[i * NC + j] = t;
-          Pn[j * NC + i] = t;
-        }
-      } else if (!is_z(i) && acc) {
-        /* r r: + F Cov(r, a) B^T + B Cov(a, r) F^T + B Saa B^T */
-        qmb_real t = 0;
-        if (Bj != 0) t += WK[i][6 + j % 3] * Bj;
-        if (Bi != 0) t += Bi * WK[j][6 + i % 3];
-        if (Bi != 0 && Bj != 0) t += Bi * Bj * S[(6 + i % 3) * 9 + 6 + j % 3];
-        Pn[i * NC + j] += t;
-      }
+      if (is_z(j) || (Bi == 0 && Bj == 0)) continue;
+      qmb_real t = 0;
+      if (Bj != 0) t += WK[i][6 + j % 3] * Bj;
+      if (Bi != 0) t += Bi * WK[j][6 + i % 3];
+      if (Bi != 0 && Bj != 0) t += Bi * Bj * S[(6 + i % 3) * 9 + 6 + j % 3];
+      Pn[i * NC + j] += t;
     }
   }
   /* process noise: the inputs' noise on the root, bias and slip random walks */
@@ -558,7 +567,8 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
   }
   qmb_la_copy(xn.q, q0, 4);
   qmb_quat_boxplus(xn.q, em);
-  if (!qmb_state_finite(&xn) || !qmb_la_finite(Pn, NC * NC)) {
+  /* (the hygiene below mirrors Pn's upper triangle: the lower one does not count) */
+  if (!qmb_state_finite(&xn) || !qmb_la_finite_upper(Pn, NC)) {
     d->body_faults[0] |= QMB_FAULT_PREDICT;
     return QMB_WARN_NUMERIC;
   }
@@ -601,11 +611,13 @@ static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
       PHt[act[a]][r] = t;
     }
   }
+  /* body b's own part (the root has none: N[0] = 0, its rows would all be
+   * zero) */
   const qmb_real *N = d->N[fb];
-  for (int i = 0; i < NX; i++) {
+  for (int i = 0; i < NX && own; i++) {
     for (int r = 0; r < nz; r++) {
       qmb_real t = 0;
-      for (int k = 0; k < NX && own; k++) t += N[i * NX + k] * H[r][k];
+      for (int k = 0; k < NX; k++) t += N[i * NX + k] * H[r][k];
       NHt[i][r] = t;
     }
   }
@@ -622,15 +634,17 @@ static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
     d->body_faults[fb] |= QMB_FAULT_UPDATE;
     return QMB_WARN_NUMERIC;
   }
-  /* gains K = PHt S^-1 (row by row), displacements, covariances */
+  /* gains K = PHt S^-1 (row by row; the states not in use have zero rows),
+   * displacements, covariances */
   qmb_real Kc[NC][3], Kn[NX][3], dc[NC], dn[NX];
-  for (int i = 0; i < NC; i++) {
+  qmb_la_zero(dc, NC);
+  for (int a = 0; a < na; a++) {
+    const int i = act[a];
     for (int r = 0; r < nz; r++) Kc[i][r] = PHt[i][r];
     qmb_la_chol_solve(Sm, nz, 3, Kc[i]);
-    dc[i] = 0;
     for (int r = 0; r < nz; r++) dc[i] += Kc[i][r] * nu[r];
   }
-  for (int i = 0; i < NX; i++) {
+  for (int i = 0; i < NX && own; i++) {
     for (int r = 0; r < nz; r++) Kn[i][r] = NHt[i][r];
     qmb_la_chol_solve(Sm, nz, 3, Kn[i]);
     dn[i] = 0;
@@ -650,22 +664,23 @@ static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
     }
   }
   qmb_real *Nn = d->scratch.Pn;
-  for (int i = 0; i < NX; i++) {
+  for (int i = 0; i < NX && own; i++) {
     for (int j = i; j < NX; j++) {
       qmb_real t = 0;
       for (int r = 0; r < nz; r++) t += Kn[i][r] * NHt[j][r];
       Nn[i * NX + j] = N[i * NX + j] - t;
     }
   }
-  qmb_la_mirror(Nn, NX);
-  if (!qmb_la_finite(dc, NC) || !qmb_la_finite(dn, NX) || !qmb_la_finite(Pn, NC * NC) ||
-      !qmb_la_finite(Nn, NX * NX)) {
+  /* (Pn's lower triangle is the old one: the hygiene mirrors its upper) */
+  if (!qmb_la_finite(dc, NC) || !qmb_la_finite_upper(Pn, NC) ||
+      (own && (!qmb_la_finite(dn, NX) || !qmb_la_finite_upper(Nn, NX)))) {
     d->body_faults[fb] |= QMB_FAULT_UPDATE;
     return QMB_WARN_NUMERIC;
   }
   qmb_la_copy(d->Pc, Pn, NC * NC);
   if (qmb_cm_hygiene(&m->opt, d->Pc, NC, cm_vel_mask())) d->body_faults[0] |= QMB_FAULT_COV_CLAMP;
   if (own) {
+    qmb_la_mirror(Nn, NX);
     qmb_la_copy(d->N[b], Nn, NX * NX);
     if (qmb_cov_hygiene(&m->opt, d->N[b])) d->body_faults[b] |= QMB_FAULT_COV_CLAMP;
     qmb_state_boxplus(&d->x[b], dn);

@@ -8,6 +8,15 @@ int qmb_la_finite(const qmb_real *a, int n) {
   return !bad;
 }
 
+int qmb_la_finite_upper(const qmb_real *A, int n) {
+  int bad = 0;
+  for (int i = 0; i < n; i++) {
+    const qmb_real *r = A + (size_t)i * (size_t)n;
+    for (int j = i; j < n; j++) bad |= !qmb_finite(r[j]);
+  }
+  return !bad;
+}
+
 void qmb_la_zero(qmb_real *a, int n) {
   if (n > 0) memset(a, 0, (size_t)n * sizeof *a); /* IEEE 754: +0 is all zero bits */
 }

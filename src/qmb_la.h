@@ -52,6 +52,11 @@ static inline int qmb_finite(qmb_real x) {
 }
 #endif
 int qmb_la_finite(const qmb_real *a, int n);
+/* the upper triangle (diagonal included) of the n x n matrix A finite: for
+ * a matrix whose lower triangle is about to be the mirror of its upper
+ * (qmb_la_mirror, the hygiene) the same test as qmb_la_finite on all of it,
+ * at about half the work */
+int qmb_la_finite_upper(const qmb_real *A, int n);
 /* x rounded to qmb_real: where a result must be exactly what is stored
  * (an x87 register would keep a square that underflows in double) */
 static inline qmb_real qmb_round(qmb_real x) {

@@ -62,7 +62,9 @@ int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn) {
 /* accept a new state and own covariance for body b if both are sane */
 static qmb_status commit(const qmb_model *m, qmb_data *d, int b, const qmb_state *x, qmb_real *Nn,
                          unsigned fault) {
-  if (!qmb_state_finite(x) || !qmb_la_finite(Nn, NX * NX)) {
+  /* (the hygiene below mirrors the upper triangle: the lower one does not
+   * count) */
+  if (!qmb_state_finite(x) || !qmb_la_finite_upper(Nn, NX)) {
     d->body_faults[b] |= fault;
     return QMB_WARN_NUMERIC;
   }
@@ -293,14 +295,18 @@ qmb_status qmb_ekf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt) 
       T[(9 + i) * NX + c] = P[(9 + i) * NX + c];
     }
   }
+  /* (the upper triangle only: commit mirrors it) */
   for (int r = 0; r < NX; r++) {
     const qmb_real *t = T + r * NX;
     for (int i = 0; i < 3; i++) {
-      Pn[r * NX + i] = t[i] + dt * t[6 + i];
+      if (i >= r) Pn[r * NX + i] = t[i] + dt * t[6 + i];
+      if (3 + i < r) continue;
       Pn[r * NX + 3 + i] =
           Rw[i * 3] * t[3] + Rw[i * 3 + 1] * t[4] + Rw[i * 3 + 2] * t[5] + dt * t[9 + i];
-      Pn[r * NX + 6 + i] = t[6 + i];
-      Pn[r * NX + 9 + i] = t[9 + i];
+    }
+    for (int i = 0; i < 3; i++) {
+      if (6 + i >= r) Pn[r * NX + 6 + i] = t[6 + i];
+      if (9 + i >= r) Pn[r * NX + 9 + i] = t[9 + i];
     }
   }
   add_process_noise(bd, NULL, 0, dt, Pn);
