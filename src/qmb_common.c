@@ -174,12 +174,22 @@ void qmb_cm_anchor_set(const qmb_model *m, qmb_data *d, int c, int placed, const
       Sf[i][3 + j] = Ss[i * 3 + j];
     }
   }
+  /* the non-zero columns of each row of ST and Sf (a product with a
+   * structural zero changes no sum: the sums over these keep their value) */
+  unsigned char nzt[6][NX], nnt[6], nzf[6][NX], nnf[6];
+  for (int i = 0; i < 6; i++) {
+    nnt[i] = nnf[i] = 0;
+    for (int k = 0; k < NX; k++) {
+      if (ST[i][k] != 0) nzt[i][nnt[i]++] = (unsigned char)k;
+      if (Sf[i][k] != 0) nzf[i][nnf[i]++] = (unsigned char)k;
+    }
+  }
   /* cross covariances with everything: ST Pc[root, :] */
   qmb_real X[6][NC];
   for (int i = 0; i < 6; i++) {
     for (int j = 0; j < NC; j++) {
       qmb_real t = 0;
-      for (int k = 0; k < NX; k++) t += ST[i][k] * d->Pc[k * NC + j];
+      for (int e = 0; e < nnt[i]; e++) t += ST[i][nzt[i][e]] * d->Pc[nzt[i][e] * NC + j];
       X[i][j] = t;
     }
   }
@@ -194,10 +204,11 @@ void qmb_cm_anchor_set(const qmb_model *m, qmb_data *d, int c, int placed, const
   for (int i = 0; i < 6; i++) {
     for (int j = 0; j < 6; j++) {
       qmb_real t = 0, u = 0;
-      for (int k = 0; k < NX; k++) t += X[i][k] * ST[j][k];
-      for (int k = 0; k < NX; k++) {
+      for (int e = 0; e < nnt[j]; e++) t += X[i][nzt[j][e]] * ST[j][nzt[j][e]];
+      for (int e = 0; e < nnf[i]; e++) {
+        const int k = nzf[i][e];
         qmb_real w = 0;
-        for (int l = 0; l < NX; l++) w += N[k * NX + l] * Sf[j][l];
+        for (int h = 0; h < nnf[j]; h++) w += N[k * NX + nzf[j][h]] * Sf[j][nzf[j][h]];
         u += Sf[i][k] * w;
       }
       d->Pc[(a0 + i) * NC + a0 + j] = t + u;

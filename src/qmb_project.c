@@ -709,6 +709,11 @@ static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
     for (int side = 0; side < 2; side++) {
       if (!own(bk, side)) continue;
       const qmb_real *dp = s->delta_prev[bk->body[side]];
+      /* at the step's start (no displacement, no turn: Re = Jl = I exactly)
+       * J and rhs stay as they are */
+      if (!turned && dp[0] == 0 && dp[1] == 0 && dp[2] == 0 && dp[3] == 0 && dp[4] == 0 &&
+          dp[5] == 0)
+        continue;
       qmb_real Jl[9], M[9];
       qmb_so3_jl(Jl, dp + 3);
       qmb_la_mul(M, Re, Jl, 3, 3, 3);
@@ -726,8 +731,8 @@ static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
     }
     /* a contact block's anchor (its Jacobian in J[1][.][3..5]) */
     const int a0 = qmb_cblock_anchor_col(bk);
-    if (a0 >= 0) {
-      const qmb_real *da = s->dc_prev + a0;
+    if (a0 >= 0 && (s->dc_prev[a0] != 0 || s->dc_prev[a0 + 1] != 0 || s->dc_prev[a0 + 2] != 0)) {
+      const qmb_real *da = s->dc_prev + a0; /* (0: Jl = I, nothing to add) */
       qmb_real Jl[9];
       qmb_so3_jl(Jl, da);
       for (int i = 0; i < bk->nrow; i++) {
