@@ -9,7 +9,7 @@ file(MAKE_DIRECTORY ${gen_out} ${gen_tmp})
 # qmb_gen_test(NAME <exe> LIBS <libs...> DEFS <definitions...> [SOURCES <extra...>])
 function(qmb_gen_test)
   cmake_parse_arguments(T "" "NAME" "LIBS;DEFS;SOURCES" ${ARGN})
-  add_executable(${T_NAME} test_gen.c ${T_SOURCES})
+  add_executable(${T_NAME} test_gen.c ref_kin.c ${T_SOURCES})
   target_compile_options(${T_NAME} PRIVATE ${QMB_WARNINGS})
   target_compile_definitions(${T_NAME} PRIVATE ${T_DEFS}
     QMB_GEN_TEST_NAO_XML="${QMB_NAO_XML}"

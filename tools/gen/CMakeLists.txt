@@ -7,7 +7,8 @@ add_executable(qmb-gen
   gen_args.c   # command line, options files
   gen_load.c   # reading the model; URDF preparation
   gen_list.c   # --list
-  gen_map.c    # MuJoCo model -> bodies, folded frames, kinematic links, sensors
+  gen_map.c    # MuJoCo model -> bodies, folded frames, kinematic links, options
+  gen_sites.c  # the IMU and the contacts: sites, their sensors
   gen_joint.c  # one joint: hinge axes, common point, offsets
   gen_check.c  # self-check against MuJoCo
   gen_write.c  # the table, its header, the capacities header

@@ -233,6 +233,9 @@ const char *gen_joint_form(const g_joint *J, char *buf, size_t n);
 void gen_hinge_encoder(const gen *g, int jid, g_hinge *h, int warn);
 /* the hinges of a body: ids and positions; errors for other joint types */
 int gen_body_hinges(const gen *g, int b, int jids[GEN_MAX_CHAIN_HINGE]);
+/* the IMU and the contacts of the table (gen_sites.c) */
+void gen_build_imu(gen *g, const gen_args *a);
+void gen_build_contacts(gen *g, const gen_args *a);
 
 /* gen_check.c: the table's kinematics against MuJoCo's at ntrial seeded
  * random configurations; exits on a mismatch of the exact mapping */
