@@ -162,25 +162,15 @@ void qmb_cm_anchor_set(const qmb_model *m, qmb_data *d, int c, int placed, const
   }
   neg_skew(Ssr, sr);
   neg_skew(Ss, s);
-  /* ST (6 x 12) wrt the root error; Sf (6 x 12) wrt the foot's own part */
-  qmb_real ST[6][NX], Sf[6][NX];
-  qmb_la_zero(&ST[0][0], 6 * NX);
-  qmb_la_zero(&Sf[0][0], 6 * NX);
-  for (int i = 0; i < 3; i++) {
-    ST[i][i] = Sf[i][i] = 1;
-    ST[3 + i][3 + i] = Sf[3 + i][3 + i] = 1;
-    for (int j = 0; j < 3; j++) {
-      ST[i][3 + j] = Ssr[i * 3 + j];
-      Sf[i][3 + j] = Ss[i * 3 + j];
-    }
-  }
+  /* ST = [I, Ssr, 0; 0, I, 0] (6 x 12) wrt the root error, Sf = [I, Ss,
+   * 0; 0, I, 0] wrt the foot's own part: only their skew blocks multiply */
   /* cross covariances with everything: ST Pc[root, :] */
   qmb_real X[6][NC];
-  for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < NC; j++) {
-      qmb_real t = 0;
-      for (int k = 0; k < NX; k++) t += ST[i][k] * d->Pc[k * NC + j];
-      X[i][j] = t;
+  for (int j = 0; j < NC; j++) {
+    for (int i = 0; i < 3; i++) {
+      X[i][j] = d->Pc[i * NC + j] + Ssr[i * 3] * d->Pc[3 * NC + j] +
+                Ssr[i * 3 + 1] * d->Pc[4 * NC + j] + Ssr[i * 3 + 2] * d->Pc[5 * NC + j];
+      X[3 + i][j] = d->Pc[(3 + i) * NC + j];
     }
   }
   for (int i = 0; i < 6; i++) {
@@ -189,16 +179,23 @@ void qmb_cm_anchor_set(const qmb_model *m, qmb_data *d, int c, int placed, const
       d->Pc[j * NC + a0 + i] = X[i][j];
     }
   }
-  /* own block: ST Prr ST^T (= X[:, root] ST^T) + Sf N_f Sf^T + placement */
+  /* own block: ST Prr ST^T (= X[:, root] ST^T) + Sf N_f Sf^T + placement;
+   * Q = Sf N_f[0..5, 0..5] first */
   const qmb_real *N = d->N[f];
+  qmb_real Q[6][6];
+  for (int j = 0; j < 6; j++) {
+    for (int i = 0; i < 3; i++) {
+      Q[i][j] = N[i * NX + j] + Ss[i * 3] * N[3 * NX + j] + Ss[i * 3 + 1] * N[4 * NX + j] +
+                Ss[i * 3 + 2] * N[5 * NX + j];
+      Q[3 + i][j] = N[(3 + i) * NX + j];
+    }
+  }
   for (int i = 0; i < 6; i++) {
     for (int j = 0; j < 6; j++) {
-      qmb_real t = 0, u = 0;
-      for (int k = 0; k < NX; k++) t += X[i][k] * ST[j][k];
-      for (int k = 0; k < NX; k++) {
-        qmb_real w = 0;
-        for (int l = 0; l < NX; l++) w += N[k * NX + l] * Sf[j][l];
-        u += Sf[i][k] * w;
+      qmb_real t = X[i][j], u = Q[i][j];
+      if (j < 3) {
+        t += Ssr[j * 3] * X[i][3] + Ssr[j * 3 + 1] * X[i][4] + Ssr[j * 3 + 2] * X[i][5];
+        u += Ss[j * 3] * Q[i][3] + Ss[j * 3 + 1] * Q[i][4] + Ss[j * 3 + 2] * Q[i][5];
       }
       d->Pc[(a0 + i) * NC + a0 + j] = t + u;
     }

@@ -87,6 +87,7 @@ void qmb_default_options(qmb_options *o) {
   o->imu_hold = QMB_R(0.03);
   o->max_iter = 4;
   o->max_lin = 2;
+  o->relin_rot = QMB_R(0.02);
   o->project_pos = 1;
   o->project_vel = 1;
 #ifdef QMB_USE_FLOAT
@@ -311,7 +312,8 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
                              o->support_gap,
                              o->no_support_vel,
                              o->no_support_acc,
-                             o->fall_tilt};
+                             o->fall_tilt,
+                             o->relin_rot};
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }

@@ -34,9 +34,11 @@
  * ideal 20 s walk (seed 1): 5.5 mm CoM error at the end against 8.6 mm
  * with the own parts updated too (the dropped cross-body terms make the
  * second update over-confident), and one covariance update fewer a step.
- * A contact block whose residual is improbable under its own predicted
- * covariance (chi^2 above opt.slip_gate) means its foot slipped: the anchor
- * is moved to the foot (QMB_FAULT_SLIP) before the solve. */
+ * A contact block whose multipliers are improbable given every other row
+ * (chi^2 above opt.slip_gate, after the first solve) means its foot
+ * slipped: the contact's rows leave the factored system by a rank-|K|
+ * correction (drop: no second factorisation) and its anchor goes to the
+ * foot after the projection (QMB_FAULT_SLIP). */
 #include "qmb_internal.h"
 #include "qmb_la.h"
 #include "qmb_quat.h"
@@ -232,6 +234,88 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
   }
 }
 
+/* A slipped contact's rows taken out of the factored system. Its foot
+ * moved against its anchor, so the anchor holds no information in this
+ * step; removing the rows K needs no new factorisation: with Z = A^-1,
+ *   lambda_r' = lambda_r - Z_rK Z_KK^-1 lambda_K,   lambda_K' = 0
+ * solves the reduced system A_rr lambda_r' = r_r whatever r_K is, and
+ *   (A_rr)^-1 = Z_rr - Z_rK Z_KK^-1 Z_Kr.
+ * V = Z_{:,K} (|K| solves with the factor) and W = Z_KK^-1 are kept while
+ * the factor in A is the full system's (s->drop_fix): every solve with it
+ * and its selected inverse are corrected. A later linearisation evaluates
+ * the rows K as zero (drop_zero), and its factor is the reduced system's
+ * own. Either way the rows K end as alpha lambda_K = 0 with alpha = 1 and
+ * zero Jacobians: decoupled, no information, no gain. */
+static int is_dropped(const qmb_scratch *s, const qmb_block *bk) {
+  return bk->contact >= 0 && (s->drop & (1u << bk->contact)) != 0;
+}
+
+/* the dropped contact's rows after a constraint evaluation: nothing */
+static void drop_zero(qmb_data *d, int nblk) {
+  qmb_scratch *s = &d->scratch;
+  if (!s->drop) return;
+  for (int k = 0; k < nblk; k++) {
+    qmb_block *bk = &s->blk[k];
+    if (!is_dropped(s, bk)) continue;
+    memset(bk->J, 0, sizeof bk->J);
+    for (int i = 0; i < bk->nrow; i++) {
+      bk->c[i] = 0;
+      bk->comp[i] = 1;
+    }
+  }
+}
+
+/* x -= V W x_K, x_K = 0: a solve with the full factor made the reduced
+ * system's */
+static void drop_correct(const qmb_scratch *s, qmb_real *x) {
+  if (!s->drop_fix) return;
+  qmb_real w[6];
+  for (int a = 0; a < s->ndrop; a++) {
+    qmb_real t = 0;
+    for (int b = 0; b < s->ndrop; b++) t += s->W[a][b] * x[s->drop_row[b]];
+    w[a] = t;
+  }
+  for (int i = 0; i < s->nrow_drop; i++) {
+    qmb_real t = 0;
+    for (int a = 0; a < s->ndrop; a++) t += s->V[i][a] * w[a];
+    x[i] -= t;
+  }
+  for (int a = 0; a < s->ndrop; a++) x[s->drop_row[a]] = 0;
+}
+
+/* the selected inverse's columns j0..j1-1, just computed from the full
+ * factor, made the reduced system's: Z_ij -= (V_i W) V_j^T on the
+ * envelope; the rows and columns K become the identity's */
+static void drop_inverse(qmb_scratch *s, int n, int j0, int j1) {
+  if (!s->drop_fix) return;
+  int in_k[QMB_MAX_ROWS] = {0};
+  for (int a = 0; a < s->ndrop; a++) in_k[s->drop_row[a]] = 1;
+  for (int i = j0; i < n; i++) {
+    const int c0 = s->first[i] > j0 ? s->first[i] : j0, c1 = i < j1 - 1 ? i : j1 - 1;
+    if (c0 > c1) continue;
+    qmb_real *Zi = s->A + AT(i, 0);
+    if (in_k[i]) {
+      for (int j = c0; j <= c1; j++) Zi[j] = (j == i);
+      continue;
+    }
+    qmb_real u[6];
+    for (int b = 0; b < s->ndrop; b++) {
+      qmb_real t = 0;
+      for (int a = 0; a < s->ndrop; a++) t += s->V[i][a] * s->W[a][b];
+      u[b] = t;
+    }
+    for (int j = c0; j <= c1; j++) {
+      if (in_k[j]) {
+        Zi[j] = 0;
+        continue;
+      }
+      qmb_real t = 0;
+      for (int b = 0; b < s->ndrop; b++) t += u[b] * s->V[j][b];
+      Zi[j] -= t;
+    }
+  }
+}
+
 /* factor A; returns 0 on success */
 static int factor(const qmb_model *m, qmb_data *d, int n) {
   qmb_scratch *s = &d->scratch;
@@ -256,6 +340,7 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*de
     for (int i = 0; i < s->blk[k].nrow; i++) s->lam[s->blk[k].row0 + i] = s->blk[k].rhs[i];
   }
   qmb_la_chol_solve_env(s->A, n, QMB_LA_PACKED, s->first, s->lam);
+  drop_correct(s, s->lam);
   if (!qmb_la_finite(s->lam, n)) return -1;
   qmb_la_zero(dc, NC);
   for (int k = 0; k < s->ncblk; k++) {
@@ -292,6 +377,7 @@ static void inverse(qmb_data *d, int n, int j0) {
   QMB_ASSERT(s->inv_from >= 0); /* not after cov_update_common */
   if (j0 >= s->inv_from) return;
   qmb_la_chol_inv_env(s->A, n, QMB_LA_PACKED, s->first, j0, s->inv_from);
+  drop_inverse(s, n, j0, s->inv_from);
   s->inv_from = j0;
 }
 
@@ -520,41 +606,93 @@ static void restore_start(const qmb_model *m, qmb_data *d) {
   }
 }
 
+/* take contact mask's rows out of the factored, solved system: V, W from
+ * the factor, then the solve again (corrected) for lambda and the
+ * displacements; the linearisation's copies of their Jacobians (Jlin, Gc)
+ * zeroed for the covariance updates. 0 on success. */
+static int drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask) {
+  qmb_scratch *s = &d->scratch;
+  s->ndrop = 0;
+  s->nrow_drop = n;
+  for (int k = 0; k < nblk; k++) {
+    qmb_block *bk = &s->blk[k];
+    if (bk->contact < 0 || !(mask & (1u << bk->contact))) continue;
+    for (int i = 0; i < bk->nrow && s->ndrop < 6; i++) s->drop_row[s->ndrop++] = bk->row0 + i;
+  }
+  qmb_real v[QMB_MAX_ROWS], Vk[36];
+  for (int a = 0; a < s->ndrop; a++) {
+    const int r = s->drop_row[a];
+    qmb_la_zero(v, n);
+    v[r] = 1;
+    qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, v, r);
+    qmb_la_back_subst_env(s->A, n, QMB_LA_PACKED, s->first, v);
+    for (int i = 0; i < n; i++) s->V[i][a] = v[i];
+  }
+  for (int a = 0; a < s->ndrop; a++) {
+    for (int b = 0; b < s->ndrop; b++) Vk[a * 6 + b] = s->V[s->drop_row[a]][b];
+  }
+  if (qmb_la_chol(Vk, s->ndrop, 6, NULL) != 0) return -1;
+  for (int b = 0; b < s->ndrop; b++) {
+    qmb_real e[6] = {0};
+    e[b] = 1;
+    qmb_la_chol_solve(Vk, s->ndrop, 6, e);
+    for (int a = 0; a < s->ndrop; a++) s->W[a][b] = e[a];
+  }
+  s->drop = mask;
+  s->drop_fix = 1;
+  for (int k = 0; k < nblk; k++) {
+    qmb_block *bk = &s->blk[k];
+    if (!is_dropped(s, bk)) continue;
+    memset(bk->Jlin, 0, sizeof bk->Jlin);
+    for (int i = 0; i < bk->nrow; i++) bk->comp[i] = 1;
+  }
+  for (int k = 0; k < s->ncblk; k++) {
+    qmb_cblock *cb = &s->cblk[k];
+    if (!is_dropped(s, &s->blk[cb->blk])) continue;
+    qmb_la_zero(&cb->Gc[0][0], QMB_NC * 3);
+  }
+  return solve(m, d, nblk, n, s->delta, s->dc);
+}
+
 /* The slip test of a contact block k, after the solve: its Lagrange
  * multipliers lambda_k have the covariance (A^-1)_kk if the block's noise
  * model holds; t = lambda_k^T (A^-1)_kk^-1 lambda_k is its chi^2 given
  * every other row (a leave-one-out innovation test: a foot that moves
  * against its anchor, while the kinematics and the other constraints hold,
- * has a large multiplier). (A^-1)_kk comes from the selected inverse, unless
- * chord iterations will need the factor (max_lin = 1): then as Y^T Y with
- * Y = L^-1 E_k (forward substitutions from the block's first row). */
-static qmb_real contact_chi2(const qmb_model *m, qmb_data *d, const qmb_block *bk, int n) {
-  qmb_scratch *s = &d->scratch;
-  qmb_real M[9], l[3];
-  const int r0 = bk->row0;
-  if (s->inv_from < n || m->opt.max_lin > 1) {
-    /* the factor is not needed again (the next iteration linearises anew;
-     * the covariance updates need the inverse anyway) */
-    inverse(d, n, r0);
+ * has a large multiplier). (A^-1)_kk^-1 is the Schur complement of the
+ * other rows in A, so t <= lambda_k^T A_kk lambda_k = |L_k^T lambda_k|^2
+ * (L_k: the factor's rows of k): a bound from one pass over those rows,
+ * measured 1.05-2 times t on the realistic walk. Only a block whose bound
+ * exceeds the gate (2-3 % of them) gets the exact figure, (A^-1)_kk = Y^T Y
+ * with Y = L^-1 E_k (forward substitutions from the block's first row).
+ * The factor stays, for the chord iterations and for taking the rows out
+ * (drop). Returns t, or the bound when that is at most `gate`. */
+static qmb_real contact_chi2(qmb_data *d, const qmb_block *bk, int n, qmb_real gate) {
+  const qmb_scratch *s = &d->scratch;
+  qmb_real M[9], l[3], Y[3][QMB_MAX_ROWS];
+  const int r0 = bk->row0, f0 = s->first[r0];
+  for (int i = 0; i < bk->nrow; i++) l[i] = s->lam[r0 + i];
+  qmb_real bound = 0;
+  for (int k = f0; k < r0 + bk->nrow; k++) {
+    qmb_real v = 0;
     for (int i = 0; i < bk->nrow; i++) {
-      for (int j = 0; j <= i; j++) M[i * 3 + j] = M[j * 3 + i] = zinv(s, n, r0 + i, r0 + j);
+      if (k >= s->first[r0 + i] && k <= r0 + i) v += s->A[AT(r0 + i, k)] * l[i];
     }
-  } else {
-    qmb_real Y[3][QMB_MAX_ROWS];
-    for (int j = 0; j < bk->nrow; j++) {
-      qmb_la_zero(Y[j], n);
-      Y[j][r0 + j] = 1;
-      qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, Y[j], r0);
-    }
-    for (int i = 0; i < bk->nrow; i++) {
-      for (int j = 0; j <= i; j++) {
-        qmb_real t = 0;
-        for (int r = r0; r < n; r++) t += Y[i][r] * Y[j][r];
-        M[i * 3 + j] = M[j * 3 + i] = t;
-      }
+    bound += v * v;
+  }
+  if (bound <= gate) return bound;
+  for (int j = 0; j < bk->nrow; j++) {
+    qmb_la_zero(Y[j] + r0, n - r0);
+    Y[j][r0 + j] = 1;
+    qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, Y[j], r0);
+  }
+  for (int i = 0; i < bk->nrow; i++) {
+    for (int j = 0; j <= i; j++) {
+      qmb_real t = 0;
+      for (int r = r0 + i; r < n; r++) t += Y[i][r] * Y[j][r];
+      M[i * 3 + j] = M[j * 3 + i] = t;
     }
   }
-  for (int i = 0; i < bk->nrow; i++) l[i] = s->lam[r0 + i];
   if (qmb_la_chol(M, bk->nrow, 3, NULL) != 0) return 0;
   qmb_la_fwd_subst(M, bk->nrow, 3, l, 0);
   qmb_real t = 0;
@@ -571,7 +709,7 @@ static unsigned slipped(const qmb_model *m, qmb_data *d, int nblk, int n, int ki
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &d->scratch.blk[k];
     if (bk->contact < 0 || bk->kind != kind) continue;
-    qmb_real t = contact_chi2(m, d, bk, n);
+    qmb_real t = contact_chi2(d, bk, n, m->opt.slip_gate);
     if (t > worst) {
       worst = t;
       c = bk->contact;
@@ -680,28 +818,55 @@ static void jsj_times(qmb_data *d, int nblk, int n, const qmb_real *lam, qmb_rea
 }
 
 /* Gauss-Newton on the KKT conditions, then a chord method: the first
- * opt.max_lin iterations linearise at the iterate (the first at the step's
- * start), factor and solve; a further one re-evaluates only the
- * constraints at the iterate x_j and solves with the last factor,
+ * iteration linearises at the step's start, factors and solves; up to
+ * opt.max_lin - 1 later ones linearise anew at the iterate when the
+ * correction so far turns a body by more than opt.relin_rot; any other
+ * re-evaluates only the constraints at the iterate x_j and solves with the
+ * last factor,
  *   A lambda_j = -C(x_j) + J Sigma J^T lambda_{j-1}
  * (J n_j + U e_j = J Sigma J^T lambda_{j-1}: the displacements are the
  * previous multipliers' own). Its fixed point has alpha lambda = -C(x*), the
  * soft constraints hold, and the displacement Sigma J^T lambda with the
  * Jacobians of the last linearisation point, which differ from the
  * solution's by the rotation in between: nothing in a step that converges
- * in max_lin iterations (nearly every step), a small loss of optimality in
- * one with a large correction (test_project: gradient 0.6 % of the prior's
- * with tenths of a radian). An extra chord iteration costs one constraint
- * evaluation and one triangular solve: max_lin bounds the worst case. */
+ * in one iteration (nearly every step), a small loss of optimality in one
+ * with a large correction (test_project: gradient 0.6 % of the prior's
+ * with tenths of a radian; 5 % without the second linearisation). A chord
+ * iteration costs one constraint evaluation and one triangular solve (a
+ * third of a linearisation on the Geode estimate): max_iter and max_lin
+ * bound the worst case. */
+
+/* the largest rotation of the correction so far: every body's own part
+ * and the whole robot's (the common mode's root rotation) */
+static qmb_real turned(const qmb_model *m, const qmb_data *d) {
+  const qmb_scratch *s = &d->scratch;
+  qmb_real r = qmb_la_maxabs(s->dc_prev + 3, 3);
+  for (int b = 1; b < m->nbody; b++) {
+    qmb_real t = qmb_la_maxabs(s->delta_prev[b] + 3, 3);
+    if (t > r) r = t;
+  }
+  return r;
+}
+
+/* the projection failed: keep the unconstrained estimate */
+static qmb_status pos_failed(const qmb_model *m, qmb_data *d) {
+  restore_start(m, d);
+  d->res_pos_after = d->res_pos_before;
+  d->faults |= QMB_FAULT_POS_PROJ;
+  return QMB_WARN_PROJECTION;
+}
 
 qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   qmb_scratch *s = &d->scratch;
   const qmb_real tol = m->opt.tol;
   int nrow = 0, nblk = 0, done = 0, factored = 0, gated = 0, nlin = 0;
   d->iter = 0;
+  s->drop = 0;
+  s->drop_fix = 0;
   save_start(m, d);
   for (int it = 0;; it++) {
     nblk = qmb_constraint_pos(m, d, &nrow);
+    drop_zero(d, nblk);
     qmb_real res = max_residual(d, nblk);
     if (it == 0) d->res_pos_before = res;
     d->res_pos_after = res;
@@ -713,30 +878,23 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
       break;
     }
     if (it == m->opt.max_iter) break;
-    /* linearise at the start and at the next max_lin - 1 iterates (and
-     * whenever the factor has made way for its inverse) */
-    const int relin = factored && (nlin < m->opt.max_lin || s->inv_from < nrow);
+    /* linearise at the start, and at the next max_lin - 1 iterates if the
+     * correction so far turns a body by more than relin_rot: the Jacobians'
+     * change since then is of that order (a chord step with a smaller one
+     * converges about as fast and costs a third); and whenever the factor
+     * has made way for its inverse */
+    const int relin = factored && ((nlin < m->opt.max_lin && turned(m, d) > m->opt.relin_rot) ||
+                                   s->inv_from < nrow);
     if (!factored || relin) {
-      if (linearize(m, d, nblk, nrow) != 0) {
-        /* keep the unconstrained estimate */
-        restore_start(m, d);
-        d->res_pos_after = d->res_pos_before;
-        d->faults |= QMB_FAULT_POS_PROJ;
-        return QMB_WARN_PROJECTION;
-      }
+      s->drop_fix = 0; /* the dropped rows are zero in the new factor */
+      if (linearize(m, d, nblk, nrow) != 0) return pos_failed(m, d);
       nlin++;
       if (!gated) {
-        /* a foot that slipped: its anchor goes to the foot, and the
-         * projection starts again (once) */
+        /* a foot that slipped: its rows leave the system (its anchor goes
+         * to the foot after the projection) */
         unsigned sl = slipped(m, d, nblk, nrow, QMB_KIND_CPOS);
         gated = 1;
-        if (sl) {
-          reanchor(m, d, sl);
-          save_start(m, d);
-          it = -1;
-          nlin = 0;
-          continue;
-        }
+        if (sl && drop(m, d, nblk, nrow, sl) != 0) return pos_failed(m, d);
       }
       factored = 1;
     } else {
@@ -747,12 +905,7 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
         qmb_block *bk = &s->blk[k];
         for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = jl[bk->row0 + i] - bk->c[i];
       }
-      if (solve(m, d, nblk, nrow, s->delta, s->dc) != 0) {
-        restore_start(m, d);
-        d->res_pos_after = d->res_pos_before;
-        d->faults |= QMB_FAULT_POS_PROJ;
-        return QMB_WARN_PROJECTION;
-      }
+      if (solve(m, d, nblk, nrow, s->delta, s->dc) != 0) return pos_failed(m, d);
     }
     d->iter++;
     qmb_real change = 0;
@@ -773,18 +926,15 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   }
   /* an iteration that ends with much larger violations than it started with
    * (soft constraints may trade a little between rows) is not taken */
-  if (factored && !(d->res_pos_after <= 4 * d->res_pos_before + 10 * tol)) {
-    restore_start(m, d);
-    d->res_pos_after = d->res_pos_before;
-    d->faults |= QMB_FAULT_POS_PROJ;
-    return QMB_WARN_PROJECTION;
-  }
+  if (factored && !(d->res_pos_after <= 4 * d->res_pos_before + 10 * tol)) return pos_failed(m, d);
   if (factored) {
     /* the factor is still in s->A, G and Gc are the start's: the last
      * constraint evaluation rewrote only J and c of the blocks */
     cov_update_bodies(m, d, nblk, nrow);
     cov_update_common(m, d, nrow);
   }
+  d->nrow_pos = nrow - (s->drop ? s->ndrop : 0);
+  reanchor(m, d, s->drop);
   if (!done) {
     d->faults |= QMB_FAULT_NOT_CONV;
     return QMB_WARN_NOT_CONVERGED;
@@ -809,6 +959,8 @@ static int motion_solve(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
 qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
   qmb_scratch *s = &d->scratch;
   int nrow = 0;
+  s->drop = 0;
+  s->drop_fix = 0;
   save_start(m, d);
   int nblk = qmb_constraint_vel(m, d, &nrow, 0);
   d->res_vel_before = d->res_vel_after = max_residual(d, nblk);
@@ -816,16 +968,12 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
   if (nblk == 0) return QMB_OK;
   int ok = motion_solve(m, d, nblk, nrow) == 0;
   if (ok) {
-    /* a loaded foot that moves is slipping: no zero-velocity rows for it in
-     * this step, and its anchor follows it */
-    unsigned skip = slipped(m, d, nblk, nrow, QMB_KIND_CVEL);
-    if (skip) {
-      reanchor(m, d, skip);
-      save_start(m, d);
-      nblk = qmb_constraint_vel(m, d, &nrow, skip);
-      d->nrow_vel = nrow;
-      ok = nblk == 0 || motion_solve(m, d, nblk, nrow) == 0;
-      if (nblk == 0) return QMB_OK;
+    /* a loaded foot that moves is slipping: its zero-velocity rows leave
+     * the system, and its anchor goes to the foot */
+    unsigned sl = slipped(m, d, nblk, nrow, QMB_KIND_CVEL);
+    if (sl) {
+      ok = drop(m, d, nblk, nrow, sl) == 0;
+      d->nrow_vel = nrow - s->ndrop;
     }
   }
   if (!ok) {
@@ -834,12 +982,14 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
   }
   apply_delta(m, d, s->delta, s->dc);
   cov_update_common(m, d, nrow);
+  reanchor(m, d, s->drop);
   /* residual after the solve: the rows are linear in (v, w), so
    * C + J delta = C + J Sigma J^T lambda = -alpha lambda exactly (no second
-   * evaluation of the constraints) */
+   * evaluation of the constraints); the dropped rows are out */
   qmb_real r = 0;
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
+    if (is_dropped(s, bk)) continue;
     for (int i = 0; i < bk->nrow; i++) {
       qmb_real t = QMB_FABS(bk->comp[i] * s->lam[bk->row0 + i]);
       if (t > r) r = t;

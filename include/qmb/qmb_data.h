@@ -92,6 +92,14 @@ typedef struct qmb_scratch_ {
   qmb_real dc[QMB_NC]; /* common-mode displacement from the step's start */
   qmb_real dc_prev[QMB_NC];
   qmb_real Pn[QMB_NX * QMB_NX]; /* a body's updated covariance before acceptance */
+  /* a slipped contact's rows taken out of the factored system (qmb_project.c,
+   * drop): V = A^-1 E_K (its columns of the inverse), W = (V_KK)^-1 */
+  unsigned drop;   /* contact bit mask whose rows are out (0: none) */
+  int drop_fix;    /* the factor in A still contains them: solves are corrected */
+  int ndrop;       /* |K| */
+  int nrow_drop;   /* rows of the system V belongs to */
+  int drop_row[6]; /* K: the rows */
+  qmb_real V[QMB_MAX_ROWS][6], W[6][6];
 } qmb_scratch;
 
 /* counters since qmb_reset (saturate at their maximum) */

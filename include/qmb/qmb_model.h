@@ -109,11 +109,13 @@ typedef struct qmb_options_ {
                         much of a step; earlier parts of a gap have the body's
                         unknown input (acc_std) instead */
   /* projection */
-  qmb_real tol;    /* position projection: stop when the update changes by less (m, rad) */
-  int max_iter;    /* 1..QMB_MAX_ITER position-projection iterations (bounded worst case) */
-  int max_lin;     /* 1..max_iter of them linearise and factor (the others: chord steps) */
-  int project_pos; /* 1: project onto position constraints (paper sec. 6) */
-  int project_vel; /* 1: project onto motion constraints (eq. 32-35) */
+  qmb_real tol;       /* position projection: stop when the update changes by less (m, rad) */
+  int max_iter;       /* 1..QMB_MAX_ITER position-projection iterations (bounded worst case) */
+  int max_lin;        /* 1..max_iter of them linearise and factor (the others: chord steps) */
+  qmb_real relin_rot; /* rad: a linearisation after the first only when the correction so
+                         far turns a body (or the whole robot) by more (0: always) */
+  int project_pos;    /* 1: project onto position constraints (paper sec. 6) */
+  int project_vel;    /* 1: project onto motion constraints (eq. 32-35) */
   /* compliances: the variances of the constraint "measurements" */
   qmb_real comp_joint_pos;      /* joint position rows (m^2) */
   qmb_real comp_joint_rot;      /* joint orientation rows (rad^2): encoder noise, play */

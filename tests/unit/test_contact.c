@@ -223,6 +223,91 @@ START_TEST(test_slip_detected) {
 }
 END_TEST
 
+/* A slipped contact's rows leave the factored system without a new
+ * factorisation (qmb_project.c, drop): the position and the motion
+ * projections with them taken out equal those without that contact, mean
+ * and covariances (all but the anchor's own common-mode states, which the
+ * re-anchoring sets afterwards) */
+static qmb_data d_ref;
+
+static void expect_same_projection(const qmb_data *a, const qmb_data *b, int nbody, int anchor,
+                                   double tol) {
+  for (int k = 0; k < nbody; k++) {
+    const qmb_state *x = &a->x[k], *y = &b->x[k];
+    for (int i = 0; i < 3; i++) {
+      ck_assert_msg(fabs(x->p[i] - y->p[i]) < tol, "body %d p %g", k, x->p[i] - y->p[i]);
+      ck_assert_msg(fabs(x->v[i] - y->v[i]) < tol, "body %d v %g", k, x->v[i] - y->v[i]);
+      ck_assert_msg(fabs(x->w[i] - y->w[i]) < tol, "body %d w %g", k, x->w[i] - y->w[i]);
+    }
+    for (int i = 0; i < 4; i++) ck_assert_msg(fabs(x->q[i] - y->q[i]) < tol, "body %d q", k);
+    for (int i = 0; i < QMB_NX * QMB_NX; i++) {
+      const double s = fabs(b->N[k][i]) + 1e-12;
+      ck_assert_msg(fabs(a->N[k][i] - b->N[k][i]) < tol * s * 1e3 + tol * 1e-3,
+                    "body %d N[%d] %g %g", k, i, a->N[k][i], b->N[k][i]);
+    }
+  }
+  const int a0 = QMB_CM_ANCHOR(anchor);
+  for (int i = 0; i < QMB_NC; i++) {
+    for (int j = 0; j < QMB_NC; j++) {
+      if ((i >= a0 && i < a0 + 6) || (j >= a0 && j < a0 + 6)) continue;
+      const double u = a->Pc[i * QMB_NC + j], v = b->Pc[i * QMB_NC + j];
+      ck_assert_msg(fabs(u - v) < tol * (fabs(v) * 1e3 + 1e-3), "Pc[%d][%d] %g %g", i, j, u, v);
+    }
+  }
+}
+
+START_TEST(test_slip_drop_exact) {
+  qmb_model m;
+  tm_biped(&m);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  for (int k = 0; k < 50; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  qmb_model m0 = m;
+  m0.opt.slip_gate = 0;
+  const double tol = TOL(1e-9, 2e-4);
+  for (int proj = 0; proj < 2; proj++) {
+    /* position: the right anchor 3 cm off its foot; motion: the right leg
+     * swinging about its hip at 2 rad/s (hip roll rate, bodies' angular and
+     * linear velocities alike: the foot slides at ~0.6 m/s) */
+    if (proj == 0) {
+      d.anchor_pos[1][1] += (qmb_real)0.03;
+    } else {
+      const qmb_real w[3] = {2, 0, 0};
+      qmb_real hip[3];
+      qmb_quat_rotate(hip, d.x[0].q, m.joint[3].pos_parent);
+      for (int i = 0; i < 3; i++) hip[i] += d.x[0].p[i];
+      d.enc_rate[6 + 1] = 2;
+      for (int b = 4; b < 7; b++) {
+        qmb_real r[3];
+        for (int i = 0; i < 3; i++) r[i] = d.x[b].p[i] - hip[i];
+        qmb_la_copy(d.x[b].w, w, 3);
+        qmb_v3_cross(d.x[b].v, w, r);
+      }
+    }
+    d_ref = d;
+    const unsigned long s0 = d.count.slips;
+    ck_assert_int_eq(proj == 0 ? qmb_project_pos(&m, &d) : qmb_project_vel(&m, &d), QMB_OK);
+    ck_assert_uint_eq(d.count.slips, s0 + 1);
+    ck_assert(d.faults & QMB_FAULT_SLIP);
+    ck_assert_int_eq(proj == 0 ? d.nrow_pos : d.nrow_vel, 42);
+    d_ref.contact_active[1] = 0;
+    ck_assert_int_eq(proj == 0 ? qmb_project_pos(&m0, &d_ref) : qmb_project_vel(&m0, &d_ref),
+                     QMB_OK);
+    ck_assert_int_eq(proj == 0 ? d_ref.nrow_pos : d_ref.nrow_vel, 42);
+    expect_same_projection(&d, &d_ref, m.nbody, 1, tol);
+    /* the anchor went to the foot */
+    qmb_real sole[3], sq[4];
+    qmb_contact_sole(&m, &d, 1, sole, sq);
+    for (int i = 0; i < 3; i++) ck_assert(fabs(d.anchor_pos[1][i] - sole[i]) < 1e-9);
+  }
+}
+END_TEST
+
 /* double support closes a loop through the floor: with compliance the
  * projection is solvable even when the anchors disagree with the kinematics
  * (the anchors move: they are states); without compliance the tiny pivot
@@ -323,6 +408,7 @@ static Suite *suite(void) {
   tcase_add_test(tc, test_zero_tracking_converges);
   tcase_add_test(tc, test_stuck_contact_flagged);
   tcase_add_test(tc, test_slip_detected);
+  tcase_add_test(tc, test_slip_drop_exact);
   tcase_add_test(tc, test_double_support);
   tcase_add_test(tc, test_fsr_readings);
   suite_add_tcase(s, tc);

@@ -277,6 +277,7 @@ int main(int argc, char **argv) {
   if (forced || max_iter || max_lin) {
     g_forced_model = *m;
     if (forced) g_forced_model.opt.tol = (qmb_real)FLT_MIN;
+    if (forced) g_forced_model.opt.relin_rot = 0; /* every linearisation the limit allows */
     if (forced & 2) g_forced_model.opt.slip_gate = (qmb_real)FLT_MIN;
     if (max_iter) g_forced_model.opt.max_iter = max_iter;
     if (max_lin) g_forced_model.opt.max_lin = max_lin;

@@ -32,6 +32,7 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(tol),
     OPT_I(max_iter),
     OPT_I(max_lin),
+    OPT_R(relin_rot),
     OPT_I(project_pos),
     OPT_I(project_vel),
     OPT_R(comp_joint_pos),
