@@ -72,15 +72,18 @@ static void to_x0_coords(qmb_real Ji[6], const qmb_real Jl[9]) {
 /* a block side that carries an own covariance (the root's own part is 0) */
 static inline int own(const qmb_block *bk, int side) { return bk->body[side] > 0; }
 
-/* G = N_b[:, sub..sub+5] J^T for every block side; rows r0..11 */
+/* G = N_b[:, sub..sub+5] J^T for every block side, its rows sub..sub+5
+ * from r0 on (what J Sigma J^T needs: solve takes N_b (J^T lambda)), and
+ * the J of the solve in Jlin */
 static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
   qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
+    memcpy(bk->Jlin, bk->J, sizeof bk->J);
     for (int side = 0; side < 2; side++) {
       if (!own(bk, side)) continue;
       const qmb_real *N = d->N[bk->body[side]];
-      for (int r = r0; r < NX; r++) {
+      for (int r = r0 > sub ? r0 : sub; r < sub + 6; r++) {
         const qmb_real *Nr = N + r * NX + sub;
         for (int j = 0; j < bk->nrow; j++) bk->G[side][r][j] = jdot(bk, side, j, Nr, 1);
       }
@@ -302,8 +305,9 @@ static int factor(const qmb_model *m, qmb_data *d, int n) {
 }
 
 /* lambda from the blocks' rhs, then the displacements from the step's
- * start: every body's own part n_b = G_b lambda (rows 0..11) and the common
- * mode dc = sum Gc lambda. Returns 0 on success. */
+ * start: every body's own part n_b = N_b[:, sub..sub+5] sum_k J_k^T
+ * lambda_k (= G_b lambda; J of compute_G, sub 6 for motion blocks) and the
+ * common mode dc = sum Gc lambda. Returns 0 on success. */
 static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*delta)[NX],
                  qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
@@ -321,18 +325,35 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*de
       for (int j = 0; j < bk->nrow; j++) dc[i] += cb->Gc[i][j] * lam[j];
     }
   }
-  for (int b = 0; b < m->nbody; b++) qmb_la_zero(delta[b], NX);
+  qmb_real g[QMB_MAX_BODIES][6];
+  int hit[QMB_MAX_BODIES];
+  for (int b = 0; b < m->nbody; b++) {
+    qmb_la_zero(delta[b], NX);
+    qmb_la_zero(g[b], 6);
+    hit[b] = 0;
+  }
+  const int sub = nblk > 0 && s->blk[0].kind >= QMB_KIND_JVEL ? 6 : 0;
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     const qmb_real *lam = s->lam + bk->row0;
     for (int side = 0; side < 2; side++) {
       if (!own(bk, side)) continue;
-      int b = bk->body[side];
-      for (int r = 0; r < NX; r++) {
-        qmb_real t = 0;
-        for (int j = 0; j < bk->nrow; j++) t += bk->G[side][r][j] * lam[j];
-        delta[b][r] += t;
+      const int b = bk->body[side];
+      hit[b] = 1;
+      for (int l = 0; l < 6; l++) {
+        qmb_real t = g[b][l];
+        for (int j = 0; j < bk->nrow; j++) t += bk->Jlin[side][j][l] * lam[j];
+        g[b][l] = t;
       }
+    }
+  }
+  for (int b = 1; b < m->nbody; b++) {
+    if (!hit[b]) continue;
+    const qmb_real *N = d->N[b];
+    for (int r = 0; r < NX; r++) {
+      const qmb_real *Nr = N + r * NX + sub;
+      delta[b][r] = Nr[0] * g[b][0] + Nr[1] * g[b][1] + Nr[2] * g[b][2] + Nr[3] * g[b][3] +
+                    Nr[4] * g[b][4] + Nr[5] * g[b][5];
     }
   }
   return 0;
@@ -743,8 +764,7 @@ static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
     }
   }
   compute_Gc(d);
-  compute_G(d, nblk, 0, 0);
-  for (int k = 0; k < nblk; k++) memcpy(s->blk[k].Jlin, s->blk[k].J, sizeof s->blk[k].J);
+  compute_G(d, nblk, 0, 0); /* (and Jlin) */
   assemble(d, nblk, nrow, 0);
   return factor(m, d, nrow) != 0 || solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1 : 0;
 }
