@@ -74,15 +74,18 @@ static void to_x0_coords(qmb_real Ji[6], const qmb_real Jl[9]) {
 /* a block side that carries an own covariance (the root's own part is 0) */
 static inline int own(const qmb_block *bk, int side) { return bk->body[side] > 0; }
 
-/* G = N_b[:, sub..sub+5] J^T for every block side; rows r0..11 */
+/* G = N_b[:, sub..sub+5] J^T for every block side, its rows sub..sub+5
+ * from r0 on (what J Sigma J^T needs: solve takes N_b (J^T lambda)), and
+ * the J of the solve in Jlin */
 static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
   qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
+    memcpy(bk->Jlin, bk->J, sizeof bk->J);
     for (int side = 0; side < 2; side++) {
       if (!own(bk, side)) continue;
       const qmb_real *N = d->N[bk->body[side]];
-      for (int r = r0; r < NX; r++) {
+      for (int r = r0 > sub ? r0 : sub; r < sub + 6; r++) {
         const qmb_real *Nr = N + r * NX + sub;
         for (int j = 0; j < bk->nrow; j++) bk->G[side][r][j] = jdot(bk, side, j, Nr, 1);
       }
@@ -100,7 +103,9 @@ static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
 static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
   qmb_real T[NX * NX], Jl[9];
-  qmb_so3_jl(Jl, dc + 3);
+  /* Jl = I exactly when the rotation is 0 (to_x0_coords would change nothing) */
+  const int turned = dc[3] != 0 || dc[4] != 0 || dc[5] != 0;
+  if (turned) qmb_so3_jl(Jl, dc + 3);
   s->ncblk = 0;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
@@ -108,14 +113,33 @@ static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
     qmb_cblock *cb = &s->cblk[s->ncblk++];
     cb->blk = k;
     qmb_cm_transport(d, bk->body[0], T);
+    /* J T on the rows sub..sub+5 of T, its structure (qmb_cm_transport_x):
+     * rows 0-2 [I, -[r]x, 0, 0], 3-5 [0, I, 0, 0], 6-8 [0, Dv, I, -[r]x],
+     * 9-11 [0, -[dw]x, 0, I]; the products with its zeros and ones left out
+     * (the sums keep their order) */
     for (int i = 0; i < bk->nrow; i++) {
       const qmb_real *Ji = bk->J[0][i];
-      for (int c = 0; c < NX; c++) {
-        qmb_real t = 0;
-        for (int l = 0; l < 6; l++) t += Ji[l] * T[(sub + l) * NX + c];
-        cb->Ur[i][c] = t;
+      qmb_real *u = cb->Ur[i];
+      if (sub == 0) {
+        for (int c = 0; c < 3; c++) {
+          u[c] = Ji[c];
+          u[3 + c] =
+              Ji[0] * T[3 + c] + Ji[1] * T[NX + 3 + c] + Ji[2] * T[2 * NX + 3 + c] + Ji[3 + c];
+          u[6 + c] = 0;
+          u[9 + c] = 0;
+        }
+      } else {
+        const qmb_real *T6 = T + 6 * NX, *T9 = T + 9 * NX;
+        for (int c = 0; c < 3; c++) {
+          u[c] = 0;
+          u[3 + c] = Ji[0] * T6[3 + c] + Ji[1] * T6[NX + 3 + c] + Ji[2] * T6[2 * NX + 3 + c] +
+                     Ji[3] * T9[3 + c] + Ji[4] * T9[NX + 3 + c] + Ji[5] * T9[2 * NX + 3 + c];
+          u[6 + c] = Ji[c];
+          u[9 + c] =
+              Ji[0] * T6[9 + c] + Ji[1] * T6[NX + 9 + c] + Ji[2] * T6[2 * NX + 9 + c] + Ji[3 + c];
+        }
       }
-      to_x0_coords(cb->Ur[i], Jl);
+      if (turned) to_x0_coords(u, Jl);
     }
     /* the root columns the rows depend on (position rows: the root's pose,
      * motion rows: its rotation and velocities) */
@@ -132,6 +156,30 @@ static void compute_U(qmb_data *d, int nblk, int sub, const qmb_real *dc) {
   }
 }
 
+/* the non-zero entries of a contact block's common-mode rows: per row the
+ * root columns of Ur, then the anchor's columns (J[1][.][3..5]); a product
+ * with a structural zero changes no sum, so the sums over these keep
+ * their value */
+typedef struct {
+  signed char n[3], na[3]; /* root columns, anchor columns per row */
+  signed char c[3][NX], a[3][3];
+} qmb_unz;
+
+static void u_nonzeros(const qmb_block *bk, const qmb_cblock *cb, qmb_unz *z) {
+  const int a0 = qmb_cblock_anchor_col(bk);
+  for (int j = 0; j < bk->nrow; j++) {
+    int n = 0, na = 0;
+    for (int c = cb->uc0; c < cb->uc1; c++) {
+      if (cb->Ur[j][c] != 0) z->c[j][n++] = (signed char)c;
+    }
+    for (int c = 0; c < 3 && a0 >= 0; c++) {
+      if (bk->J[1][j][3 + c] != 0) z->a[j][na++] = (signed char)c;
+    }
+    z->n[j] = (signed char)n;
+    z->na[j] = (signed char)na;
+  }
+}
+
 /* Gc = Pc U^T for every contact block (after the anchor columns in J[1] are
  * in their final coordinates) */
 static void compute_Gc(qmb_data *d) {
@@ -142,28 +190,36 @@ static void compute_Gc(qmb_data *d) {
     qmb_cblock *cb = &s->cblk[k];
     const qmb_block *bk = &s->blk[cb->blk];
     const int a0 = qmb_cblock_anchor_col(bk);
+    qmb_unz z;
+    u_nonzeros(bk, cb, &z);
     qmb_la_zero(&cb->Gc[0][0], NC * 3); /* the rows of states not in use */
-    for (int a = 0; a < na; a++) {
-      const qmb_real *P = d->Pc + act[a] * NC;
-      for (int j = 0; j < bk->nrow; j++) {
+    for (int j = 0; j < bk->nrow; j++) {
+      const qmb_real *u = cb->Ur[j], *ja = &bk->J[1][j][3];
+      const signed char *zc = z.c[j], *za = z.a[j];
+      const int n = z.n[j], nz = z.na[j];
+      for (int a = 0; a < na; a++) {
+        const qmb_real *P = d->Pc + act[a] * NC;
         qmb_real t = 0;
-        for (int c = cb->uc0; c < cb->uc1; c++) t += P[c] * cb->Ur[j][c];
-        if (a0 >= 0)
-          t += P[a0] * bk->J[1][j][3] + P[a0 + 1] * bk->J[1][j][4] + P[a0 + 2] * bk->J[1][j][5];
+        for (int c = 0; c < n; c++) t += P[zc[c]] * u[zc[c]];
+        if (nz > 0) {
+          const qmb_real *Pa = P + a0;
+          qmb_real ta = Pa[za[0]] * ja[za[0]];
+          for (int c = 1; c < nz; c++) ta += Pa[za[c]] * ja[za[c]];
+          t += ta;
+        }
         cb->Gc[act[a]][j] = t;
       }
     }
   }
 }
 
-/* (U_k Pc U_l^T)[i][j] */
-static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_cblock *cl, int i, int j) {
+/* (U_k Pc U_l^T)[i][j] (z: the non-zeros of block k) */
+static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
+                    const qmb_cblock *cl, int i, int j) {
   qmb_real t = 0;
-  for (int c = ck->uc0; c < ck->uc1; c++) t += ck->Ur[i][c] * cl->Gc[c][j];
+  for (int c = 0; c < z->n[i]; c++) t += ck->Ur[i][z->c[i][c]] * cl->Gc[z->c[i][c]][j];
   const int a0 = qmb_cblock_anchor_col(bk);
-  if (a0 >= 0) {
-    for (int c = 0; c < 3; c++) t += bk->J[1][i][3 + c] * cl->Gc[a0 + c][j];
-  }
+  for (int c = 0; c < z->na[i]; c++) t += bk->J[1][i][3 + z->a[i][c]] * cl->Gc[a0 + z->a[i][c]][j];
   return t;
 }
 
@@ -194,7 +250,7 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
     for (int i = 0; i < bk->nrow; i++) {
       int r = bk->row0 + i;
       s->first[r] = f;
-      for (int c = f; c <= r; c++) A[AT(r, c)] = 0;
+      qmb_la_zero(A + AT(r, f), r - f + 1);
     }
   }
   for (int k = 0; k < nblk; k++) {
@@ -221,6 +277,8 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
   for (int k = 0; k < s->ncblk; k++) {
     const qmb_cblock *ck = &s->cblk[k];
     const qmb_block *bk = &s->blk[ck->blk];
+    qmb_unz z;
+    u_nonzeros(bk, ck, &z);
     for (int l = 0; l < s->ncblk; l++) {
       const qmb_cblock *cl = &s->cblk[l];
       const qmb_block *bl = &s->blk[cl->blk];
@@ -228,7 +286,7 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
       for (int i = 0; i < bk->nrow; i++) {
         qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
         int jmax = (bl == bk) ? i + 1 : bl->nrow;
-        for (int j = 0; j < jmax; j++) Arow[j] += upu(bk, ck, cl, i, j);
+        for (int j = 0; j < jmax; j++) Arow[j] += upu(bk, ck, &z, cl, i, j);
       }
     }
   }
@@ -331,8 +389,9 @@ static int factor(const qmb_model *m, qmb_data *d, int n) {
 }
 
 /* lambda from the blocks' rhs, then the displacements from the step's
- * start: every body's own part n_b = G_b lambda (rows 0..11) and the common
- * mode dc = sum Gc lambda. Returns 0 on success. */
+ * start: every body's own part n_b = N_b[:, sub..sub+5] sum_k J_k^T
+ * lambda_k (= G_b lambda; J of compute_G, sub 6 for motion blocks) and the
+ * common mode dc = sum Gc lambda. Returns 0 on success. */
 static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*delta)[NX],
                  qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
@@ -351,18 +410,35 @@ static int solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*de
       for (int j = 0; j < bk->nrow; j++) dc[i] += cb->Gc[i][j] * lam[j];
     }
   }
-  for (int b = 0; b < m->nbody; b++) qmb_la_zero(delta[b], NX);
+  qmb_real g[QMB_MAX_BODIES][6];
+  int hit[QMB_MAX_BODIES];
+  for (int b = 0; b < m->nbody; b++) {
+    qmb_la_zero(delta[b], NX);
+    qmb_la_zero(g[b], 6);
+    hit[b] = 0;
+  }
+  const int sub = nblk > 0 && s->blk[0].kind >= QMB_KIND_JVEL ? 6 : 0;
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     const qmb_real *lam = s->lam + bk->row0;
     for (int side = 0; side < 2; side++) {
       if (!own(bk, side)) continue;
-      int b = bk->body[side];
-      for (int r = 0; r < NX; r++) {
-        qmb_real t = 0;
-        for (int j = 0; j < bk->nrow; j++) t += bk->G[side][r][j] * lam[j];
-        delta[b][r] += t;
+      const int b = bk->body[side];
+      hit[b] = 1;
+      for (int l = 0; l < 6; l++) {
+        qmb_real t = g[b][l];
+        for (int j = 0; j < bk->nrow; j++) t += bk->Jlin[side][j][l] * lam[j];
+        g[b][l] = t;
       }
+    }
+  }
+  for (int b = 1; b < m->nbody; b++) {
+    if (!hit[b]) continue;
+    const qmb_real *N = d->N[b];
+    for (int r = 0; r < NX; r++) {
+      const qmb_real *Nr = N + r * NX + sub;
+      delta[b][r] = Nr[0] * g[b][0] + Nr[1] * g[b][1] + Nr[2] * g[b][2] + Nr[3] * g[b][3] +
+                    Nr[4] * g[b][4] + Nr[5] * g[b][5];
     }
   }
   return 0;
@@ -397,6 +473,8 @@ static inline qmb_real zinv(const qmb_scratch *s, int n, int i, int j) {
  * a quarter fewer products than G Z G^T and no limit on the number of
  * blocks at a body. A body whose result is not positive definite keeps its
  * covariance (flagged). */
+enum { QMB_PC_ZERO, QMB_PC_DIAG, QMB_PC_GEN };
+
 static void cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
   inverse(d, n, 0);
@@ -408,26 +486,57 @@ static void cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) 
       }
     }
     if (nk == 0) continue; /* body not constrained */
+    /* the structure of each block's position columns: zero (rotation rows),
+     * diagonal (point rows [+-I, -[r]x] not turned) or general; a product
+     * with a structural zero changes no sum, so the sums that leave them
+     * out keep their value */
+    unsigned char pc[QMB_MAX_BLOCKS];
+    for (int a = 0; a < nk; a++) {
+      const qmb_block *bk = &s->blk[kb[a]];
+      const qmb_real(*J)[6] = bk->Jlin[sb[a]];
+      int off = 0, dg = 0;
+      for (int i = 0; i < bk->nrow; i++) {
+        for (int p = 0; p < 3; p++) {
+          if (J[i][p] == 0) continue;
+          if (i == p)
+            dg = 1;
+          else
+            off = 1;
+        }
+      }
+      pc[a] = off || (dg && bk->nrow != 3) ? QMB_PC_GEN : dg ? QMB_PC_DIAG : QMB_PC_ZERO;
+    }
     qmb_real M[6][6] = {{0}};
     for (int a = 0; a < nk; a++) {
       const qmb_block *bk = &s->blk[kb[a]];
       const qmb_real(*Jk)[6] = bk->Jlin[sb[a]];
-      /* Y = sum_l Z_kl J_l (rows of k) */
+      /* Y = sum_l Z_kl J_l (rows of k; M needs no position column of Y
+       * when k has none) */
+      const int pm = pc[a] == QMB_PC_ZERO ? 3 : 0;
       qmb_real Y[3][6] = {{0}};
       for (int c = 0; c < nk; c++) {
         const qmb_block *bl = &s->blk[kb[c]];
         const qmb_real(*Jl)[6] = bl->Jlin[sb[c]];
+        const int p1 = pc[c] == QMB_PC_GEN ? 0 : 3; /* dense from p1 on */
         for (int i = 0; i < bk->nrow; i++) {
           qmb_real z[3];
           for (int j = 0; j < bl->nrow; j++) z[j] = zinv(s, n, bk->row0 + i, bl->row0 + j);
-          for (int p = 0; p < 6; p++) {
+          if (pc[c] == QMB_PC_DIAG && pm == 0) {
+            for (int p = 0; p < 3; p++) Y[i][p] += z[p] * Jl[p][p];
+          }
+          for (int p = p1 > pm ? p1 : pm; p < 6; p++) {
             qmb_real t = Y[i][p];
             for (int j = 0; j < bl->nrow; j++) t += z[j] * Jl[j][p];
             Y[i][p] = t;
           }
         }
       }
-      for (int p = 0; p < 6; p++) {
+      /* M += J_k^T Y (upper triangle) */
+      for (int p = pm; p < 6; p++) {
+        if (p < 3 && pc[a] == QMB_PC_DIAG) {
+          for (int q = p; q < 6; q++) M[p][q] += Jk[p][p] * Y[p][q];
+          continue;
+        }
         for (int q = p; q < 6; q++) {
           qmb_real t = M[p][q];
           for (int i = 0; i < bk->nrow; i++) t += Jk[i][p] * Y[i][q];
@@ -759,6 +868,11 @@ static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
     for (int side = 0; side < 2; side++) {
       if (!own(bk, side)) continue;
       const qmb_real *dp = s->delta_prev[bk->body[side]];
+      /* at the step's start (no displacement, no turn: Re = Jl = I exactly)
+       * J and rhs stay as they are */
+      if (!turned && dp[0] == 0 && dp[1] == 0 && dp[2] == 0 && dp[3] == 0 && dp[4] == 0 &&
+          dp[5] == 0)
+        continue;
       qmb_real Jl[9], M[9];
       qmb_so3_jl(Jl, dp + 3);
       qmb_la_mul(M, Re, Jl, 3, 3, 3);
@@ -776,8 +890,8 @@ static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
     }
     /* a contact block's anchor (its Jacobian in J[1][.][3..5]) */
     const int a0 = qmb_cblock_anchor_col(bk);
-    if (a0 >= 0) {
-      const qmb_real *da = s->dc_prev + a0;
+    if (a0 >= 0 && (s->dc_prev[a0] != 0 || s->dc_prev[a0 + 1] != 0 || s->dc_prev[a0 + 2] != 0)) {
+      const qmb_real *da = s->dc_prev + a0; /* (0: Jl = I, nothing to add) */
       qmb_real Jl[9];
       qmb_so3_jl(Jl, da);
       for (int i = 0; i < bk->nrow; i++) {
@@ -788,8 +902,7 @@ static int linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
     }
   }
   compute_Gc(d);
-  compute_G(d, nblk, 0, 0);
-  for (int k = 0; k < nblk; k++) memcpy(s->blk[k].Jlin, s->blk[k].J, sizeof s->blk[k].J);
+  compute_G(d, nblk, 0, 0); /* (and Jlin) */
   assemble(d, nblk, nrow, 0);
   return factor(m, d, nrow) != 0 || solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1 : 0;
 }
