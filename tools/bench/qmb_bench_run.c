@@ -285,6 +285,7 @@ static const qmb_model *prepare_model(const bench_opts *o) {
   if (o->forced || o->max_iter || o->max_lin) {
     g_forced_model = *m;
     if (o->forced) g_forced_model.opt.tol = (qmb_real)FLT_MIN;
+    if (o->forced) g_forced_model.opt.relin_rot = 0; /* every linearisation the limit allows */
     if (o->forced & 2) g_forced_model.opt.slip_gate = (qmb_real)FLT_MIN;
     if (o->max_iter) g_forced_model.opt.max_iter = o->max_iter;
     if (o->max_lin) g_forced_model.opt.max_lin = o->max_lin;
