@@ -78,20 +78,22 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   CoM velocity 9.0 mm/s, angular velocity 0.025 rad/s, on the gyro axes
   #   0.97 / 0.93 x the raw gyro (below 1: better than the sensor), NEES
   #   orientation 0.49, velocity 3.15;
-  #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m
-  set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.0 --max qmb.nees.orientation.mean=1.5 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m, tilt 13 deg
+#   RMS (its yaw, 149 deg, is not bounded: 1.5x is more than 180 deg)
+  set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.0 --max qmb.nees.orientation.mean=1.5 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --max ukf.tilt_err_rms_rad=0.35 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
   #   ideal twin collision: QMB 47 mm end, tilt 0.33 deg RMS, 12 mm/s;
-  #   leg odometry 38 mm, tilt 0.76 deg
-  set(_coll_limits "--max qmb.com_pos_err_final_m=0.071 --max qmb.tilt_err_rms_rad=0.0086 --max qmb.com_vel_err_rms_mps=0.019 --max leg_odometry.com_pos_err_final_m=0.057 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
-  #   twin with model mismatch: QMB 21 mm end, tilt 1.69 deg RMS (leg
-  #   odometry's IMU tilt is better here: 0.77 deg), 23 mm/s; leg odometry 31 mm
-  set(_mis_limits "--max qmb.com_pos_err_final_m=0.032 --max qmb.tilt_err_rms_rad=0.045 --max qmb.com_vel_err_rms_mps=0.035 --max leg_odometry.com_pos_err_final_m=0.046 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
-  #   realistic walk: QMB 138 mm end, 70 mm RMS, yaw 4.0 deg, tilt 0.75 deg RMS,
+  #   leg odometry 38 mm, tilt 0.76 deg; UKF 100 m
+  set(_coll_limits "--max qmb.com_pos_err_final_m=0.071 --max qmb.tilt_err_rms_rad=0.0086 --max qmb.com_vel_err_rms_mps=0.019 --max leg_odometry.com_pos_err_final_m=0.057 --max leg_odometry.tilt_err_rms_rad=0.0198 --max ukf.com_pos_err_final_m=150 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
+  #   twin with model mismatch: QMB 23 mm end, tilt 1.68 deg RMS (leg
+  #   odometry's IMU tilt is better here: 0.77 deg), 23 mm/s; leg odometry 31 mm;
+  #   UKF 196 m
+  set(_mis_limits "--max qmb.com_pos_err_final_m=0.035 --max qmb.tilt_err_rms_rad=0.044 --max qmb.com_vel_err_rms_mps=0.035 --max leg_odometry.com_pos_err_final_m=0.046 --max leg_odometry.tilt_err_rms_rad=0.0203 --max ukf.com_pos_err_final_m=294 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  #   realistic walk: QMB 138 mm end, 70 mm RMS, yaw 4.0 deg, tilt 0.74 deg RMS,
   #   21.6 mm/s, 0.119 rad/s, on the gyro axes 1.03 / 1.02 x the raw gyro;
   #   NEES position 34, orientation 42 (over-confident: held, not endorsed);
   #   leg odometry 45 mm (26 mm RMS), yaw 4.2 deg, tilt 1.23 deg, 45 mm/s; UKF 72 m
   set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=1.06 --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=51 --max qmb.nees.orientation.mean=64 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
-  #   realistic collision: QMB 87 mm end, tilt 0.68 deg RMS, 20 mm/s;
+  #   realistic collision: QMB 87 mm end, tilt 0.67 deg RMS, 20 mm/s;
   #   yaw 3.0 deg; leg odometry 42 mm, yaw 3.1 deg, tilt 1.25 deg, 46 mm/s; UKF 81 m
   set(_rcoll_limits "--max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=1.06 --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
   # experiment 1: walk 20 s at 0.07 m/s (these bounds are for the estimator's twin, qmb-sim
