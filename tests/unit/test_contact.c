@@ -241,11 +241,7 @@ static void expect_same_projection(const qmb_data *a, const qmb_data *b, int nbo
 }
 
 START_TEST(test_slip_drop_exact) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  qmb_input in;
+  TM_BIPED_STANDING(m, d, enc, in);
   for (int k = 0; k < 50; k++) {
     tm_biped_input(&in, enc, 30, 30);
     ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
