@@ -364,6 +364,66 @@ START_TEST(test_unmeasured_hinge) {
 }
 END_TEST
 
+/* The guard of qmb_project_pos: an iteration that ends much farther from the
+ * constraints than it started (max residual over 4x the start's) is not taken.
+ * A link on an unmeasured hinge whose joint point is 1 cm from its origin and whose foot point is
+ * 0.5 m away, its own position known to 1e-5 m but its rotation not at all,
+ * and a contact with no weight (compliance 1e4 m^2): a 1 mm joint residual is
+ * corrected by turning the link, which swings the foot by ~5 cm. The soft
+ * contact accepts that; the guard refuses it and keeps the prior. With the
+ * link's position uncertain the same residual is corrected by a move and
+ * taken. */
+START_TEST(test_worse_refused) {
+  rng_t r = {3};
+  qmb_model m;
+  tm_tree(&r, &m, 2, two, 1);
+  qmb_joint *jt = &m.joint[0];
+  const qmb_real one[4] = {1, 0, 0, 0};
+  qmb_la_copy(jt->quat_parent, one, 4);
+  qmb_la_copy(jt->quat_child, one, 4);
+  qmb_la_zero(jt->pos_parent, 3);
+  qmb_la_zero(jt->pos_child, 3);
+  jt->pos_child[0] = (qmb_real)-0.01;
+  jt->hinge[0].axis[0] = jt->hinge[0].axis[1] = 0;
+  jt->hinge[0].axis[2] = 1;
+  jt->hinge[0].encoder = -1; /* unmeasured: the link turns freely about z */
+  m.nenc = 0;
+  m.ncontact = 1;
+  m.contact[0].body = 1;
+  qmb_la_zero(m.contact[0].pos, 3);
+  m.contact[0].pos[0] = (qmb_real)0.5;
+  qmb_la_copy(m.contact[0].quat, one, 4);
+  m.opt.comp_contact_pos = m.opt.comp_contact_rot = (qmb_real)1e4;
+  m.opt.slip_gate = 0;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  const qmb_real enc[1] = {0}, p0[3] = {0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, one, enc), QMB_OK);
+  qmb_la_zero(d.Pc, QMB_NC * QMB_NC);
+  for (int i = 0; i < 12; i++) d.Pc[i * QMB_NC + i] = (qmb_real)1e-10;
+  qmb_la_zero(d.N[1], 144);
+  for (int i = 0; i < 12; i++) d.N[1][i * 12 + i] = (qmb_real)(i >= 3 && i < 6 ? 1 : 1e-10);
+  d.contact_active[0] = 1;
+  qmb_cm_anchor_set(&m, &d, 0, 1, NULL, NULL);
+  d.x[1].p[1] += (qmb_real)0.001; /* the joint 1 mm off, across the link */
+  const qmb_state prior = d.x[1];
+  const qmb_status st = qmb_project_pos(&m, &d);
+  ck_assert_int_eq(st, QMB_WARN_PROJECTION);
+  ck_assert(d.faults & QMB_FAULT_POS_PROJ);
+  ck_assert(memcmp(&d.x[1], &prior, sizeof prior) == 0);
+  ck_assert(d.res_pos_after == d.res_pos_before);
+  /* the same with the link's position uncertain (1 cm) and its rotation
+   * known (1 mrad): moved, not turned, and taken */
+  for (int i = 0; i < 3; i++) {
+    d.N[1][i * 12 + i] = (qmb_real)1e-4;
+    d.N[1][(3 + i) * 12 + 3 + i] = (qmb_real)1e-6;
+  }
+  d.faults = 0;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(!(d.faults & QMB_FAULT_POS_PROJ));
+  ck_assert(d.res_pos_after < 0.5 * d.res_pos_before);
+}
+END_TEST
+
 /* the default: two linearisations, chord steps after them. These cases'
  * corrections turn bodies by tenths of a radian; the optimum is missed by
  * the Jacobians' change since the second linearisation (measured: gradient
@@ -467,6 +527,7 @@ static Suite *suite(void) {
   tcase_add_loop_test(tc, test_branched, 0, 4);
   tcase_add_loop_test(tc, test_unmeasured_hinge, 0, 6);
   tcase_add_loop_test(tc, test_chord_default, 0, 6);
+  tcase_add_test(tc, test_worse_refused);
   tcase_add_loop_test(tc, test_motion_kalman, 0, 2);
   tcase_add_test(tc, test_factorisation_failure_keeps_estimate);
   suite_add_tcase(s, tc);
