@@ -184,6 +184,27 @@ START_TEST(test_linear_kf_equivalence) {
     ref_kf_update(xn, Pn, z, sz, x, K6);
     check_root_is_kf(x, K6, idx, k);
   }
+  /* a fix that is not finite is skipped and flagged: the step is the
+   * prediction alone (the reference without its update) */
+  qmb_input_clear(&in, (qmb_real)dt);
+  in.posfix_valid = 1;
+  in.posfix[0][0] = (qmb_real)NAN;
+  const unsigned long nf = d.count.input_faults;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_POSFIX);
+  ck_assert_uint_eq(d.count.input_faults, nf + 1);
+  double Pn[36], xn[6];
+  ref_kf_predict(x, K6, dt, sa, xn, Pn);
+  check_root_is_kf(xn, Pn, idx, 60);
+  /* the CoM accessor: the body's centre of mass and its velocity, either
+   * output optional */
+  qmb_real com[3], vel[3];
+  qmb_get_com(&d, com, vel);
+  for (int i = 0; i < 3; i++) ck_assert(com[i] == d.com[i] && vel[i] == d.com_vel[i]);
+  ck_assert(qmb_v3_norm(d.com_vel) > 0); /* it moves at 0.02 m/s */
+  qmb_get_com(&d, NULL, vel);
+  qmb_get_com(&d, com, NULL);
+  qmb_get_com(NULL, com, vel);
 }
 END_TEST
 
