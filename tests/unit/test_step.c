@@ -50,8 +50,20 @@ START_TEST(test_null_and_init) {
   ck_assert_int_eq(qmb_model_check(NULL), QMB_ERR_NULL);
   ck_assert_str_eq(qmb_status_str(QMB_OK), "ok");
   ck_assert_str_eq(qmb_status_str((qmb_status)99), "unknown status");
-  /* every fault bit has its own name */
-  for (unsigned i = 0; i < 17; i++) {
+  /* every status has its own text */
+  const qmb_status all[] = {
+      QMB_OK,           QMB_WARN_INPUT, QMB_WARN_NOT_CONVERGED, QMB_WARN_PROJECTION,
+      QMB_WARN_NUMERIC, QMB_ERR_NULL,   QMB_ERR_MODEL,          QMB_ERR_CAPACITY,
+      QMB_ERR_DT,       QMB_ERR_STATE,  QMB_ERR_NOT_SPD,        QMB_ERR_RANGE,
+      QMB_ERR_NOT_INIT, QMB_ERR_CONFIG};
+  const int nall = (int)(sizeof all / sizeof all[0]);
+  for (int i = 0; i < nall; i++) {
+    ck_assert_str_ne(qmb_status_str(all[i]), "unknown status");
+    for (int j = 0; j < i; j++) ck_assert_str_ne(qmb_status_str(all[i]), qmb_status_str(all[j]));
+  }
+  /* every fault bit has its own name (QMB_FAULT_NO_SUPPORT is bit 17) */
+  ck_assert_uint_eq(QMB_FAULT_NO_SUPPORT, 1u << 17);
+  for (unsigned i = 0; i < 18; i++) {
     ck_assert_str_ne(qmb_fault_str(1u << i), "unknown");
     for (unsigned j = 0; j < i; j++)
       ck_assert_str_ne(qmb_fault_str(1u << i), qmb_fault_str(1u << j));
