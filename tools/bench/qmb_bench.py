@@ -16,7 +16,7 @@ legs; baseline: the torso-only "classic UKF") it reports
     geode_ms_bound, the worst step when every step runs all opt.max_iter
     position iterations (a second replay with --forced); geode_ms_bound_slip,
     the same with a loaded foot read as slipped in every step (the
-    projection's restart on every step, --forced-slip); geode_ms_range,
+    projections' slip path on every step, --forced-slip); geode_ms_range,
     the worst step re-weighted with x87 add/multiply at 3/4 and at 6/11
     cycles; geode_ms_worst_cold, every 32-byte line a step touches charged
     one miss to DDR (MISS_CYCLES); geode_ms_worst_branch, every conditional

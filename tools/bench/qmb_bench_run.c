@@ -17,9 +17,9 @@
  * linearised): the iteration limit's worst case; iter_min and
  * steps_below_max_iter say whether some step still stopped early.
  * --forced-slip in addition sets the slip gate to its minimum: in every step
- * with a loaded foot the worst-fitting one reads as slipped, so the position
- * projection takes its one restart (an extra linearisation) and the motion
- * projection its slip path as well.
+ * with a loaded foot the worst-fitting one reads as slipped, so both
+ * projections take their slip path (the exact chi^2 of every contact block,
+ * the contact's rows taken out, its anchor set again).
  * --max-iter / --max-lin override the model's opt.max_iter / opt.max_lin (to
  * price other iteration limits; what they do to the estimate is not measured
  * here).
