@@ -411,47 +411,36 @@ static void apply_F(qmb_real *M, int stride, int step, int n, qmb_real dt, const
   }
 }
 
-qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qmb_imu *imu,
-                          const qmb_real *acc) {
-  qmb_real *P = d->Pc, *Pn = d->scratch.cm.Pn;
-  const qmb_state *x = &d->x[0];
-  const qmb_body *bd = &m->body[0];
-  const qmb_options *o = &m->opt;
-  const qmb_real lam = (qmb_real)6 + o->ukf_kappa;
-  const qmb_real w0 = o->ukf_kappa / lam, wi = QMB_R(0.5) / lam;
-  const qmb_real h2 = QMB_R(0.5) * dt * dt;
-  qmb_real Lz[36];
-  for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < 6; j++) Lz[i * 6 + j] = lam * P[ZI[i] * NC + ZI[j]];
-  }
-  if (qmb_la_chol(Lz, 6, 6, NULL) != 0) {
-    d->body_faults[0] |= QMB_FAULT_PREDICT;
-    return QMB_WARN_NUMERIC;
-  }
-  /* the accelerometer in body axes, bias corrected, and its lever arm */
-  qmb_real acc_b[3] = {0, 0, 0}, r_imu[3] = {0, 0, 0}, C[9] = {0};
-  if (acc) {
-    qmb_real ac[3];
-    for (int i = 0; i < 3; i++) ac[i] = acc[i] - d->acc_bias[i];
-    qmb_quat_rotate(acc_b, imu->quat, ac);
-    for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - bd->ipos[i];
-    qmb_real qc[4], Rc[9];
-    qmb_quat_mul(qc, x->q, imu->quat);
-    qmb_quat_to_mat(Rc, qc);
-    qmb_la_copy(C, Rc, 9);
-  }
-  /* sigma points: input at the start of the step, rotation relative to the
-   * propagated centre */
-  qmb_real q0[4], dz[13][6], e[13][3], a[13][3], em[3], am[3];
-  qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
-  /* deviations of (z', a) and their covariance S */
-  qmb_real Z[13][9], S[81];
-  const int nf = acc ? 9 : 6;
+/* the accelerometer in the root's axes, bias corrected, its lever arm from
+ * the root's CoM, and the rotation C of the IMU's axes to the world's (all
+ * zero without an accelerometer sample) */
+static void cm_input(const qmb_model *m, const qmb_data *d, const qmb_imu *imu, const qmb_real *acc,
+                     qmb_real acc_b[3], qmb_real r_imu[3], qmb_real C[9]) {
+  for (int i = 0; i < 3; i++) acc_b[i] = r_imu[i] = 0;
+  qmb_la_zero(C, 9);
+  if (!acc) return;
+  qmb_real ac[3];
+  for (int i = 0; i < 3; i++) ac[i] = acc[i] - d->acc_bias[i];
+  qmb_quat_rotate(acc_b, imu->quat, ac);
+  for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - m->body[0].ipos[i];
+  qmb_real qc[4], Rc[9];
+  qmb_quat_mul(qc, d->x[0].q, imu->quat);
+  qmb_quat_to_mat(Rc, qc);
+  qmb_la_copy(C, Rc, 9);
+}
+
+/* the sigma points' deviations of (z', a) from their means, their
+ * covariance S (nf x nf, stride 9) and the gain K = P_zz^-1 Cov(z, (z', a))
+ * = Lz^-T E / 2, E[c] = f(+c) - f(-c) */
+static void cm_point_cov(const qmb_real Lz[36], const qmb_real dz[13][6], const qmb_real e[13][3],
+                         const qmb_real a[13][3], const qmb_real em[3], const qmb_real am[3],
+                         int nf, qmb_real w0, qmb_real wi, qmb_real S[81], qmb_real K[6][9]) {
+  qmb_real Z[13][9];
   for (int k = 0; k < 13; k++) {
     for (int i = 0; i < 3; i++) {
       Z[k][i] = e[k][i] - em[i];
       Z[k][3 + i] = dz[k][3 + i];
-      Z[k][6 + i] = acc ? a[k][i] - am[i] : 0;
+      Z[k][6 + i] = nf > 6 ? a[k][i] - am[i] : 0;
     }
   }
   for (int i = 0; i < nf; i++) {
@@ -461,14 +450,23 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
       S[i * 9 + j] = S[j * 9 + i] = wi * t + w0 * Z[0][i] * Z[0][j];
     }
   }
-  /* K = P_zz^-1 Cov(z, (z', a)) = Lz^-T E / 2, E[c] = f(+c) - f(-c) */
-  qmb_real K[6][9];
   for (int j = 0; j < nf; j++) {
     qmb_real col[6];
     for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
     qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
     for (int i = 0; i < 6; i++) K[i][j] = col[i];
   }
+}
+
+/* Pn = the propagated common-mode covariance before the process noise:
+ * F P F^T, the z block from the points (S), the cross terms through the
+ * gain, and with an accelerometer the input's terms
+ * F Cov(r, a) B^T + B Cov(a, r) F^T + B Saa B^T */
+static void cm_propagate_cov(qmb_data *d, const qmb_real K[6][9], const qmb_real S[81], int nf,
+                             qmb_real dt, const qmb_real C[9], int has_acc) {
+  const qmb_real *P = d->Pc;
+  qmb_real *Pn = d->scratch.cm.Pn;
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
   /* W = P[:, z] K (the z rows are overwritten below): Cov(s, z') in
    * columns 0..5 (before F), Cov(s, a) in 6..8; the rows of the states not
    * in use are zero */
@@ -485,15 +483,14 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
       WK[i][j] = t;
     }
   }
-  apply_F(&WK[0][0], 9, 1, nf, dt, C, acc != NULL);
-  /* Pn = F P F^T on the r block (rows then columns; F keeps a zero column
-   * or row zero) */
+  apply_F(&WK[0][0], 9, 1, nf, dt, C, has_acc);
+  /* F P F^T on the r block (rows then columns; F keeps a zero column or
+   * row zero) */
   qmb_la_copy(Pn, P, NC * NC);
-  for (int ia = 0; ia < na; ia++) apply_F(Pn + act[ia], NC, 1, 1, dt, C, acc != NULL);
-  for (int ia = 0; ia < na; ia++) apply_F(Pn + act[ia] * NC, 1, NC, 1, dt, C, acc != NULL);
-  /* the z columns (and rows), then the r r terms of the input:
-   * + F Cov(r, a) B^T + B Cov(a, r) F^T + B Saa B^T, non-zero where B is on
-   * the row or the column (p and v of the root) */
+  for (int ia = 0; ia < na; ia++) apply_F(Pn + act[ia], NC, 1, 1, dt, C, has_acc);
+  for (int ia = 0; ia < na; ia++) apply_F(Pn + act[ia] * NC, 1, NC, 1, dt, C, has_acc);
+  /* the z columns (and rows), then the r r terms of the input, non-zero
+   * where B is on the row or the column (p and v of the root) */
   for (int i = 0; i < NC; i++) {
     const qmb_real Bi = (i < 3) ? h2 : (i >= 6 && i < 9) ? dt : 0;
     if (is_z(i)) {
@@ -503,11 +500,11 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
     }
     for (int jz = 0; jz < 6; jz++) {
       qmb_real t = WK[i][jz];
-      if (acc && Bi != 0) t += Bi * S[(6 + i % 3) * 9 + jz];
+      if (has_acc && Bi != 0) t += Bi * S[(6 + i % 3) * 9 + jz];
       Pn[i * NC + ZI[jz]] = t;
       Pn[ZI[jz] * NC + i] = t;
     }
-    if (!acc) continue;
+    if (!has_acc) continue;
     for (int j = 0; j < NC; j++) {
       const qmb_real Bj = (j < 3) ? h2 : (j >= 6 && j < 9) ? dt : 0;
       if (is_z(j) || (Bi == 0 && Bj == 0)) continue;
@@ -518,9 +515,19 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
       Pn[i * NC + j] += t;
     }
   }
-  /* process noise: the inputs' noise on the root, bias and slip random walks */
+}
+
+/* process noise on Pn: the inputs' noise on the root (the accelerometer's,
+ * or without one the body's acceleration spread), the bias and slip random
+ * walks */
+static void cm_process_noise(const qmb_model *m, qmb_data *d, const qmb_imu *imu, int has_acc,
+                             qmb_real dt) {
+  qmb_real *Pn = d->scratch.cm.Pn;
+  const qmb_body *bd = &m->body[0];
+  const qmb_options *o = &m->opt;
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
   qmb_real va = bd->acc_std * bd->acc_std;
-  if (acc) va = imu->acc_noise * imu->acc_noise / dt;
+  if (has_acc) va = imu->acc_noise * imu->acc_noise / dt;
   const qmb_real vw = bd->angacc_std * bd->angacc_std;
   const qmb_real q11 = h2 * h2, q12 = h2 * dt, q22 = dt * dt;
   for (int i = 0; i < 3; i++) {
@@ -556,6 +563,36 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
       Pn[(a0 + i) * NC + a0 + i] += v * v * dt;
     }
   }
+}
+
+qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qmb_imu *imu,
+                          const qmb_real *acc) {
+  qmb_real *P = d->Pc, *Pn = d->scratch.cm.Pn;
+  const qmb_state *x = &d->x[0];
+  const qmb_options *o = &m->opt;
+  const qmb_real lam = (qmb_real)6 + o->ukf_kappa;
+  const qmb_real w0 = o->ukf_kappa / lam, wi = QMB_R(0.5) / lam;
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
+  qmb_real Lz[36];
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) Lz[i * 6 + j] = lam * P[ZI[i] * NC + ZI[j]];
+  }
+  if (qmb_la_chol(Lz, 6, 6, NULL) != 0) {
+    d->body_faults[0] |= QMB_FAULT_PREDICT;
+    return QMB_WARN_NUMERIC;
+  }
+  qmb_real acc_b[3], r_imu[3], C[9];
+  cm_input(m, d, imu, acc, acc_b, r_imu, C);
+  /* sigma points: input at the start of the step, rotation relative to the
+   * propagated centre */
+  qmb_real q0[4], dz[13][6], e[13][3], a[13][3], em[3], am[3];
+  qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
+  qmb_real S[81], K[6][9];
+  const int nf = acc ? 9 : 6;
+  cm_point_cov(Lz, (const qmb_real(*)[6])dz, (const qmb_real(*)[3])e, (const qmb_real(*)[3])a, em,
+               am, nf, w0, wi, S, K);
+  cm_propagate_cov(d, (const qmb_real(*)[9])K, S, nf, dt, C, acc != NULL);
+  cm_process_noise(m, d, imu, acc != NULL, dt);
   /* the mean */
   qmb_state xn = *x;
   for (int i = 0; i < 3; i++) {
@@ -578,17 +615,13 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
 
 /* --- Kalman update of a measurement of one body on the common mode -------- */
 
-/* the Kalman update of nz <= 3 measurement rows Hc on the common mode and,
- * if H != NULL, H on body b's own part (b > 0) */
-static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
-                                 const qmb_real Hc[][NC], const qmb_real H[][NX],
-                                 const qmb_real *nu, const qmb_real *rvar) {
-  qmb_real PHt[NC][3], NHt[NX][3], Sm[9];
-  const int own = H != NULL && b > 0;
-  const int fb = b > 0 ? b : 0; /* where a failure is flagged */
-  /* over the states in use (the others have zero rows and columns) */
-  int act[NC];
-  const int na = qmb_cm_active(d, act);
+/* the terms of a Kalman update of nz <= 3 rows Hc on the common mode and H
+ * on body fb's own part N (own): PHt = Pc Hc^T over the states in use (act,
+ * na), NHt = N H^T, and the innovation covariance Sm = Hc PHt + H NHt + R
+ * (stride 3) */
+static void cm_innov_cov(const qmb_data *d, int fb, int own, int nz, const qmb_real Hc[][NC],
+                         const qmb_real H[][NX], const qmb_real *rvar, const int *act, int na,
+                         qmb_real PHt[NC][3], qmb_real NHt[NX][3], qmb_real Sm[9]) {
   for (int i = 0; i < NC; i++) {
     for (int r = 0; r < nz; r++) PHt[i][r] = 0;
   }
@@ -627,6 +660,49 @@ static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
     }
     Sm[r * 3 + r] += rvar[r];
   }
+}
+
+/* the updated covariances' upper triangles (the hygiene mirrors them), the
+ * common mode's states in use only: Pn = Pc - Kc PHt^T, and with own
+ * Nn = N - Kn NHt^T */
+static void cm_downdate(qmb_data *d, int fb, int own, int nz, const int *act, int na,
+                        const qmb_real Kc[NC][3], const qmb_real PHt[NC][3],
+                        const qmb_real Kn[NX][3], const qmb_real NHt[NX][3]) {
+  qmb_real *Pn = d->scratch.cm.Pn;
+  qmb_la_copy(Pn, d->Pc, NC * NC);
+  for (int a = 0; a < na; a++) {
+    const int i = act[a];
+    for (int b2 = a; b2 < na; b2++) {
+      const int j = act[b2];
+      if (qmb_cm_ba_frozen(d, i, j)) continue;
+      qmb_real t = 0;
+      for (int r = 0; r < nz; r++) t += Kc[i][r] * PHt[j][r];
+      Pn[i * NC + j] -= t;
+    }
+  }
+  const qmb_real *N = d->N[fb];
+  qmb_real *Nn = d->scratch.Pn;
+  for (int i = 0; i < NX && own; i++) {
+    for (int j = i; j < NX; j++) {
+      qmb_real t = 0;
+      for (int r = 0; r < nz; r++) t += Kn[i][r] * NHt[j][r];
+      Nn[i * NX + j] = N[i * NX + j] - t;
+    }
+  }
+}
+
+/* the Kalman update of nz <= 3 measurement rows Hc on the common mode and,
+ * if H != NULL, H on body b's own part (b > 0) */
+static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
+                                 const qmb_real Hc[][NC], const qmb_real H[][NX],
+                                 const qmb_real *nu, const qmb_real *rvar) {
+  qmb_real PHt[NC][3], NHt[NX][3], Sm[9];
+  const int own = H != NULL && b > 0;
+  const int fb = b > 0 ? b : 0; /* where a failure is flagged */
+  /* over the states in use (the others have zero rows and columns) */
+  int act[NC];
+  const int na = qmb_cm_active(d, act);
+  cm_innov_cov(d, fb, own, nz, Hc, H, rvar, act, na, PHt, NHt, Sm);
   if (qmb_la_chol(Sm, nz, 3, NULL) != 0) {
     d->body_faults[fb] |= QMB_FAULT_UPDATE;
     return QMB_WARN_NUMERIC;
@@ -647,27 +723,9 @@ static qmb_status cm_update_core(const qmb_model *m, qmb_data *d, int b, int nz,
     dn[i] = 0;
     for (int r = 0; r < nz; r++) dn[i] += Kn[i][r] * nu[r];
   }
-  /* the upper triangles (hygiene mirrors them), states in use only */
-  qmb_real *Pn = d->scratch.cm.Pn;
-  qmb_la_copy(Pn, d->Pc, NC * NC);
-  for (int a = 0; a < na; a++) {
-    const int i = act[a];
-    for (int b2 = a; b2 < na; b2++) {
-      const int j = act[b2];
-      if (qmb_cm_ba_frozen(d, i, j)) continue;
-      qmb_real t = 0;
-      for (int r = 0; r < nz; r++) t += Kc[i][r] * PHt[j][r];
-      Pn[i * NC + j] -= t;
-    }
-  }
-  qmb_real *Nn = d->scratch.Pn;
-  for (int i = 0; i < NX && own; i++) {
-    for (int j = i; j < NX; j++) {
-      qmb_real t = 0;
-      for (int r = 0; r < nz; r++) t += Kn[i][r] * NHt[j][r];
-      Nn[i * NX + j] = N[i * NX + j] - t;
-    }
-  }
+  cm_downdate(d, fb, own, nz, act, na, (const qmb_real(*)[3])Kc, (const qmb_real(*)[3])PHt,
+              (const qmb_real(*)[3])Kn, (const qmb_real(*)[3])NHt);
+  qmb_real *Pn = d->scratch.cm.Pn, *Nn = d->scratch.Pn;
   /* (Pn's lower triangle is the old one: the hygiene mirrors its upper) */
   if (!qmb_la_finite(dc, NC) || !qmb_la_finite_upper(Pn, NC) ||
       (own && (!qmb_la_finite(dn, NX) || !qmb_la_finite_upper(Nn, NX)))) {
