@@ -85,8 +85,8 @@ void qmb_default_options(qmb_options *o) {
   o->dt_max = QMB_R(1.0);
   o->dt_sub = QMB_R(0.01);
   o->imu_hold = QMB_R(0.03);
-  o->max_iter = 4;
-  o->max_lin = 2;
+  o->max_iter = 2;
+  o->max_lin = 1;
   o->relin_rot = QMB_R(0.02);
   o->project_pos = 1;
   o->project_vel = 1;

@@ -110,8 +110,8 @@ typedef struct qmb_options_ {
                         unknown input (acc_std) instead */
   /* projection */
   qmb_real tol;       /* position projection: stop when the update changes by less (m, rad) */
-  int max_iter;       /* 1..QMB_MAX_ITER position-projection iterations (bounded worst case) */
-  int max_lin;        /* 1..max_iter of them linearise and factor (the others: chord steps) */
+  int max_iter;       /* 1..QMB_MAX_ITER position-projection iterations (bounded worst case; 2) */
+  int max_lin;        /* 1..max_iter of them linearise and factor (the others: chord steps; 1) */
   qmb_real relin_rot; /* rad: a linearisation after the first only when the correction so
                          far turns a body (or the whole robot) by more (0: always) */
   int project_pos;    /* 1: project onto position constraints (paper sec. 6) */

@@ -266,18 +266,26 @@ static void check_posterior(const qmb_model *m, int D, int nrow, qmb_real Ns[][1
       /* (the library updates with the Jacobians of its last linearisation,
        * and an unmeasured hinge's rows turn with the estimate, which its
        * Jacobian leaves out: terms of the residual's order; in chord mode
-       * also of the rotation since the linearisation, ~ the gradient's) */
-      ck_assert_msg(fabs(post - lib) < (gtol > 1e-4 ? 5e-3 : 1e-3) * sc + 1e-14,
-                    "posterior [%d][%d]: %g vs %g (sc %g)", k, l, lib, post, sc);
+       * also of the rotation since the linearisation, ~ the gradient's:
+       * measured up to 2.6 % of the scale with one linearisation, gtol 0.1) */
+      const double ptol = gtol > 2e-2 ? 4e-2 : gtol > 1e-4 ? 5e-3 : 1e-3;
+      ck_assert_msg(fabs(post - lib) < ptol * sc + 1e-14, "posterior [%d][%d]: %g vs %g (sc %g)", k,
+                    l, lib, post, sc);
     }
   }
 }
 #endif
 
-static void check_projection(const qmb_model *m, double gtol) {
+/* not_conv: QMB_WARN_NOT_CONVERGED (with its fault bit) is accepted too */
+static void check_projection_nc(const qmb_model *m, double gtol, int not_conv) {
   (void)gtol; /* (float builds skip the optimality checks) */
   qmb_status st = qmb_project_pos(m, &d);
-  ck_assert_int_eq(st, QMB_OK);
+  if (not_conv && st == QMB_WARN_NOT_CONVERGED) {
+    ck_assert(d.faults & QMB_FAULT_NOT_CONV);
+    ck_assert_int_eq(d.iter, m->opt.max_iter);
+  } else {
+    ck_assert_int_eq(st, QMB_OK);
+  }
   ck_assert(d.res_pos_before > 1e-4);
   ck_assert(d.iter >= 1 && d.iter <= QMB_MAX_ITER);
   /* soft constraints: the residual is what the compliance allows */
@@ -322,6 +330,8 @@ static void check_projection(const qmb_model *m, double gtol) {
   check_posterior(m, D, nrow, Ns, Pcs, gtol);
 #endif
 }
+
+static void check_projection(const qmb_model *m, double gtol) { check_projection_nc(m, gtol, 0); }
 
 static const int two[] = {-1, 0};
 static const int chain5[] = {-1, 0, 1, 2, 3};
@@ -424,15 +434,28 @@ START_TEST(test_worse_refused) {
 }
 END_TEST
 
-/* the default: two linearisations, chord steps after them. These cases'
- * corrections turn bodies by tenths of a radian; the optimum is missed by
- * the Jacobians' change since the second linearisation (measured: gradient
- * up to 0.6 % of the prior's scale; 5 % with one linearisation) */
+/* The defaults on large corrections: one linearisation (opt.max_lin = 1),
+ * then chord steps, here with setup's QMB_MAX_ITER iterations. These cases'
+ * corrections turn bodies by tenths of a radian (walking needs one
+ * iteration, rarely two): the optimum is missed by the Jacobians' change
+ * since the linearisation (measured: gradient up to 8 % of the prior's
+ * scale) and one case is still not converged after 8 chord iterations
+ * (flagged); with a second linearisation when the correction turns a body
+ * by more than opt.relin_rot (max_lin = 2, test_chord_relin) 0.6 %. */
 START_TEST(test_chord_default) {
   rng_t r = {41 + (uint64_t)_i};
   qmb_model m;
   setup(&r, &m, 5, chain5, _i % 3, _i >= 3);
-  ck_assert_int_eq(m.opt.max_lin, 2);
+  ck_assert_int_eq(m.opt.max_lin, 1);
+  check_projection_nc(&m, 0.1, 1);
+}
+END_TEST
+
+START_TEST(test_chord_relin) {
+  rng_t r = {41 + (uint64_t)_i};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, _i % 3, _i >= 3);
+  m.opt.max_lin = 2;
   check_projection(&m, 1e-2);
 }
 END_TEST
@@ -527,6 +550,7 @@ static Suite *suite(void) {
   tcase_add_loop_test(tc, test_branched, 0, 4);
   tcase_add_loop_test(tc, test_unmeasured_hinge, 0, 6);
   tcase_add_loop_test(tc, test_chord_default, 0, 6);
+  tcase_add_loop_test(tc, test_chord_relin, 0, 6);
   tcase_add_test(tc, test_worse_refused);
   tcase_add_loop_test(tc, test_motion_kalman, 0, 2);
   tcase_add_test(tc, test_factorisation_failure_keeps_estimate);
