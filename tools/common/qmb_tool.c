@@ -3,6 +3,7 @@
 #include "qmb_tool.h"
 
 #include <errno.h>
+#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -46,6 +47,17 @@ void qt_option_error(int c, char *const argv[]) {
   const char *opt = optind > 0 ? argv[optind - 1] : "?";
   if (c == ':') qt_usage_error("option %s needs a value", opt);
   qt_usage_error("unknown option %s", opt);
+}
+
+int qt_getopt(int argc, char *const argv[], const struct option *opts, void (*usage)(FILE *)) {
+  opterr = 0;
+  int c = getopt_long(argc, argv, ":h", opts, NULL);
+  if (c == 'h') {
+    usage(stdout);
+    exit(0);
+  }
+  if (c == ':' || c == '?') qt_option_error(c, argv);
+  return c;
 }
 
 void qt_warn(const char *fmt, ...) {

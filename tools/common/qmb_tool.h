@@ -9,6 +9,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -26,6 +27,12 @@ __attribute__((noreturn, format(printf, 1, 2))) void qt_usage_error(const char *
  * unhandled value (an unknown option): "option X needs a value" or
  * "unknown option X", exit 2 */
 __attribute__((noreturn)) void qt_option_error(int c, char *const argv[]);
+/* the next option of argv: getopt_long with the long options opts (<getopt.h>)
+ * and the short option -h, opterr off; -1 after the last option. -h and a long
+ * option whose value is 'h' (--help) print usage(stdout) and exit 0; an option
+ * without its value or an unknown one is qt_option_error (exit 2). */
+struct option;
+int qt_getopt(int argc, char *const argv[], const struct option *opts, void (*usage)(FILE *));
 /* "prog: message" on stderr, no exit */
 __attribute__((format(printf, 1, 2))) void qt_warn(const char *fmt, ...);
 

@@ -476,15 +476,11 @@ void gen_args_parse(gen_args *a, int argc, char **argv) {
   for (int i = 0; i < argc; i++)
     append(a->command, sizeof a->command, i == 0 ? "qmb-gen" : argv[i]);
   expand_opts_files(a, argc, argv, &av);
-  opterr = 0;
   optind = 1;
-  while ((c = getopt_long(av.n, av.v, ":h", long_opts, NULL)) != -1) {
+  while ((c = qt_getopt(av.n, av.v, long_opts, usage)) != -1) {
     const char *v = optarg;
-    if (model_option(a, c, v) || sensor_option(a, c, v) || noise_option(a, c, v)) continue;
-    switch (c) {
-      case 'h': usage(stdout); exit(0);
-      default: qt_option_error(c, av.v);
-    }
+    if (!model_option(a, c, v) && !sensor_option(a, c, v) && !noise_option(a, c, v))
+      qt_option_error(c, av.v);
   }
   check_args(a, &av);
   args_kept = av.v; /* av.v and its strings stay alive: a points into them */

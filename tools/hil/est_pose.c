@@ -1,9 +1,10 @@
-/* est_pose.c - parsing of --start-pose (est_pose.h). */
+/* est_pose.c - parsing of --start-pose and the help text of it (est_pose.h). */
 #include "est_pose.h"
 
 #include <math.h>
 #include <string.h>
 
+#include "est_models.h"
 #include "qmb_tool.h"
 
 void est_parse_pose(const char *opt, const char *s, double pos[3], double quat[4]) {
@@ -31,4 +32,15 @@ void est_parse_pose(const char *opt, const char *s, double pos[3], double quat[4
     qt_usage_error("%s: (%g %g %g %g) is not a unit quaternion", opt, v[3], v[4], v[5], v[6]);
   for (int k = 0; k < 3; k++) pos[k] = v[k];
   for (int k = 0; k < 4; k++) quat[k] = v[3 + k] / qn;
+}
+
+void est_usage_model_pose(FILE *fp, const char *note) {
+  fputs("  --model NAME         model set (default nao):\n", fp);
+  est_model_list(fp, "                         ");
+  fprintf(fp,
+          "  --start-pose X,Y,Z,QW,QX,QY,QZ\n"
+          "                       start from this torso frame pose (world, m; unit\n"
+          "                       quaternion w x y z) and the first sample's encoders\n"
+          "                       %s\n",
+          note);
 }

@@ -64,15 +64,10 @@ static void usage(FILE *fp) {
       "  --lcm-url URL        LCM provider (default: LCM's default); a file://\n"
       "                       log is replayed (nothing published: use --log)\n"
       "  --log FILE           write every message received and every estimate\n"
-      "                       to an LCM log\n"
-      "  --model NAME         model set (default nao):\n",
+      "                       to an LCM log\n",
       fp);
-  est_model_list(fp, "                         ");
+  est_usage_model_pose(fp, "instead of the truth (which is then not needed)");
   fputs(
-      "  --start-pose X,Y,Z,QW,QX,QY,QZ\n"
-      "                       start from this torso frame pose (world, m; unit\n"
-      "                       quaternion w x y z) and the first sample's encoders\n"
-      "                       instead of the truth (which is then not needed)\n"
       "  --idle-timeout S     stop after S s without a message (default 5; 0 never)\n"
       "  --startup-timeout S  give up when no message came in S s (default 30; 0 never)\n"
       "  --progress           a progress line on stderr per simulated second\n"
@@ -86,7 +81,7 @@ static void usage(FILE *fp) {
 }
 
 static void parse_options(int argc, char **argv, options *o) {
-  enum { O_URL = 1, O_LOG, O_MODEL, O_POSE, O_IDLE, O_STARTUP, O_PROGRESS, O_HELP };
+  enum { O_URL = 1, O_LOG, O_MODEL, O_POSE, O_IDLE, O_STARTUP, O_PROGRESS };
   static const struct option opts[] = {{"lcm-url", required_argument, 0, O_URL},
                                        {"log", required_argument, 0, O_LOG},
                                        {"model", required_argument, 0, O_MODEL},
@@ -94,15 +89,13 @@ static void parse_options(int argc, char **argv, options *o) {
                                        {"idle-timeout", required_argument, 0, O_IDLE},
                                        {"startup-timeout", required_argument, 0, O_STARTUP},
                                        {"progress", no_argument, 0, O_PROGRESS},
-                                       {"help", no_argument, 0, O_HELP},
+                                       {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
   memset(o, 0, sizeof *o);
   o->model = "nao";
   o->idle = 5.0;
   o->startup = 30.0;
-  opterr = 0;
-  int c;
-  while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
+  for (int c; (c = qt_getopt(argc, argv, opts, usage)) != -1;) {
     switch (c) {
       case O_URL: o->url = optarg; break;
       case O_LOG: o->logpath = optarg; break;
@@ -114,9 +107,6 @@ static void parse_options(int argc, char **argv, options *o) {
       case O_IDLE: o->idle = qt_opt_double("--idle-timeout", optarg, 0, 1e6); break;
       case O_STARTUP: o->startup = qt_opt_double("--startup-timeout", optarg, 0, 1e6); break;
       case O_PROGRESS: o->progress = 1; break;
-      case 'h':
-      case O_HELP: usage(stdout); exit(0);
-      default: qt_option_error(c, argv);
     }
   }
   if (optind < argc) qt_usage_error("unexpected argument %s (see --help)", argv[optind]);

@@ -82,9 +82,7 @@ static void parse_options(int argc, char **argv, options *o) {
       {"help", no_argument, NULL, 'h'},      {NULL, 0, NULL, 0}};
   memset(o, 0, sizeof *o);
   o->out = ".";
-  opterr = 0;
-  int c;
-  while ((c = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
+  for (int c; (c = qt_getopt(argc, argv, longopts, usage)) != -1;) {
     switch (c) {
       case 'o':
         if (!*optarg) qt_usage_error("--out needs a folder");
@@ -93,8 +91,6 @@ static void parse_options(int argc, char **argv, options *o) {
       case 'e': o->experiment = optarg; break;
       case 'q': o->quiet = 1; break;
       case 'l': o->list = 1; break;
-      case 'h': usage(stdout); exit(0);
-      default: qt_option_error(c, argv);
     }
   }
   if (optind >= argc) {

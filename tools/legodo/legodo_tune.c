@@ -250,15 +250,11 @@ int main(int argc, char **argv) {
                                        {"trace", no_argument, 0, 't'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
-  opterr = 0;
-  int c;
-  while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
+  for (int c; (c = qt_getopt(argc, argv, opts, usage)) != -1;) {
     switch (c) {
       case 's': set_param(&p, optarg); break;
       case 'm': model = optarg; break;
       case 't': g_trace = 1; break;
-      case 'h': usage(stdout); return 0;
-      default: qt_option_error(c, argv);
     }
   }
   if (optind >= argc) qt_usage_error("no log given (see --help)");

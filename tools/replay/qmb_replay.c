@@ -67,15 +67,10 @@ static void usage(FILE *fp) {
       "  rows, malformed lines, gaps and missing samples, uneven time stamps,\n"
       "  negative force readings, unmeasured fields, what was computed).\n"
       "  Malformed CSV lines are reported with their line numbers and skipped.\n"
-      "  --out DIR            output folder (made if missing)\n"
-      "  --model NAME         model set (default nao):\n",
+      "  --out DIR            output folder (made if missing)\n",
       fp);
-  est_model_list(fp, "                         ");
+  est_usage_model_pose(fp, "(needed without ground truth; with it, used instead)");
   fputs(
-      "  --start-pose X,Y,Z,QW,QX,QY,QZ\n"
-      "                       start from this torso frame pose (world, m; unit\n"
-      "                       quaternion w x y z) and the first sample's encoders\n"
-      "                       (needed without ground truth; with it, used instead)\n"
       "  --format F           auto (default: by content), csv or lcm\n"
       "  --dt S               CSV: the nominal sample interval when the file has no\n"
       "                       \"# dt=\" line (default: the median interval)\n"
@@ -88,7 +83,7 @@ static void usage(FILE *fp) {
 }
 
 static void parse_options(int argc, char **argv, options *o) {
-  enum { O_OUT = 1, O_MODEL, O_POSE, O_FORMAT, O_DT, O_NOPLOTS, O_KEEP, O_HELP };
+  enum { O_OUT = 1, O_MODEL, O_POSE, O_FORMAT, O_DT, O_NOPLOTS, O_KEEP };
   static const struct option opts[] = {{"out", required_argument, 0, O_OUT},
                                        {"model", required_argument, 0, O_MODEL},
                                        {"start-pose", required_argument, 0, O_POSE},
@@ -96,15 +91,13 @@ static void parse_options(int argc, char **argv, options *o) {
                                        {"dt", required_argument, 0, O_DT},
                                        {"no-plots", no_argument, 0, O_NOPLOTS},
                                        {"keep", no_argument, 0, O_KEEP},
-                                       {"help", no_argument, 0, O_HELP},
+                                       {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
   memset(o, 0, sizeof *o);
   o->model = "nao";
   o->format = "auto";
   o->plots = 1;
-  opterr = 0;
-  int c;
-  while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
+  for (int c; (c = qt_getopt(argc, argv, opts, usage)) != -1;) {
     switch (c) {
       case O_OUT: o->out = optarg; break;
       case O_MODEL: o->model = optarg; break;
@@ -120,9 +113,6 @@ static void parse_options(int argc, char **argv, options *o) {
       case O_DT: o->dt = qt_opt_double("--dt", optarg, 1e-6, 10); break;
       case O_NOPLOTS: o->plots = 0; break;
       case O_KEEP: o->keep = 1; break;
-      case 'h':
-      case O_HELP: usage(stdout); exit(0);
-      default: qt_option_error(c, argv);
     }
   }
   if (optind == argc) qt_usage_error("no input file (see --help)");
