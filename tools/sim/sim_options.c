@@ -22,56 +22,6 @@ const char *sim_scenario_name(int s) {
 
 const char *sim_profile_name(int p) { return p == SIM_IDEAL ? "ideal" : "realistic"; }
 
-/* ---- profiles ------------------------------------------------------------ */
-/* every number of the realistic profile, its source, and where it was chosen: README.md */
-static void profile_defaults(sim_options *o, int profile) {
-  o->profile = profile;
-  sim_walk_default_params(&o->walk);
-  sim_sensor_default_cfg(&o->sens);
-  memset(&o->floor, 0, sizeof o->floor);
-  memset(&o->servo, 0, sizeof o->servo);
-  memset(&o->mismatch, 0, sizeof o->mismatch);
-  memset(&o->timing, 0, sizeof o->timing);
-  o->timing.burst = 1;
-  o->mismatch_scale = 1;
-  o->gait_var = 0;
-  o->floor.rough_len = 0.2;
-  o->floor.dampratio = 1;
-  o->servo.play_torque = 0.1;
-  if (profile == SIM_IDEAL) return;
-  /* ground: NAO soles on carpet */
-  o->floor.contact = 1;
-  o->floor.friction = 0.6;
-  o->floor.timeconst = 0.05;
-  o->floor.height = 0.015;
-  /* force sensors */
-  o->sens.fsr_offset = 1.5;
-  o->sens.fsr_gain = 0.25;
-  o->sens.fsr_max = 25;
-  o->sens.fsr_clip = 0;
-  /* IMU: Aldebaran's "1 % / 5 % precision", a degree of mounting error */
-  o->sens.acc_scale = 0.01;
-  o->sens.gyro_scale = 0.05;
-  o->sens.imu_misalign = 1.0 * DEG;
-  /* latency (control steps of 5 ms) */
-  o->timing.delay_imu = 1;
-  o->timing.delay_enc = 2;
-  o->timing.delay_fsr = 2;
-  /* joints */
-  o->servo.model = 1;
-  o->servo.hip_play = 0.25 * DEG;
-  o->servo.joint_play = 0.1 * DEG;
-  o->servo.stiffness = 3000;
-  o->servo.motor_limits = 1;
-  /* the robot is not the nominal one */
-  o->mismatch.mass = 0.10;
-  o->mismatch.length = 0.015;
-  o->mismatch.com = 0.003;
-  o->sens.enc_offset = 0.005;
-  /* seeds vary the gait */
-  o->gait_var = 1;
-}
-
 /* the gait variation at scale 1 */
 static void gait_variation(sim_walk_params *w, double k) {
   w->var_length = 0.1 * k;
@@ -366,24 +316,91 @@ static void set_numeric(const num_opt *t, const char *arg) {
     *t->d = qt_opt_double(name, arg, t->lo, t->hi) * t->unit;
 }
 
-/* the defaults of the run, the collision and the fall before the profile's */
+/* the defaults of every option: the ideal profile */
 static void run_defaults(sim_options *o) {
-  o->model = QMB_SIM_DEFAULT_MODEL;
-  o->scenario = SC_WALK;
-  o->duration = 20;
-  o->seed = 1;
-  o->dt = 0.005;
-  o->lockstep_timeout_ms = 1000;
-  o->lockstep_start_ms = 10000;
-  o->rt_factor = 1;
-  o->impact_time = 8.0;
-  o->impact_duration = 0.1;
-  o->impact_force = 25;
-  o->impact_dir = 135;
-  o->impact_height = 0.1;
-  o->impact_torque = 0.0;
-  o->fall_height = 0.2;
-  o->settle = 0.5;
+  *o = (sim_options){.model = QMB_SIM_DEFAULT_MODEL,
+                     .scenario = SC_WALK,
+                     .duration = 20,
+                     .seed = 1,
+                     .dt = 0.005,
+                     .lockstep_timeout_ms = 1000,
+                     .lockstep_start_ms = 10000,
+                     .rt_factor = 1,
+                     .impact_time = 8.0,
+                     .impact_duration = 0.1,
+                     .impact_force = 25,
+                     .impact_dir = 135,
+                     .impact_height = 0.1,
+                     .fall_height = 0.2,
+                     .settle = 0.5,
+                     .mismatch_scale = 1,
+                     .floor = {.rough_len = 0.2, .dampratio = 1},
+                     .servo = {.play_torque = 0.1},
+                     .timing = {.burst = 1}};
+  sim_walk_default_params(&o->walk);
+  sim_sensor_default_cfg(&o->sens);
+}
+
+/* ---- profiles ------------------------------------------------------------ */
+/* The realistic profile: the ideal one with these options (values as on the command
+ * line, angles in degrees) and the three settings in profile_defaults that are no
+ * options. Every number, its source, and where it was chosen: README.md */
+typedef struct preset {
+  const char *opt;
+  double value;
+} preset;
+static const preset realistic[] = {
+    /* ground: NAO soles on carpet */
+    {"friction", 0.6},
+    {"contact-timeconst", 0.05},
+    {"floor-height", 0.015},
+    /* force sensors */
+    {"fsr-offset", 1.5},
+    {"fsr-gain", 0.25},
+    {"fsr-max", 25},
+    /* IMU: Aldebaran's "1 % / 5 % precision", a degree of mounting error */
+    {"acc-scale", 0.01},
+    {"gyro-scale", 0.05},
+    {"imu-misalign", 1.0},
+    /* latency (control steps of 5 ms) */
+    {"delay-imu", 1},
+    {"delay-enc", 2},
+    {"delay-fsr", 2},
+    /* joints */
+    {"hip-play", 0.25},
+    {"joint-play", 0.1},
+    {"joint-stiffness", 3000},
+    {"motor-limits", 1},
+    /* the robot is not the nominal one */
+    {"mismatch-mass", 0.10},
+    {"mismatch-length", 0.015},
+    {"mismatch-com", 0.003},
+    {"enc-offset", 0.005},
+    /* seeds vary the gait */
+    {"gait-var", 1}};
+
+/* the numeric option name of the table t[0..n-1] set to value (x its unit) */
+static void set_preset(const num_opt *t, int n, const preset *p) {
+  for (int i = 0; i < n; i++) {
+    if (strcmp(t[i].name, p->opt) != 0) continue;
+    if (t[i].i)
+      *t[i].i = (int)p->value;
+    else
+      *t[i].d = p->value * t[i].unit;
+    return;
+  }
+  qt_die("internal: the realistic profile sets --%s, no numeric option", p->opt);
+}
+
+/* the profile on top of run_defaults (the ideal one); t[0..n-1]: the numeric options */
+static void profile_defaults(sim_options *o, int profile, const num_opt *t, int n) {
+  o->profile = profile;
+  if (profile == SIM_IDEAL) return;
+  for (size_t i = 0; i < sizeof realistic / sizeof realistic[0]; i++)
+    set_preset(t, n, &realistic[i]);
+  o->floor.contact = 1; /* sliding friction only, the soft contact */
+  o->sens.fsr_clip = 0; /* offsets make readings negative; they stay */
+  o->servo.model = 1;   /* the NAO servo model */
 }
 
 static int parse_scenario(const char *arg) {
@@ -467,7 +484,7 @@ void sim_options_parse(sim_options *o, int argc, char **argv) {
   opterr = 1;
   optind = 0;
   run_defaults(o);
-  profile_defaults(o, profile);
+  profile_defaults(o, profile, tab, nnum);
 
   while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
     if (c >= O_NUM && c < O_NUM + nnum)
