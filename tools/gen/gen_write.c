@@ -338,18 +338,16 @@ static void write_config(FILE *f, const gen *g, const gen_args *a, const char *f
           " * qmb_add_library_sized does). */\n",
           file, a->name, file);
   fprintf(f, "#ifndef QMB_CONFIG_%s_H\n#define QMB_CONFIG_%s_H\n\n", up, up);
-  fprintf(f, "#define QMB_MAX_BODIES %d\n", c.bodies);
-  fprintf(f, "#define QMB_MAX_JOINTS %d\n", c.joints);
-  fprintf(f, "#define QMB_MAX_HINGES %d\n", c.hinges);
-  fprintf(f, "#define QMB_MAX_KIN %d\n", c.kin);
-  fprintf(f, "#define QMB_MAX_ENCODERS %d\n", c.encoders);
-  fprintf(f, "#define QMB_MAX_IMUS %d\n", c.imus);
-  fprintf(f, "#define QMB_MAX_CONTACTS %d\n", c.contacts);
-  fprintf(f, "#define QMB_MAX_FSR %d\n", c.fsr);
-  fprintf(f, "#define QMB_MAX_FSR_PER_CONTACT %d\n", c.fsr_per_contact);
-  fprintf(f, "#define QMB_MAX_POSFIX %d\n", c.posfix);
-  fprintf(f, "#define QMB_MAX_ROWS %d\n", c.rows);
-  fprintf(f, "#define QMB_MAX_ITER %d\n", c.iter);
+  const struct {
+    const char *name;
+    int n;
+  } cap[] = {
+      {"BODIES", c.bodies},     {"JOINTS", c.joints},     {"HINGES", c.hinges},
+      {"KIN", c.kin},           {"ENCODERS", c.encoders}, {"IMUS", c.imus},
+      {"CONTACTS", c.contacts}, {"FSR", c.fsr},           {"FSR_PER_CONTACT", c.fsr_per_contact},
+      {"POSFIX", c.posfix},     {"ROWS", c.rows},         {"ITER", c.iter}};
+  for (size_t i = 0; i < sizeof cap / sizeof cap[0]; i++)
+    fprintf(f, "#define QMB_MAX_%s %d\n", cap[i].name, cap[i].n);
   fprintf(f, "\n#endif /* QMB_CONFIG_%s_H */\n", up);
 }
 
