@@ -107,71 +107,67 @@ static void lcm_seeds(void) {
     for (int i = 0; i < 12; i++) rowp[k][i] = rows[i];
   }
 
-  qmb_sensor_t s = {0};
-  s.utime = 5000;
-  s.seq = 1;
-  s.dt = 0.005;
-  s.acc_valid = 1;
-  s.acc[2] = 9.81;
-  s.gyro_valid[0] = s.gyro_valid[1] = 1;
-  s.nenc = 21;
-  s.enc = enc;
-  s.enc_valid = enc_valid;
-  s.nfsr = 8;
-  s.fsr = fsr;
+  qmb_sensor_t s = {.utime = 5000,
+                    .seq = 1,
+                    .dt = 0.005,
+                    .acc_valid = 1,
+                    .acc = {0, 0, 9.81},
+                    .gyro_valid = {1, 1},
+                    .nenc = 21,
+                    .enc = enc,
+                    .enc_valid = enc_valid,
+                    .nfsr = 8,
+                    .fsr = fsr};
   ENCODE(qmb_sensor_t, s, "sensor_nao");
   s.nenc = s.nfsr = 0;
   ENCODE(qmb_sensor_t, s, "sensor_empty");
 
-  qmb_truth_t t = {0};
-  t.utime = 5000;
-  t.seq = 1;
-  t.nbody = 7;
-  t.pos = rowp[0];
-  t.quat = rowp[1];
-  t.vel = rowp[2];
-  t.angvel = rowp[3];
-  t.frame_pos = rowp[4];
-  t.ncontact = 2;
-  t.contact = contact;
-  t.contact_force = fsr;
+  qmb_truth_t t = {.utime = 5000,
+                   .seq = 1,
+                   .nbody = 7,
+                   .pos = rowp[0],
+                   .quat = rowp[1],
+                   .vel = rowp[2],
+                   .angvel = rowp[3],
+                   .frame_pos = rowp[4],
+                   .ncontact = 2,
+                   .contact = contact,
+                   .contact_force = fsr};
   ENCODE(qmb_truth_t, t, "truth_nao");
   t.nbody = t.ncontact = 0;
   ENCODE(qmb_truth_t, t, "truth_empty");
 
-  qmb_meta_t m = {0};
-  m.utime = 0;
-  m.model = "nao.xml";
-  m.scenario = "walk";
-  m.seed = 1;
-  m.dt = 0.005;
-  m.duration = 20;
-  m.nenc = 21;
-  m.enc_name = names;
-  m.nfsr = 8;
-  m.fsr_name = names;
-  m.nbody = 7;
-  m.body_name = names;
-  m.options = "noise=1";
+  qmb_meta_t m = {.utime = 0,
+                  .model = "nao.xml",
+                  .scenario = "walk",
+                  .seed = 1,
+                  .dt = 0.005,
+                  .duration = 20,
+                  .nenc = 21,
+                  .enc_name = names,
+                  .nfsr = 8,
+                  .fsr_name = names,
+                  .nbody = 7,
+                  .body_name = names,
+                  .options = "noise=1"};
   ENCODE(qmb_meta_t, m, "meta_nao");
   m.nenc = m.nfsr = m.nbody = 0;
   m.options = "";
   ENCODE(qmb_meta_t, m, "meta_empty");
 
-  qmb_estimate_t e = {0};
-  e.utime = 5000;
-  e.seq = 1;
-  e.filter = "qmb";
-  e.nbody = 7;
-  e.body_name = names;
-  e.pos = rowp[0];
-  e.quat = rowp[1];
-  e.vel = rowp[2];
-  e.angvel = rowp[3];
-  e.cov_diag = rowp[4];
-  e.has_cov = 1;
-  e.ncontact = 2;
-  e.contact = contact;
+  qmb_estimate_t e = {.utime = 5000,
+                      .seq = 1,
+                      .filter = "qmb",
+                      .nbody = 7,
+                      .body_name = names,
+                      .pos = rowp[0],
+                      .quat = rowp[1],
+                      .vel = rowp[2],
+                      .angvel = rowp[3],
+                      .cov_diag = rowp[4],
+                      .has_cov = 1,
+                      .ncontact = 2,
+                      .contact = contact};
   ENCODE(qmb_estimate_t, e, "estimate_nao");
   e.nbody = e.ncontact = 0;
   ENCODE(qmb_estimate_t, e, "estimate_empty");
