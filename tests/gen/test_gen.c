@@ -745,24 +745,20 @@ START_TEST(test_robot) {
 END_TEST
 #endif
 
-static Suite *gen_suite(void) {
-  Suite *s = suite_create("gen");
-  TCase *tc = tcase_create("models");
-  tcase_set_timeout(tc, 240);
-  tcase_add_loop_test(tc, test_fk_com, 0, NCASE);
-  tcase_add_loop_test(tc, test_table, 0, NCASE);
+int main(void) {
+  const check_test tests[] = {
+    {test_fk_com, NCASE},
+    {test_table, NCASE},
 #ifdef QMB_GEN_TEST_MODELS
-  tcase_add_test(tc, test_options);
-  tcase_add_test(tc, test_errors);
+    {test_options, 1},
+    {test_errors, 1},
 #ifdef QMB_GEN_TEST_SAMPLES_DIR
-  tcase_add_test(tc, test_samples);
+    {test_samples, 1},
 #endif
 #endif
 #if defined QMB_GEN_TEST_HUMANOID || defined QMB_GEN_TEST_OP3
-  tcase_add_test(tc, test_robot);
+    {test_robot, 1},
 #endif
-  suite_add_tcase(s, tc);
-  return s;
+  };
+  return CHECK_RUN_TABLE("gen", "models", 240, tests);
 }
-
-CHECK_MAIN(gen_suite)

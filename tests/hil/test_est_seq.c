@@ -111,17 +111,9 @@ START_TEST(renumbered_source) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("est_seq");
-  TCase *t = tcase_create("est_seq");
-  tcase_add_test(t, normal_gaps_and_jitter);
-  tcase_add_test(t, out_of_range);
-  tcase_add_test(t, late_and_inconsistent);
-  tcase_add_test(t, restart_without_hint);
-  tcase_add_test(t, restart_with_hint);
-  tcase_add_test(t, renumbered_source);
-  suite_add_tcase(s, t);
-  return s;
+int main(void) {
+  const check_test tests[] = {{normal_gaps_and_jitter, 1}, {out_of_range, 1},
+                              {late_and_inconsistent, 1},  {restart_without_hint, 1},
+                              {restart_with_hint, 1},      {renumbered_source, 1}};
+  return CHECK_RUN_TABLE("est_seq", "est_seq", 0, tests);
 }
-
-CHECK_MAIN(suite)

@@ -448,17 +448,11 @@ START_TEST(bad_dt_and_gaps) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("legodo");
-  TCase *t = tcase_create("legodo");
-  tcase_set_timeout(t, 60);
-  tcase_add_test(t, scripted_walk_exact);
-  tcase_add_test(t, fsr_offsets_keep_support);
-  tcase_add_test(t, standing_still);
-  tcase_add_test(t, switch_hysteresis);
-  tcase_add_test(t, bad_dt_and_gaps);
-  suite_add_tcase(s, t);
-  return s;
+int main(void) {
+  const check_test tests[] = {{scripted_walk_exact, 1},
+                              {fsr_offsets_keep_support, 1},
+                              {standing_still, 1},
+                              {switch_hysteresis, 1},
+                              {bad_dt_and_gaps, 1}};
+  return CHECK_RUN_TABLE("legodo", "legodo", 60, tests);
 }
-
-CHECK_MAIN(suite)

@@ -624,22 +624,18 @@ START_TEST(test_nees_linear_toy) {
 END_TEST
 #endif
 
-static Suite *suite(void) {
-  Suite *s = suite_create("common");
-  TCase *tc = tcase_create("core");
-  tcase_set_timeout(tc, 60);
-  tcase_add_test(tc, test_linear_kf_equivalence);
-  tcase_add_test(tc, test_spinning_body_exact_imu);
-  tcase_add_test(tc, test_gyro_subset);
-  tcase_add_test(tc, test_bias_converges);
-  tcase_add_loop_test(tc, test_gyro_update_matches_ukf, 0, 4);
-  tcase_add_loop_test(tc, test_transport_rigid_motion, 0, 4);
+int main(void) {
+  const check_test tests[] = {
+      {test_linear_kf_equivalence, 1},
+      {test_spinning_body_exact_imu, 1},
+      {test_gyro_subset, 1},
+      {test_bias_converges, 1},
+      {test_gyro_update_matches_ukf, 4},
+      {test_transport_rigid_motion, 4},
 #ifndef QMB_USE_FLOAT
-  tcase_add_test(tc, test_marginal_is_rigid_plus_own);
-  tcase_add_test(tc, test_nees_linear_toy);
+      {test_marginal_is_rigid_plus_own, 1},
+      {test_nees_linear_toy, 1},
 #endif
-  suite_add_tcase(s, tc);
-  return s;
+  };
+  return CHECK_RUN_TABLE("common", "core", 60, tests);
 }
-
-RUN_SUITE(suite)

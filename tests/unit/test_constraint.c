@@ -188,17 +188,14 @@ START_TEST(test_offset_after_unmeasured_refused) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("constraint");
-  TCase *tc = tcase_create("core");
-  tcase_add_loop_test(tc, test_fk_feasible, 0, 4);
-  tcase_add_loop_test(tc, test_velocity_rows_match_kinematics, 0, 4);
+int main(void) {
+  const check_test tests[] = {
+      {test_fk_feasible, 4},
+      {test_velocity_rows_match_kinematics, 4},
 #ifndef QMB_USE_FLOAT
-  tcase_add_loop_test(tc, test_pos_jacobian_numeric, 0, 2);
+      {test_pos_jacobian_numeric, 2},
 #endif
-  tcase_add_test(tc, test_offset_after_unmeasured_refused);
-  suite_add_tcase(s, tc);
-  return s;
+      {test_offset_after_unmeasured_refused, 1},
+  };
+  return CHECK_RUN_TABLE("constraint", "core", 0, tests);
 }
-
-RUN_SUITE(suite)

@@ -379,20 +379,10 @@ START_TEST(test_fsr_readings) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("contact");
-  TCase *tc = tcase_create("core");
-  tcase_set_timeout(tc, 30);
-  tcase_add_test(tc, test_anchor_and_release);
-  tcase_add_test(tc, test_anchor_holds_foot);
-  tcase_add_test(tc, test_zero_tracking_converges);
-  tcase_add_test(tc, test_stuck_contact_flagged);
-  tcase_add_test(tc, test_slip_detected);
-  tcase_add_test(tc, test_slip_drop_exact);
-  tcase_add_test(tc, test_double_support);
-  tcase_add_test(tc, test_fsr_readings);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_anchor_and_release, 1},      {test_anchor_holds_foot, 1},
+                              {test_zero_tracking_converges, 1}, {test_stuck_contact_flagged, 1},
+                              {test_slip_detected, 1},           {test_slip_drop_exact, 1},
+                              {test_double_support, 1},          {test_fsr_readings, 1}};
+  return CHECK_RUN_TABLE("contact", "core", 30, tests);
 }
-
-RUN_SUITE(suite)

@@ -190,15 +190,10 @@ START_TEST(test_public_entry_checks) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("kin");
-  TCase *tc = tcase_create("core");
-  tcase_add_test(tc, test_fk_analytic);
-  tcase_add_test(tc, test_kinematic_com);
-  tcase_add_test(tc, test_com_velocity_includes_links);
-  tcase_add_test(tc, test_public_entry_checks);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_fk_analytic, 1},
+                              {test_kinematic_com, 1},
+                              {test_com_velocity_includes_links, 1},
+                              {test_public_entry_checks, 1}};
+  return CHECK_RUN_TABLE("kin", "core", 0, tests);
 }
-
-RUN_SUITE(suite)

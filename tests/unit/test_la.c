@@ -175,17 +175,9 @@ START_TEST(test_chol_envelope) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("la");
-  TCase *tc = tcase_create("core");
-  tcase_add_test(tc, test_mul);
-  tcase_add_test(tc, test_vec3);
-  tcase_add_loop_test(tc, test_chol_spd, 0, 3);
-  tcase_add_test(tc, test_chol_indefinite);
-  tcase_add_loop_test(tc, test_chol_envelope, 0, 5);
-  tcase_add_test(tc, test_finite_maxabs);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_mul, 1},           {test_vec3, 1},
+                              {test_chol_spd, 3},      {test_chol_indefinite, 1},
+                              {test_chol_envelope, 5}, {test_finite_maxabs, 1}};
+  return CHECK_RUN_TABLE("la", "core", 0, tests);
 }
-
-RUN_SUITE(suite)

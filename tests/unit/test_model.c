@@ -158,16 +158,11 @@ START_TEST(test_defaults) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("model");
-  TCase *tc = tcase_create("core");
-  tcase_add_test(tc, test_counts_and_capacities);
-  tcase_add_test(tc, test_bodies_and_joints);
-  tcase_add_test(tc, test_links_sensors_contacts);
-  tcase_add_test(tc, test_options);
-  tcase_add_test(tc, test_defaults);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_counts_and_capacities, 1},
+                              {test_bodies_and_joints, 1},
+                              {test_links_sensors_contacts, 1},
+                              {test_options, 1},
+                              {test_defaults, 1}};
+  return CHECK_RUN_TABLE("model", "core", 0, tests);
 }
-
-RUN_SUITE(suite)

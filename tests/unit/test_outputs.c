@@ -617,27 +617,22 @@ START_TEST(test_twist_range) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("outputs");
-  TCase *tc = tcase_create("outputs");
-  tcase_add_test(tc, test_fsr_out_of_range);
-  tcase_add_test(tc, test_acc_mount_rotation);
-  tcase_add_test(tc, test_gyro_mount_rotation);
-  tcase_add_test(tc, test_com_velocity_kinematic_link);
-  tcase_add_test(tc, test_position_fix_heading);
-  tcase_add_test(tc, test_acc_noise_density);
-  tcase_add_test(tc, test_gyro_bias_walk);
-  tcase_add_test(tc, test_gyro_noise_consistent);
-  tcase_add_test(tc, test_variance_ceiling);
-  tcase_add_test(tc, test_variance_floor);
-  tcase_add_test(tc, test_hinge_offset);
-  tcase_add_test(tc, test_contact_velocity_rows);
-  tcase_add_test(tc, test_limb_gyro_own_update);
-  tcase_add_test(tc, test_max_iter_used);
-  tcase_add_test(tc, test_velocity_row_compliance);
-  tcase_add_test(tc, test_twist_range);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_fsr_out_of_range, 1},
+                              {test_acc_mount_rotation, 1},
+                              {test_gyro_mount_rotation, 1},
+                              {test_com_velocity_kinematic_link, 1},
+                              {test_position_fix_heading, 1},
+                              {test_acc_noise_density, 1},
+                              {test_gyro_bias_walk, 1},
+                              {test_gyro_noise_consistent, 1},
+                              {test_variance_ceiling, 1},
+                              {test_variance_floor, 1},
+                              {test_hinge_offset, 1},
+                              {test_contact_velocity_rows, 1},
+                              {test_limb_gyro_own_update, 1},
+                              {test_max_iter_used, 1},
+                              {test_velocity_row_compliance, 1},
+                              {test_twist_range, 1}};
+  return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }
-
-RUN_SUITE(suite)

@@ -327,41 +327,27 @@ static const int two[] = {-1, 0};
 static const int chain5[] = {-1, 0, 1, 2, 3};
 static const int branched[] = {-1, 0, 1, 0, 3, 0};
 
-START_TEST(test_two_bodies) {
-  rng_t r = {11 + (uint64_t)_i};
+/* setup(n, parent, unmeasured, contact) from the seed, projected with
+ * Gauss-Newton steps only (max_lin = max_iter): the exact optimum */
+static void check_exact(uint64_t seed, int n, const int *parent, int unmeasured, int contact) {
+  rng_t r = {seed};
   qmb_model m;
-  setup(&r, &m, 2, two, -1, 0);
-  m.opt.max_lin = m.opt.max_iter; /* Gauss-Newton: the exact optimum */
-  check_projection(&m, 2e-5);
-}
-END_TEST
-
-START_TEST(test_chain5) {
-  rng_t r = {23 + (uint64_t)_i};
-  qmb_model m;
-  setup(&r, &m, 5, chain5, -1, _i & 1);
+  setup(&r, &m, n, parent, unmeasured, contact);
   m.opt.max_lin = m.opt.max_iter;
   check_projection(&m, 2e-5);
 }
+
+START_TEST(test_two_bodies) { check_exact(11 + (uint64_t)_i, 2, two, -1, 0); }
 END_TEST
 
-START_TEST(test_branched) {
-  rng_t r = {37 + (uint64_t)_i};
-  qmb_model m;
-  setup(&r, &m, 6, branched, -1, _i & 1);
-  m.opt.max_lin = m.opt.max_iter;
-  check_projection(&m, 2e-5);
-}
+START_TEST(test_chain5) { check_exact(23 + (uint64_t)_i, 5, chain5, -1, _i & 1); }
+END_TEST
+
+START_TEST(test_branched) { check_exact(37 + (uint64_t)_i, 6, branched, -1, _i & 1); }
 END_TEST
 
 /* the unmeasured hinge first, in the middle and last */
-START_TEST(test_unmeasured_hinge) {
-  rng_t r = {41 + (uint64_t)_i};
-  qmb_model m;
-  setup(&r, &m, 5, chain5, _i % 3, _i >= 3);
-  m.opt.max_lin = m.opt.max_iter;
-  check_projection(&m, 2e-5);
-}
+START_TEST(test_unmeasured_hinge) { check_exact(41 + (uint64_t)_i, 5, chain5, _i % 3, _i >= 3); }
 END_TEST
 
 /* The guard of qmb_project_pos: an iteration that ends much farther from the
@@ -518,20 +504,11 @@ START_TEST(test_factorisation_failure_keeps_estimate) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("project");
-  TCase *tc = tcase_create("core");
-  tcase_set_timeout(tc, 120);
-  tcase_add_loop_test(tc, test_two_bodies, 0, 3);
-  tcase_add_loop_test(tc, test_chain5, 0, 4);
-  tcase_add_loop_test(tc, test_branched, 0, 4);
-  tcase_add_loop_test(tc, test_unmeasured_hinge, 0, 6);
-  tcase_add_loop_test(tc, test_chord_default, 0, 6);
-  tcase_add_test(tc, test_worse_refused);
-  tcase_add_loop_test(tc, test_motion_kalman, 0, 2);
-  tcase_add_test(tc, test_factorisation_failure_keeps_estimate);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {
+      {test_two_bodies, 3},    {test_chain5, 4},
+      {test_branched, 4},      {test_unmeasured_hinge, 6},
+      {test_chord_default, 6}, {test_worse_refused, 1},
+      {test_motion_kalman, 2}, {test_factorisation_failure_keeps_estimate, 1}};
+  return CHECK_RUN_TABLE("project", "core", 120, tests);
 }
-
-RUN_SUITE(suite)

@@ -107,16 +107,11 @@ START_TEST(test_normalize_twist) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("quat");
-  TCase *tc = tcase_create("core");
-  tcase_add_test(tc, test_axis_angle_rotate);
-  tcase_add_test(tc, test_mul_matches_matrices);
-  tcase_add_test(tc, test_exp_log);
-  tcase_add_test(tc, test_left_jacobian);
-  tcase_add_test(tc, test_normalize_twist);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_axis_angle_rotate, 1},
+                              {test_mul_matches_matrices, 1},
+                              {test_exp_log, 1},
+                              {test_left_jacobian, 1},
+                              {test_normalize_twist, 1}};
+  return CHECK_RUN_TABLE("quat", "core", 0, tests);
 }
-
-RUN_SUITE(suite)

@@ -586,26 +586,20 @@ START_TEST(test_baseline_com) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("step");
-  TCase *tc = tcase_create("core");
-  tcase_set_timeout(tc, 60);
-  tcase_add_test(tc, test_null_and_init);
-  tcase_add_test(tc, test_configuration_mismatch);
-  tcase_add_test(tc, test_model_remembered);
-  tcase_add_test(tc, test_gap_predicted);
-  tcase_add_test(tc, test_rates_robust_to_time);
-  tcase_add_test(tc, test_absurd_state_repaired);
-  tcase_add_test(tc, test_capacity_and_model_errors);
-  tcase_add_test(tc, test_bad_dt_leaves_state);
-  tcase_add_test(tc, test_bad_sensor_values_skipped);
-  tcase_add_test(tc, test_set_body_checks);
-  tcase_add_test(tc, test_non_spd_inside);
-  tcase_add_loop_test(tc, test_fuzz_never_nan, 0, 2);
-  tcase_add_test(tc, test_no_support);
-  tcase_add_test(tc, test_baseline_com);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_null_and_init, 1},
+                              {test_configuration_mismatch, 1},
+                              {test_model_remembered, 1},
+                              {test_gap_predicted, 1},
+                              {test_rates_robust_to_time, 1},
+                              {test_absurd_state_repaired, 1},
+                              {test_capacity_and_model_errors, 1},
+                              {test_bad_dt_leaves_state, 1},
+                              {test_bad_sensor_values_skipped, 1},
+                              {test_set_body_checks, 1},
+                              {test_non_spd_inside, 1},
+                              {test_fuzz_never_nan, 2},
+                              {test_no_support, 1},
+                              {test_baseline_com, 1}};
+  return CHECK_RUN_TABLE("step", "core", 60, tests);
 }
-
-RUN_SUITE(suite)

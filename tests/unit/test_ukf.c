@@ -143,14 +143,9 @@ START_TEST(test_predict_refuses_broken_covariance) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("ukf");
-  TCase *tc = tcase_create("core");
-  tcase_add_loop_test(tc, test_partitioned_matches_full, 0, 4);
-  tcase_add_loop_test(tc, test_first_order_matches_ukf, 0, 2);
-  tcase_add_test(tc, test_predict_refuses_broken_covariance);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_partitioned_matches_full, 4},
+                              {test_first_order_matches_ukf, 2},
+                              {test_predict_refuses_broken_covariance, 1}};
+  return CHECK_RUN_TABLE("ukf", "core", 0, tests);
 }
-
-RUN_SUITE(suite)

@@ -268,6 +268,4 @@ static inline void tm_biped_input(qmb_input *in, const qmb_real enc[12], qmb_rea
   tm_biped_stand(&m, &d, enc);           \
   qmb_input in
 
-#define RUN_SUITE(fn) CHECK_MAIN(fn)
-
 #endif /* QMB_TEST_UTIL_H */
