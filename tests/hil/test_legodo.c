@@ -185,6 +185,14 @@ static void start_walk(legodo *lo, walk *w, double p0[3]) {
   ck_assert_int_eq(legodo_reset(lo, rp, rq, e), QMB_OK);
 }
 
+/* start_walk, and the sensors se at the walk's start: its encoders, no load,
+ * no errors */
+static void start_sensed(legodo *lo, walk *w, double p0[3], sense *se) {
+  start_walk(lo, w, p0);
+  memset(se, 0, sizeof *se);
+  memcpy(se->enc, w->enc, sizeof se->enc);
+}
+
 /* runs the walk; returns the largest deviation from the truth (torso pose,
  * CoM) and the support switches; support[s] = the support in the middle of
  * single support s */
@@ -368,10 +376,8 @@ START_TEST(switch_hysteresis) {
   ck_assert_int_eq(legodo_init(&lo, M(), &par), QMB_OK);
   walk w;
   double p[3];
-  start_walk(&lo, &w, p);
   sense se;
-  memset(&se, 0, sizeof se);
-  memcpy(se.enc, w.enc, sizeof se.enc);
+  start_sensed(&lo, &w, p, &se);
   double W = weight(), m = par.switch_margin;
   /* difference left - right, as a fraction of the weight, sample by sample */
   int n = 0, expect_switch_at[2] = {-1, -1}, ns = 0;
@@ -420,10 +426,8 @@ START_TEST(bad_dt_and_gaps) {
   ck_assert_int_eq(legodo_step(&lo, &in), QMB_ERR_NOT_INIT);
   walk w;
   double p[3];
-  start_walk(&lo, &w, p);
   sense se;
-  memset(&se, 0, sizeof se);
-  memcpy(se.enc, w.enc, sizeof se.enc);
+  start_sensed(&lo, &w, p, &se);
   se.load[0] = se.load[1] = 0.5 * weight();
   make_input(&se, &in);
   legodo before = lo;
