@@ -78,6 +78,19 @@ static void with_i32(const char *ch, const uint8_t *msg, int len, int off, int32
   hostile(ch, b, len);
 }
 
+/* copies of msg with the 32-bit field at off replaced by each value of the
+ * array v */
+#define WITH_EACH_I32(ch, msg, len, off, v) \
+  for (size_t i_ = 0; i_ < sizeof v / sizeof v[0]; i_++) with_i32(ch, msg, len, off, v[i_])
+
+/* the message's last array: its count (at 4 + elem x count bytes from the end)
+ * replaced by neg, INT32_MAX, big and count + 1 */
+static void bad_last_count(const char *ch, const uint8_t *msg, int len, int32_t count, int elem,
+                           int32_t neg, int32_t big) {
+  const int32_t v[] = {neg, INT32_MAX, big, count + 1};
+  WITH_EACH_I32(ch, msg, len, len - 4 - elem * count, v);
+}
+
 /* the valid message cut short, and with bytes after its end */
 static void cut_and_pad(const char *ch, const uint8_t *msg, int len) {
   const int cuts[] = {0, 1, 7, 8, 9, 12, len / 3, len / 2, len - 9, len - 1};
@@ -119,17 +132,15 @@ static void sensor_set(const uint8_t *s, int len) {
   /* hash utime seq dt acc_valid acc[3] gyro_valid[3] gyro[3] -> nenc */
   const int nenc_off = 8 + 8 + 8 + 8 + 1 + 24 + 3 + 24;
   const int32_t bad[] = {-1, INT32_MIN, INT32_MAX, 0x20000000, 0x10000000, 0x00ffffff};
-  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) with_i32(ch, s, len, nenc_off, bad[i]);
-  /* nfsr is the last count: 4 + 8 + 4 bytes per FSR from the end */
+  WITH_EACH_I32(ch, s, len, nenc_off, bad);
+  /* nfsr is the last count: 8 bytes per FSR after it */
   int32_t nfsr = 0;
   qmb_sensor_t m;
   if (qmb_sensor_t_decode(s, 0, len, &m) >= 0) {
     nfsr = m.nfsr;
     qmb_sensor_t_decode_cleanup(&m);
   }
-  const int nfsr_off = len - 4 - 8 * nfsr;
-  const int32_t badf[] = {-5, INT32_MAX, 0x10000000, nfsr + 1};
-  for (size_t i = 0; i < sizeof badf / sizeof badf[0]; i++) with_i32(ch, s, len, nfsr_off, badf[i]);
+  bad_last_count(ch, s, len, nfsr, 8, -5, 0x10000000);
   cut_and_pad(ch, s, len);
   random_payloads(ch, s, nenc_off + 8, nenc_off, 9);
 }
@@ -138,16 +149,15 @@ static void truth_set(const uint8_t *t, int len) {
   const char *ch = "QMB_TRUTH";
   const int nbody_off = 8 + 8 + 8;
   const int32_t bad[] = {-1, INT32_MIN, INT32_MAX, 0x10000000, 0x08000000, 0x01000000};
-  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) with_i32(ch, t, len, nbody_off, bad[i]);
+  WITH_EACH_I32(ch, t, len, nbody_off, bad);
+  /* ncontact is the last count: 9 bytes per contact after it */
   int32_t nc = 0;
   qmb_truth_t m;
   if (qmb_truth_t_decode(t, 0, len, &m) >= 0) {
     nc = m.ncontact;
     qmb_truth_t_decode_cleanup(&m);
   }
-  const int nc_off = len - 4 - 9 * nc;
-  const int32_t badc[] = {-3, INT32_MAX, 0x40000000, nc + 1};
-  for (size_t i = 0; i < sizeof badc / sizeof badc[0]; i++) with_i32(ch, t, len, nc_off, badc[i]);
+  bad_last_count(ch, t, len, nc, 9, -3, 0x40000000);
   cut_and_pad(ch, t, len);
   /* the smallest truth_t: no bodies, no contacts */
   random_payloads(ch, t, nbody_off + 4 + 48 + 4, nbody_off, 16 * 8);
@@ -157,7 +167,7 @@ static void meta_set(const uint8_t *mt, int len) {
   const char *ch = "QMB_META";
   const int model_off = 8 + 8; /* hash utime -> length of the model string */
   const int32_t bad[] = {-1, INT32_MIN, INT32_MAX, 0, 0x7ffffff0};
-  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) with_i32(ch, mt, len, model_off, bad[i]);
+  WITH_EACH_I32(ch, mt, len, model_off, bad);
   /* the model string without its NUL */
   static uint8_t b[BUF];
   memcpy(b, mt, (size_t)len);
@@ -173,7 +183,7 @@ static void meta_set(const uint8_t *mt, int len) {
     int off =
         model_off + 4 + (int)strlen(m.model) + 1 + 4 + (int)strlen(m.scenario) + 1 + 8 + 8 + 8;
     const int32_t badn[] = {-1, INT32_MAX, 0x40000000, 0x20000000, m.nenc + 100};
-    for (size_t i = 0; i < sizeof badn / sizeof badn[0]; i++) with_i32(ch, mt, len, off, badn[i]);
+    WITH_EACH_I32(ch, mt, len, off, badn);
     qmb_meta_t_decode_cleanup(&m);
   }
   cut_and_pad(ch, mt, len);
