@@ -64,6 +64,19 @@ static double **rows(double **ptr, double *base, int n, int w) {
   return ptr;
 }
 
+/* the bodies of a truth_t or an estimate_t msg: pos, quat, vel, angvel of
+ * the nb bodies of the state st (through the row pointers rp[0..3][nb]), com
+ * and com_vel */
+#define SET_BODIES(msg, rp, st, nb)                           \
+  do {                                                        \
+    (msg).pos = rows((rp)[0], (st).pos[0], nb, 3);            \
+    (msg).quat = rows((rp)[1], (st).quat[0], nb, 4);          \
+    (msg).vel = rows((rp)[2], (st).vel[0], nb, 3);            \
+    (msg).angvel = rows((rp)[3], (st).angvel[0], nb, 3);      \
+    memcpy((msg).com, (st).com, sizeof(msg).com);             \
+    memcpy((msg).com_vel, (st).com_vel, sizeof(msg).com_vel); \
+  } while (0)
+
 static void yaw_quat(double q[4], double yaw) {
   q[0] = cos(yaw / 2);
   q[1] = 0;
@@ -118,13 +131,8 @@ static void write_truth(const state *s, int k, int64_t seq, int64_t ut) {
   tr.seq = seq;
   tr.nbody = NB;
   double *rp[5][NB];
-  tr.pos = rows(rp[0], c.pos[0], NB, 3);
-  tr.quat = rows(rp[1], c.quat[0], NB, 4);
-  tr.vel = rows(rp[2], c.vel[0], NB, 3);
-  tr.angvel = rows(rp[3], c.angvel[0], NB, 3);
+  SET_BODIES(tr, rp, c, NB);
   tr.frame_pos = rows(rp[4], fpos[0], NB, 3);
-  memcpy(tr.com, c.com, sizeof tr.com);
-  memcpy(tr.com_vel, c.com_vel, sizeof tr.com_vel);
   tr.ncontact = 2;
   tr.contact = contact;
   tr.contact_force = cforce;
@@ -194,13 +202,8 @@ static void write_estimate(const state *s, int f, int k, int64_t ut) {
     diag_block(m.root_cov, 3, 0.03);
   }
   double *ep[5][NB];
-  m.pos = rows(ep[0], e.pos[0], nb, 3);
-  m.quat = rows(ep[1], e.quat[0], nb, 4);
-  m.vel = rows(ep[2], e.vel[0], nb, 3);
-  m.angvel = rows(ep[3], e.angvel[0], nb, 3);
+  SET_BODIES(m, ep, e, nb);
   m.cov_diag = rows(ep[4], ecov[0], nb, 12);
-  memcpy(m.com, e.com, sizeof m.com);
-  memcpy(m.com_vel, e.com_vel, sizeof m.com_vel);
   int8_t contact[2] = {1, 1};
   m.ncontact = 2;
   m.contact = contact;
