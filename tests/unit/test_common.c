@@ -26,6 +26,31 @@ static void add_imu(qmb_model *m, unsigned axes, double acc_noise, double gyro_n
   u->gyro_noise = (qmb_real)gyro_noise;
 }
 
+/* the linear-Gaussian toy: one body without IMU, acceleration std sa and no
+ * angular acceleration, a position fix of all three axes with noise sz at
+ * lever_x (body x) from its centre of mass; no projection */
+static void linear_toy(qmb_model *m, double sa, double sz, double lever_x) {
+  one_body(m);
+  m->body[0].acc_std = (qmb_real)sa;
+  m->body[0].angacc_std = 0;
+  m->nposfix = 1;
+  m->posfix[0].body = 0;
+  qmb_la_copy(m->posfix[0].pos, m->body[0].ipos, 3);
+  m->posfix[0].pos[0] += (qmb_real)lever_x;
+  m->posfix[0].axes = 7;
+  m->posfix[0].noise = (qmb_real)sz;
+  m->opt.project_pos = m->opt.project_vel = 0;
+}
+
+/* one body with a two-axis (x, y) gyro of noise gyro_noise and no
+ * accelerometer (add_imu), the gyro bias known to be zero */
+static void gyro_body(qmb_model *m, double gyro_noise) {
+  one_body(m);
+  add_imu(m, 3, 1, gyro_noise);
+  m->imu[0].has_acc = 0;
+  m->opt.gyro_bias_std0 = 0;
+}
+
 /* the IMU sample of a body moving with CoM acceleration a (world), angular
  * velocity w (world, constant), orientation q: specific force at the site
  * and gyro, sensor axes, plus biases */
@@ -130,17 +155,8 @@ static void check_root_is_kf(const double x[6], const double K6[36], const int i
  * (a lever arm, linear while the body does not turn) is linear. */
 START_TEST(test_linear_kf_equivalence) {
   qmb_model m;
-  one_body(&m);
   const double sa = 2.0, sz = 0.05, dt = 0.005;
-  m.body[0].acc_std = (qmb_real)sa;
-  m.body[0].angacc_std = 0;
-  m.nposfix = 1;
-  m.posfix[0].body = 0;
-  qmb_la_copy(m.posfix[0].pos, m.body[0].ipos, 3);
-  m.posfix[0].pos[0] += (qmb_real)0.1; /* lever arm */
-  m.posfix[0].axes = 7;
-  m.posfix[0].noise = (qmb_real)sz;
-  m.opt.project_pos = m.opt.project_vel = 0;
+  linear_toy(&m, sa, sz, 0.1); /* a lever arm of 0.1 m */
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   const qmb_real p0[3] = {0.1, -0.2, 0.3}, q0[4] = {1, 0, 0, 0};
   ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
@@ -271,13 +287,10 @@ END_TEST
  * rotation about the missing axis is not observed */
 START_TEST(test_gyro_subset) {
   qmb_model m;
-  one_body(&m);
-  add_imu(&m, 3, 1, 1e-3);
-  m.imu[0].has_acc = 0;
+  gyro_body(&m, 1e-3);
   const qmb_real id[4] = {1, 0, 0, 0};
   qmb_la_copy(m.imu[0].quat, id, 4);
   m.body[0].angacc_std = 1;
-  m.opt.gyro_bias_std0 = 0;
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   const qmb_real p0[3] = {0, 0, 0};
   ck_assert_int_eq(qmb_reset(&m, &d, p0, id, NULL), QMB_OK);
@@ -364,10 +377,7 @@ END_TEST
  * unscented update of the root's whole error state */
 START_TEST(test_gyro_update_matches_ukf) {
   qmb_model m;
-  one_body(&m);
-  add_imu(&m, 3, 1, 1e-4);
-  m.imu[0].has_acc = 0;
-  m.opt.gyro_bias_std0 = 0;
+  gyro_body(&m, 1e-4);
   m.opt.project_pos = m.opt.project_vel = 0;
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   rng_t r = {900 + (uint64_t)_i};
@@ -555,18 +565,10 @@ END_TEST
  * their dimension (3), and 95 % stay under chi^2_3(0.95) = 7.81. */
 START_TEST(test_nees_linear_toy) {
   qmb_model m;
-  one_body(&m);
   const double sa = 1.0, sz = 0.01, dt = 0.005;
-  m.body[0].acc_std = (qmb_real)sa;
-  m.body[0].angacc_std = 0;
+  linear_toy(&m, sa, sz, 0);
   m.body[0].pos_std0 = (qmb_real)0.01;
   m.body[0].vel_std0 = (qmb_real)0.01;
-  m.nposfix = 1;
-  m.posfix[0].body = 0;
-  qmb_la_copy(m.posfix[0].pos, m.body[0].ipos, 3);
-  m.posfix[0].axes = 7;
-  m.posfix[0].noise = (qmb_real)sz;
-  m.opt.project_pos = m.opt.project_vel = 0;
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   rng_t r = {4711};
   const int runs = 200, steps = 100;

@@ -29,6 +29,20 @@ static void arm(qmb_model *m) {
   m->nenc = 3;
 }
 
+/* kinematic link 0 of m on body, no parent link: its origin z below the
+ * body's, a hinge about y turned by encoder 0, mass mass */
+static qmb_kin *y_link(qmb_model *m, int body, qmb_real z, qmb_real mass) {
+  qmb_kin *k = &m->kin[0];
+  k->body = body;
+  k->parent = -1;
+  k->quat[0] = 1;
+  k->pos[2] = z;
+  k->hinge.axis[1] = 1;
+  k->hinge.encoder = 0;
+  k->mass = mass;
+  return k;
+}
+
 START_TEST(test_fk_analytic) {
   qmb_model m;
   arm(&m);
@@ -64,14 +78,7 @@ START_TEST(test_kinematic_com) {
   qmb_model m;
   arm(&m);
   m.nkin = 2;
-  qmb_kin *k = &m.kin[0];
-  k->body = 2;
-  k->parent = -1;
-  k->quat[0] = 1;
-  k->pos[2] = (qmb_real)-0.2;
-  k->hinge.axis[1] = 1;
-  k->hinge.encoder = 0; /* turns with encoder 0 */
-  k->mass = (qmb_real)0.7;
+  qmb_kin *k = y_link(&m, 2, (qmb_real)-0.2, (qmb_real)0.7);
   k->ipos[0] = (qmb_real)0.05;
   m.kin[1] = m.kin[0];
   m.kin[1].parent = 0;
@@ -117,14 +124,7 @@ START_TEST(test_com_velocity_includes_links) {
   m.nbody = 1;
   m.njoint = 0;
   m.nkin = 1;
-  qmb_kin *k = &m.kin[0];
-  k->body = 0;
-  k->parent = -1;
-  k->quat[0] = 1;
-  k->pos[2] = (qmb_real)-0.1;
-  k->hinge.axis[1] = 1;
-  k->hinge.encoder = 0;
-  k->mass = 2;
+  qmb_kin *k = y_link(&m, 0, (qmb_real)-0.1, 2);
   k->ipos[2] = (qmb_real)-0.2;
   m.opt.project_pos = m.opt.project_vel = 0;
   m.body[0].acc_std = 0;

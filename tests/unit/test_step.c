@@ -78,10 +78,7 @@ END_TEST
 
 /* a table, a caller or data laid out for other capacities is refused */
 START_TEST(test_configuration_mismatch) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   const qmb_real p[3] = {0, 0, 0.3}, q[4] = {1, 0, 0, 0};
   m.config_tag ^= 1;
   ck_assert_int_eq(qmb_model_check(&m), QMB_ERR_CONFIG);
@@ -127,10 +124,7 @@ START_TEST(test_model_remembered) {
 END_TEST
 
 START_TEST(test_capacity_and_model_errors) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   keep = d;
   const qmb_real p[3] = {0, 0, 0.3}, q[4] = {1, 0, 0, 0};
   qmb_model bad = m;
@@ -238,10 +232,7 @@ START_TEST(test_bad_sensor_values_skipped) {
 END_TEST
 
 START_TEST(test_set_body_checks) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   keep = d;
   qmb_state x = d.x[2];
   qmb_real P[144];
@@ -268,10 +259,7 @@ END_TEST
 /* a covariance that went non-positive-definite inside the filter: that body
  * is refused and reset, the rest goes on, nothing is NaN */
 START_TEST(test_non_spd_inside) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   for (int i = 0; i < 144; i++) d.N[4][i] = 0;
   d.N[4][3 * 13] = -1;
   qmb_input in;
@@ -394,10 +382,7 @@ END_TEST
 
 /* random garbage in: the estimator never produces NaN */
 START_TEST(test_fuzz_never_nan) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   rng_t r = {(uint64_t)0xC0FFEE + (uint64_t)_i};
   const qmb_real junk[] = {NAN, INFINITY, -INFINITY, 1e30, -1e30, 0};
   qmb_input in;

@@ -258,14 +258,17 @@ static inline void tm_biped_input(qmb_input *in, const qmb_real enc[12], qmb_rea
   }
 }
 
-/* the set-up of most biped tests: the model m (tm_biped), the data d
- * standing on both feet (tm_biped_stand), its encoder angles enc and an
- * input in to fill */
+/* the model m (tm_biped) and the data d standing on both feet
+ * (tm_biped_stand) with its encoder angles enc */
+#define TM_BIPED_STAND(m, d, enc) \
+  qmb_model m;                    \
+  tm_biped(&m);                   \
+  qmb_real enc[12];               \
+  tm_biped_stand(&m, &d, enc)
+
+/* the set-up of most biped tests: TM_BIPED_STAND and an input in to fill */
 #define TM_BIPED_STANDING(m, d, enc, in) \
-  qmb_model m;                           \
-  tm_biped(&m);                          \
-  qmb_real enc[12];                      \
-  tm_biped_stand(&m, &d, enc);           \
+  TM_BIPED_STAND(m, d, enc);             \
   qmb_input in
 
 #endif /* QMB_TEST_UTIL_H */
