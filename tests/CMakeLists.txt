@@ -2,6 +2,14 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CHECK REQUIRED IMPORTED_TARGET check)
 
+# a test that cannot run on this machine: a warning why, and the test name
+# (label label) that fails, so that the suite shows what is missing
+function(qmb_unavailable_test name label why)
+  message(WARNING "qmb: ${why}")
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E false)
+  set_tests_properties(${name} PROPERTIES LABELS ${label})
+endfunction()
+
 add_subdirectory(unit)
 if(QMB_BUILD_TOOLS)
   foreach(t install sim gen hil replay regress robots budget fuzz sanitize coverage mutation style)

@@ -129,9 +129,7 @@ if(NOT QMB_SANITIZE AND NOT CMAKE_CROSSCOMPILING)
     set_tests_properties(fuzz_coverage PROPERTIES LABELS fuzz TIMEOUT 300
                          FIXTURES_REQUIRED fuzz_runs)
   else()
-    message(WARNING "qmb: no libFuzzer sub-build (needs clang with libFuzzer: clang, "
-                    "libclang-rt-14-dev); ctest fuzz_libfuzzer fails")
-    add_test(NAME fuzz_libfuzzer COMMAND ${CMAKE_COMMAND} -E false)
-    set_tests_properties(fuzz_libfuzzer PROPERTIES LABELS fuzz)
+    qmb_unavailable_test(fuzz_libfuzzer fuzz "no libFuzzer sub-build (needs clang with libFuzzer: \
+clang, libclang-rt-14-dev); ctest fuzz_libfuzzer fails")
   endif()
 endif()
