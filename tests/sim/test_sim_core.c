@@ -298,10 +298,9 @@ END_TEST
 
 /* ---- robot conventions, FSR split on the standing model ----------------- */
 START_TEST(robot_fsr_split_standing) {
-  mjModel *m = st_load_nao();
-  mjData *d = mj_makeData(m);
   static sim_robot r;
-  ck_assert_msg(sim_robot_init(&r, m) == 0, "%s", r.err);
+  mjData *d;
+  mjModel *m = st_load_nao_robot(&r, &d);
   static sim_walk w;
   sim_walk_params p;
   sim_walk_default_params(&p);

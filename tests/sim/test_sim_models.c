@@ -171,10 +171,9 @@ END_TEST
 
 /* ---- servo: play, elasticity, motor limits ------------------------------------------ */
 START_TEST(servo_play_elasticity_limits) {
-  mjModel *m = st_load_nao();
-  mjData *d = mj_makeData(m);
   static sim_robot r;
-  ck_assert_msg(sim_robot_init(&r, m) == 0, "%s", r.err);
+  mjData *d;
+  mjModel *m = st_load_nao_robot(&r, &d);
   sim_servo_cfg c = {1, 0.5 * M_PI / 180, 0.1 * M_PI / 180, 0.1, 3000, 1, 0};
   static sim_servo s;
   ck_assert_int_eq(sim_servo_init(&s, &c, m, &r, NULL), 0);
