@@ -78,10 +78,7 @@ END_TEST
 
 /* a table, a caller or data laid out for other capacities is refused */
 START_TEST(test_configuration_mismatch) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   const qmb_real p[3] = {0, 0, 0.3}, q[4] = {1, 0, 0, 0};
   m.config_tag ^= 1;
   ck_assert_int_eq(qmb_model_check(&m), QMB_ERR_CONFIG);
@@ -127,10 +124,7 @@ START_TEST(test_model_remembered) {
 END_TEST
 
 START_TEST(test_capacity_and_model_errors) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   keep = d;
   const qmb_real p[3] = {0, 0, 0.3}, q[4] = {1, 0, 0, 0};
   qmb_model bad = m;
@@ -238,10 +232,7 @@ START_TEST(test_bad_sensor_values_skipped) {
 END_TEST
 
 START_TEST(test_set_body_checks) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   keep = d;
   qmb_state x = d.x[2];
   qmb_real P[144];
@@ -268,10 +259,7 @@ END_TEST
 /* a covariance that went non-positive-definite inside the filter: that body
  * is refused and reset, the rest goes on, nothing is NaN */
 START_TEST(test_non_spd_inside) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   for (int i = 0; i < 144; i++) d.N[4][i] = 0;
   d.N[4][3 * 13] = -1;
   qmb_input in;
@@ -394,10 +382,7 @@ END_TEST
 
 /* random garbage in: the estimator never produces NaN */
 START_TEST(test_fuzz_never_nan) {
-  qmb_model m;
-  tm_biped(&m);
-  qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
+  TM_BIPED_STAND(m, d, enc);
   rng_t r = {(uint64_t)0xC0FFEE + (uint64_t)_i};
   const qmb_real junk[] = {NAN, INFINITY, -INFINITY, 1e30, -1e30, 0};
   qmb_input in;
@@ -586,26 +571,20 @@ START_TEST(test_baseline_com) {
 }
 END_TEST
 
-static Suite *suite(void) {
-  Suite *s = suite_create("step");
-  TCase *tc = tcase_create("core");
-  tcase_set_timeout(tc, 60);
-  tcase_add_test(tc, test_null_and_init);
-  tcase_add_test(tc, test_configuration_mismatch);
-  tcase_add_test(tc, test_model_remembered);
-  tcase_add_test(tc, test_gap_predicted);
-  tcase_add_test(tc, test_rates_robust_to_time);
-  tcase_add_test(tc, test_absurd_state_repaired);
-  tcase_add_test(tc, test_capacity_and_model_errors);
-  tcase_add_test(tc, test_bad_dt_leaves_state);
-  tcase_add_test(tc, test_bad_sensor_values_skipped);
-  tcase_add_test(tc, test_set_body_checks);
-  tcase_add_test(tc, test_non_spd_inside);
-  tcase_add_loop_test(tc, test_fuzz_never_nan, 0, 2);
-  tcase_add_test(tc, test_no_support);
-  tcase_add_test(tc, test_baseline_com);
-  suite_add_tcase(s, tc);
-  return s;
+int main(void) {
+  const check_test tests[] = {{test_null_and_init, 1},
+                              {test_configuration_mismatch, 1},
+                              {test_model_remembered, 1},
+                              {test_gap_predicted, 1},
+                              {test_rates_robust_to_time, 1},
+                              {test_absurd_state_repaired, 1},
+                              {test_capacity_and_model_errors, 1},
+                              {test_bad_dt_leaves_state, 1},
+                              {test_bad_sensor_values_skipped, 1},
+                              {test_set_body_checks, 1},
+                              {test_non_spd_inside, 1},
+                              {test_fuzz_never_nan, 2},
+                              {test_no_support, 1},
+                              {test_baseline_com, 1}};
+  return CHECK_RUN_TABLE("step", "core", 60, tests);
 }
-
-RUN_SUITE(suite)
