@@ -194,14 +194,8 @@ static int std_ok(qmb_real s) {
 
 static int nonzero3(const qmb_real v[3]) { return v[0] != 0 || v[1] != 0 || v[2] != 0; }
 
-qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
-                            unsigned long model_size) {
-  if (!m) return QMB_ERR_NULL;
-  /* the caller, the table and the library must see the same structs */
-  if (caller_tag != QMB_CONFIG_TAG || model_size != (unsigned long)sizeof(qmb_model) ||
-      m->config_tag != QMB_CONFIG_TAG)
-    return QMB_ERR_CONFIG;
-  /* counts against capacities */
+/* the counts against the capacities, the tree, gravity */
+static qmb_status check_counts(const qmb_model *m) {
   if (m->nbody < 1 || m->njoint < 0 || m->nkin < 0 || m->nimu < 0 || m->nposfix < 0 ||
       m->ncontact < 0 || m->nenc < 0 || m->nfsr < 0)
     return QMB_ERR_MODEL;
@@ -214,7 +208,11 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
   /* a tree: joint j attaches body j + 1 to an earlier body */
   if (m->njoint != m->nbody - 1) return QMB_ERR_MODEL;
   if (!bounded(m->gravity, 3, QMB_R(100))) return QMB_ERR_MODEL;
+  return QMB_OK;
+}
 
+/* the bodies' masses, inertias, input noise and initial spreads */
+static qmb_status check_bodies(const qmb_model *m) {
   for (int i = 0; i < m->nbody; i++) {
     const qmb_body *b = &m->body[i];
     if (!(b->mass > 0) || !(b->mass <= MODEL_MASS)) return QMB_ERR_MODEL;
@@ -223,6 +221,11 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
         !qmb_finite(b->angacc_std * b->angacc_std) || !std_ok(b->pos_std0) || !std_ok(b->vel_std0))
       return QMB_ERR_MODEL;
   }
+  return QMB_OK;
+}
+
+/* the joints and their hinges */
+static qmb_status check_joints(const qmb_model *m) {
   for (int j = 0; j < m->njoint; j++) {
     const qmb_joint *jt = &m->joint[j];
     if (jt->child != j + 1 || jt->parent < 0 || jt->parent >= jt->child) return QMB_ERR_MODEL;
@@ -240,6 +243,11 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
     }
     if (unmeasured > 1) return QMB_ERR_MODEL;
   }
+  return QMB_OK;
+}
+
+/* the kinematic links */
+static qmb_status check_kin(const qmb_model *m) {
   for (int k = 0; k < m->nkin; k++) {
     const qmb_kin *l = &m->kin[k];
     if (l->body < 0 || l->body >= m->nbody || l->parent < -1 || l->parent >= k)
@@ -252,6 +260,11 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
     if (an != 0 && !hinge_ok(m, &l->hinge)) return QMB_ERR_MODEL;
     if (an == 0 && (l->hinge.encoder < -1 || l->hinge.encoder >= m->nenc)) return QMB_ERR_MODEL;
   }
+  return QMB_OK;
+}
+
+/* the IMUs, position fixes and contacts */
+static qmb_status check_sensors(const qmb_model *m) {
   for (int i = 0; i < m->nimu; i++) {
     const qmb_imu *u = &m->imu[i];
     if (u->body < 0 || u->body >= m->nbody || u->gyro_axes > 7u) return QMB_ERR_MODEL;
@@ -274,8 +287,11 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
     }
     if (!len_ok(ct->pos) || !unit4(ct->quat)) return QMB_ERR_MODEL;
   }
-  /* options */
-  const qmb_options *o = &m->opt;
+  return QMB_OK;
+}
+
+/* the options */
+static qmb_status check_options(const qmb_options *o) {
   if (!(o->dt_min > 0) || !(o->dt_max >= o->dt_min) || !(o->dt_sub > 0) ||
       !(o->dt_max <= o->dt_sub * QMB_MAX_SUBSTEPS) || !qmb_finite(o->dt_max))
     return QMB_ERR_MODEL;
@@ -329,4 +345,20 @@ qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
     if (!(positive[i] > 0) || !qmb_finite(positive[i])) return QMB_ERR_MODEL;
   }
   return QMB_OK;
+}
+
+qmb_status qmb_model_check_(const qmb_model *m, unsigned long caller_tag,
+                            unsigned long model_size) {
+  if (!m) return QMB_ERR_NULL;
+  /* the caller, the table and the library must see the same structs */
+  if (caller_tag != QMB_CONFIG_TAG || model_size != (unsigned long)sizeof(qmb_model) ||
+      m->config_tag != QMB_CONFIG_TAG)
+    return QMB_ERR_CONFIG;
+  qmb_status st = check_counts(m);
+  if (st == QMB_OK) st = check_bodies(m);
+  if (st == QMB_OK) st = check_joints(m);
+  if (st == QMB_OK) st = check_kin(m);
+  if (st == QMB_OK) st = check_sensors(m);
+  if (st == QMB_OK) st = check_options(&m->opt);
+  return st;
 }
