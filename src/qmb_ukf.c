@@ -162,12 +162,94 @@ void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L
   }
 }
 
+/* the deviations of the propagated points from their means, Z[k] = (z' (6),
+ * then the input a (3)) (w' = w: its deviations are the points' own, mean
+ * 0), and their weighted covariance S (nf x nf, stride 9: nf = 9 with an
+ * input, else 6) */
+static void point_moments(qmb_real dz[13][6], qmb_real e[13][3], qmb_real a[13][3],
+                          const qmb_real em[3], const qmb_real am[3], int has_acc, qmb_real w0,
+                          qmb_real wi, qmb_real Z[13][9], qmb_real S[81]) {
+  const int ns = 2 * 6 + 1;
+  for (int k = 0; k < ns; k++) {
+    for (int i = 0; i < 3; i++) {
+      Z[k][i] = e[k][i] - em[i];
+      Z[k][3 + i] = dz[k][3 + i];
+      Z[k][6 + i] = has_acc ? a[k][i] - am[i] : 0;
+    }
+  }
+  const int nf = has_acc ? 9 : 6;
+  /* covariances of (z', a) */
+  for (int i = 0; i < nf; i++) {
+    for (int j = i; j < nf; j++) {
+      qmb_real t = 0;
+      for (int k = 1; k < ns; k++) t += Z[k][i] * Z[k][j];
+      S[i * 9 + j] = S[j * 9 + i] = wi * t + w0 * Z[0][i] * Z[0][j];
+    }
+  }
+}
+
+/* U = F Sigma_yz K: the propagated y's covariance with z' (cols 0..5) and
+ * with a (cols 6..8), nf columns */
+static void cross_cov(const qmb_real *P, const qmb_real Lz[36], qmb_real Z[13][9], int nf,
+                      qmb_real dt, qmb_real U[6][9]) {
+  /* K = Sigma_zz^-1 Cov(z, (z', a)). The points are z +- Lz e_c with
+   * Lz Lz^T = lam Sigma_zz, so Cov(z, f) = wi Lz E with E[c] = f(+c) - f(-c),
+   * and K = lam wi Lz^-T E = Lz^-T E / 2: one back substitution a column */
+  qmb_real K[6][9];
+  for (int j = 0; j < nf; j++) {
+    qmb_real col[6];
+    for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
+    qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
+    for (int i = 0; i < 6; i++) K[i][j] = col[i];
+  }
+  /* U = Sigma_yz K: Cov(y, z') (cols 0..5) and Cov(y, a) (cols 6..8) */
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < nf; j++) {
+      qmb_real t = 0;
+      for (int k = 0; k < 6; k++) t += P[YI[i] * NX + ZI[k]] * K[k][j];
+      U[i][j] = t;
+    }
+  }
+  /* F U (rows p' = p + dt v) */
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < nf; j++) U[i][j] += dt * U[i + 3][j];
+  }
+}
+
+/* the new covariance Pn from the old one P, U and S (without the process
+ * noise) */
+static void predicted_cov(const qmb_real *P, qmb_real U[6][9], const qmb_real S[81], int has_acc,
+                          qmb_real dt, qmb_real *Pn) {
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
+  for (int i = 0; i < 6; i++) {
+    const qmb_real Bi = i < 3 ? h2 : dt;
+    for (int j = 0; j < 6; j++) {
+      const qmb_real Bj = j < 3 ? h2 : dt;
+      int yi = YI[i], yj = YI[j];
+      /* y'y' = F Syy F^T (+ F Sya B^T + B Say F^T + B Saa B^T) */
+      qmb_real v = P[yi * NX + yj];
+      if (i < 3) v += dt * P[(yi + 6) * NX + yj];
+      if (j < 3) v += dt * P[yi * NX + yj + 6];
+      if (i < 3 && j < 3) v += dt * dt * P[(yi + 6) * NX + yj + 6];
+      /* y'z' = F Syz' (+ B Saz') */
+      qmb_real t = U[i][j];
+      if (has_acc) {
+        v += U[i][6 + j % 3] * Bj + Bi * U[j][6 + i % 3] + Bi * Bj * S[(6 + i % 3) * 9 + 6 + j % 3];
+        t += Bi * S[(6 + i % 3) * 9 + j];
+      }
+      Pn[yi * NX + yj] = v;
+      Pn[yi * NX + ZI[j]] = t;
+      Pn[ZI[j] * NX + yi] = t;
+      Pn[ZI[i] * NX + ZI[j]] = S[i * 9 + j];
+    }
+  }
+}
+
 qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, const qmb_imu *imu,
                            const qmb_real *acc) {
   const qmb_body *bd = &m->body[b];
   const qmb_real *P = d->N[b];
   const qmb_state *x = &d->x[b];
-  const int ns = 2 * 6 + 1;
   const qmb_real lam = (qmb_real)6 + m->opt.ukf_kappa;
   const qmb_real w0 = m->opt.ukf_kappa / lam, wi = QMB_R(0.5) / lam;
   const qmb_real h2 = QMB_R(0.5) * dt * dt;
@@ -188,73 +270,11 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, 
    * to the propagated centre */
   qmb_real q0[4], dz[13][6], e[13][3], a[13][3], em[3], am[3];
   qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
-  /* deviations of z' (w' = w: its deviations are the points' own, mean 0)
-   * and of the input */
-  qmb_real Z[13][9]; /* z' (6), then a (3) */
-  for (int k = 0; k < ns; k++) {
-    for (int i = 0; i < 3; i++) {
-      Z[k][i] = e[k][i] - em[i];
-      Z[k][3 + i] = dz[k][3 + i];
-      Z[k][6 + i] = acc ? a[k][i] - am[i] : 0;
-    }
-  }
-  const int nf = acc ? 9 : 6;
-  /* covariances of (z', a) */
-  qmb_real S[81];
-  for (int i = 0; i < nf; i++) {
-    for (int j = i; j < nf; j++) {
-      qmb_real t = 0;
-      for (int k = 1; k < ns; k++) t += Z[k][i] * Z[k][j];
-      S[i * 9 + j] = S[j * 9 + i] = wi * t + w0 * Z[0][i] * Z[0][j];
-    }
-  }
-  /* K = Sigma_zz^-1 Cov(z, (z', a)). The points are z +- Lz e_c with
-   * Lz Lz^T = lam Sigma_zz, so Cov(z, f) = wi Lz E with E[c] = f(+c) - f(-c),
-   * and K = lam wi Lz^-T E = Lz^-T E / 2: one back substitution a column */
-  qmb_real K[6][9];
-  for (int j = 0; j < nf; j++) {
-    qmb_real col[6];
-    for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
-    qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
-    for (int i = 0; i < 6; i++) K[i][j] = col[i];
-  }
-  /* U = Sigma_yz K: Cov(y, z') (cols 0..5) and Cov(y, a) (cols 6..8) */
-  qmb_real U[6][9];
-  for (int i = 0; i < 6; i++) {
-    for (int j = 0; j < nf; j++) {
-      qmb_real t = 0;
-      for (int k = 0; k < 6; k++) t += P[YI[i] * NX + ZI[k]] * K[k][j];
-      U[i][j] = t;
-    }
-  }
-  /* F U (rows p' = p + dt v) */
-  for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < nf; j++) U[i][j] += dt * U[i + 3][j];
-  }
-  /* the new covariance */
+  qmb_real Z[13][9], S[81], U[6][9];
+  point_moments(dz, e, a, em, am, acc != NULL, w0, wi, Z, S);
+  cross_cov(P, Lz, Z, acc ? 9 : 6, dt, U);
   qmb_real *Pn = d->scratch.Pn;
-  for (int i = 0; i < 6; i++) {
-    const qmb_real Bi = i < 3 ? h2 : dt;
-    for (int j = 0; j < 6; j++) {
-      const qmb_real Bj = j < 3 ? h2 : dt;
-      int yi = YI[i], yj = YI[j];
-      /* y'y' = F Syy F^T (+ F Sya B^T + B Say F^T + B Saa B^T) */
-      qmb_real v = P[yi * NX + yj];
-      if (i < 3) v += dt * P[(yi + 6) * NX + yj];
-      if (j < 3) v += dt * P[yi * NX + yj + 6];
-      if (i < 3 && j < 3) v += dt * dt * P[(yi + 6) * NX + yj + 6];
-      /* y'z' = F Syz' (+ B Saz') */
-      qmb_real t = U[i][j];
-      if (acc) {
-        v += U[i][6 + j % 3] * Bj + Bi * U[j][6 + i % 3] + Bi * Bj * S[(6 + i % 3) * 9 + 6 + j % 3];
-        t += Bi * S[(6 + i % 3) * 9 + j];
-      }
-      Pn[yi * NX + yj] = v;
-      Pn[yi * NX + ZI[j]] = t;
-      Pn[ZI[j] * NX + yi] = t;
-      Pn[ZI[i] * NX + ZI[j]] = S[i * 9 + j];
-    }
-  }
+  predicted_cov(P, U, S, acc != NULL, dt, Pn);
   add_process_noise(bd, imu, acc != NULL, dt, Pn);
   qmb_state xn = *x;
   for (int i = 0; i < 3; i++) {
