@@ -460,8 +460,9 @@ static qmb_status no_support(const qmb_model *m, qmb_data *d, const qmb_input *i
   return st;
 }
 
-qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
-  if (!m || !d || !in) return QMB_ERR_NULL;
+/* whether the step is taken; a refused one changes only the status and the
+ * refusal counter, and nothing at all when d is not ours to write */
+static qmb_status step_admit(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   qmb_status chk = data_check(m, d);
   if (chk == QMB_ERR_NOT_INIT || chk == QMB_ERR_CONFIG) return chk; /* d is not ours to write */
   if (chk == QMB_OK) {
@@ -472,8 +473,64 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
     /* refused: only the status and the refusal counter change */
     qmb_count(&d->count.rejected);
     d->status = chk;
-    return chk;
   }
+  return chk;
+}
+
+/* a shock freezes the accelerometer bias (qmb_cm_ba_frozen) */
+static void shock_hold(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt) {
+  const qmb_imu *ri = qmb_root_imu(m);
+  const int k = ri ? (int)(ri - m->imu) : -1;
+  d->ba_hold = d->ba_hold > dt ? d->ba_hold - dt : 0;
+  if (ri && ri->has_acc && acc_ok(ri, &in->imu[k]) &&
+      QMB_FABS(qmb_v3_norm(in->imu[k].acc) - qmb_v3_norm(m->gravity)) > m->opt.acc_bias_learn_acc)
+    d->ba_hold = m->opt.acc_bias_learn_time;
+  if (d->ba_hold > 0) qmb_count(&d->count.ba_frozen);
+}
+
+/* the measurement updates: gyros, position fixes (input faults into *f) */
+static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt,
+                          unsigned *f) {
+  qmb_status st = QMB_OK;
+  for (int i = 0; i < m->nimu; i++) {
+    const qmb_imu *u = &m->imu[i];
+    unsigned mask = gyro_mask(u, &in->imu[i]);
+    if (mask != (u->gyro_axes & 7u)) *f |= QMB_FAULT_GYRO;
+    if (mask) st = worse(st, update_gyro(m, d, u, in->imu[i].gyro, mask, dt));
+  }
+  for (int i = 0; i < m->nposfix; i++) {
+    if (!(in->posfix_valid & (1u << i))) continue;
+    if (!qmb_la_finite(in->posfix[i], 3)) {
+      *f |= QMB_FAULT_POSFIX;
+      continue;
+    }
+    st = worse(st, update_posfix(m, d, &m->posfix[i], in->posfix[i]));
+  }
+  return st;
+}
+
+/* the step's faults (f: the inputs'), status and counters */
+static qmb_status step_end(const qmb_model *m, qmb_data *d, qmb_status st, unsigned f,
+                           qmb_real dt) {
+  d->faults |= f;
+  for (int b = 0; b < m->nbody; b++) d->faults |= d->body_faults[b];
+  if (f & QMB_FAULT_INPUT_MASK) st = worse(st, QMB_WARN_INPUT);
+  if (d->faults & QMB_FAULT_REINIT) st = worse(st, QMB_WARN_NUMERIC);
+  if (f & QMB_FAULT_INPUT_MASK) qmb_count(&d->count.input_faults);
+  if (st == QMB_WARN_NUMERIC) qmb_count(&d->count.numeric_faults);
+  if (d->faults & (QMB_FAULT_POS_PROJ | QMB_FAULT_VEL_PROJ)) qmb_count(&d->count.proj_fail);
+  if (d->faults & QMB_FAULT_NOT_CONV) qmb_count(&d->count.not_converged);
+  d->count.iter_total += (unsigned long)d->iter;
+  qmb_count(&d->count.steps);
+  d->time += dt;
+  d->status = st;
+  return st;
+}
+
+qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
+  if (!m || !d || !in) return QMB_ERR_NULL;
+  const qmb_status chk = step_admit(m, d, in);
+  if (chk != QMB_OK) return chk;
   const qmb_real dt = in->dt;
   qmb_status st = QMB_OK;
   d->faults = 0;
@@ -489,37 +546,13 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
 
   /* 2. the feet's loads (lift-off) */
   qmb_contact_loads(m, d, in, cell_ok);
-
-  /* a shock freezes the accelerometer bias (qmb_cm_ba_frozen) */
-  {
-    const qmb_imu *ri = qmb_root_imu(m);
-    const int k = ri ? (int)(ri - m->imu) : -1;
-    d->ba_hold = d->ba_hold > dt ? d->ba_hold - dt : 0;
-    if (ri && ri->has_acc && acc_ok(ri, &in->imu[k]) &&
-        QMB_FABS(qmb_v3_norm(in->imu[k].acc) - qmb_v3_norm(m->gravity)) > m->opt.acc_bias_learn_acc)
-      d->ba_hold = m->opt.acc_bias_learn_time;
-    if (d->ba_hold > 0) qmb_count(&d->count.ba_frozen);
-  }
+  shock_hold(m, d, in, dt);
 
   /* 3. predict */
   st = worse(st, predict(m, d, in, &f));
 
   /* 4. measurement updates */
-  for (int i = 0; i < m->nimu; i++) {
-    const qmb_imu *u = &m->imu[i];
-    unsigned mask = gyro_mask(u, &in->imu[i]);
-    if (mask != (u->gyro_axes & 7u)) f |= QMB_FAULT_GYRO;
-    if (mask) st = worse(st, update_gyro(m, d, u, in->imu[i].gyro, mask, dt));
-  }
-  for (int i = 0; i < m->nposfix; i++) {
-    if (!(in->posfix_valid & (1u << i))) continue;
-    if (!qmb_la_finite(in->posfix[i], 3)) {
-      f |= QMB_FAULT_POSFIX;
-      continue;
-    }
-    st = worse(st, update_posfix(m, d, &m->posfix[i], in->posfix[i]));
-  }
-
+  st = worse(st, measure(m, d, in, dt, &f));
   st = worse(st, no_support(m, d, in, dt));
 
   /* 5.-6. constraints */
@@ -536,20 +569,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   /* 8. outputs */
   qmb_kin_update(m, d, d->enc, dt, 1);
   qmb_com_update(m, d);
-
-  d->faults |= f;
-  for (int b = 0; b < m->nbody; b++) d->faults |= d->body_faults[b];
-  if (f & QMB_FAULT_INPUT_MASK) st = worse(st, QMB_WARN_INPUT);
-  if (d->faults & QMB_FAULT_REINIT) st = worse(st, QMB_WARN_NUMERIC);
-  if (f & QMB_FAULT_INPUT_MASK) qmb_count(&d->count.input_faults);
-  if (st == QMB_WARN_NUMERIC) qmb_count(&d->count.numeric_faults);
-  if (d->faults & (QMB_FAULT_POS_PROJ | QMB_FAULT_VEL_PROJ)) qmb_count(&d->count.proj_fail);
-  if (d->faults & QMB_FAULT_NOT_CONV) qmb_count(&d->count.not_converged);
-  d->count.iter_total += (unsigned long)d->iter;
-  qmb_count(&d->count.steps);
-  d->time += dt;
-  d->status = st;
-  return st;
+  return step_end(m, d, st, f, dt);
 }
 
 qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_body_out *out) {
