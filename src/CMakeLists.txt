@@ -1,15 +1,18 @@
 # libqmb: the estimator. Depends on libc and libm only.
 set(QMB_SOURCES
-  qmb_la.c          # small dense linear algebra, Cholesky
-  qmb_quat.c        # quaternions and SO(3) maps
-  qmb_model.c       # model check, default options, status strings
-  qmb_kin.c         # forward kinematics, kinematic links, centre of mass
-  qmb_ukf.c         # per-body quaternion UKF (paper eq. 2)
-  qmb_common.c      # the common mode: root filter, biases, anchors
-  qmb_constraint.c  # joint / contact constraint rows and Jacobians
-  qmb_project.c     # covariance-weighted projection (paper sec. 6)
-  qmb_contact.c     # stance detection and anchors
-  qmb_step.c        # the step pipeline, reset, accessors
+  qmb_la.c           # small dense linear algebra, Cholesky
+  qmb_quat.c         # quaternions and SO(3) maps
+  qmb_model.c        # model check, default options, status strings
+  qmb_kin.c          # forward kinematics, kinematic links, centre of mass
+  qmb_ukf.c          # per-body quaternion UKF (paper eq. 2)
+  qmb_common.c       # the common mode: root filter, biases, anchors
+  qmb_constraint.c   # joint / contact constraint rows and Jacobians
+  qmb_project.c      # covariance-weighted projection (paper sec. 6): the iteration
+  qmb_project_sys.c  # its linear system: assembly, factor, solve
+  qmb_project_cov.c  # its covariance updates
+  qmb_project_drop.c # slips: the slip test, a contact's rows out of the system
+  qmb_contact.c      # stance detection and anchors
+  qmb_step.c         # the step pipeline, reset, accessors
 )
 list(TRANSFORM QMB_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 # the sources, for library builds defined in other directories

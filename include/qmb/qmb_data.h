@@ -42,7 +42,7 @@ typedef struct qmb_block_ {
   int nrow;                 /* 2 or 3 */
   int row0;                 /* first row in the stacked system */
   int kind;                 /* internal kind code */
-  int form;                 /* sparsity of J rows (internal): see qmb_project.c */
+  int form;                 /* sparsity of J rows (internal): see qmb_project_sys.c */
   int body[2];              /* body indices, -1 = none */
   int contact;              /* contact index of a contact block, else -1 */
   qmb_real J[2][3][6];      /* Jacobian wrt (dp, dtheta) or (dv, domega) of each body */
@@ -92,8 +92,9 @@ typedef struct qmb_scratch_ {
   qmb_real dc[QMB_NC]; /* common-mode displacement from the step's start */
   qmb_real dc_prev[QMB_NC];
   qmb_real Pn[QMB_NX * QMB_NX]; /* a body's updated covariance before acceptance */
-  /* a slipped contact's rows taken out of the factored system (qmb_project.c,
-   * drop): V = A^-1 E_K (its columns of the inverse), W = (V_KK)^-1 */
+  /* a slipped contact's rows taken out of the factored system
+   * (qmb_project_drop.c): V = A^-1 E_K (its columns of the inverse),
+   * W = (V_KK)^-1 */
   unsigned drop;   /* contact bit mask whose rows are out (0: none) */
   int drop_fix;    /* the factor in A still contains them: solves are corrected */
   int ndrop;       /* |K| */

@@ -208,7 +208,7 @@ START_TEST(test_slip_detected) {
 END_TEST
 
 /* A slipped contact's rows leave the factored system without a new
- * factorisation (qmb_project.c, drop): the position and the motion
+ * factorisation (qmb_project_drop.c): the position and the motion
  * projections with them taken out equal those without that contact, mean
  * and covariances (all but the anchor's own common-mode states, which the
  * re-anchoring sets afterwards) */

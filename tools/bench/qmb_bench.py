@@ -47,10 +47,11 @@ import tempfile
 MODELS = ("nao", "nao_full", "baseline")
 # stages of qmb_step whose inclusive Geode cycles are reported (functions of
 # the library; names not in the binary, e.g. inlined, are skipped)
-REGIONS = ("qmb_ukf_predict", "qmb_ukf_update_gyro", "qmb_ukf_update_posfix",
-           "qmb_contact_update", "qmb_kin_update", "qmb_com_update", "qmb_project_pos",
-           "qmb_project_vel", "qmb_constraint_pos", "qmb_constraint_vel", "solve", "cov_update_bodies", "cov_update_common", "qmb_cm_predict", "qmb_cm_update",
-           "qmb_la_chol_env", "qmb_la_chol", "qmb_la_chol_solve_env", "qmb_la_fwd_subst_env")
+REGIONS = ("qmb_ukf_predict", "qmb_ukf_update_gyro", "qmb_ukf_update_posfix", "qmb_contact_update",
+           "qmb_kin_update", "qmb_com_update", "qmb_project_pos", "qmb_project_vel",
+           "qmb_constraint_pos", "qmb_constraint_vel", "qmb_prj_solve", "qmb_prj_cov_update_bodies",
+           "qmb_prj_cov_update_common", "qmb_cm_predict", "qmb_cm_update", "qmb_la_chol_env",
+           "qmb_la_chol", "qmb_la_chol_solve_env", "qmb_la_fwd_subst_env")
 KEYS = ("geode_ms_median", "geode_ms_worst", "geode_ms_bound", "geode_ms_bound_slip",
         "geode_ms_worst_cold",
         "geode_ms_range", "geode_ms_worst_branch", "geode_ms_worst_bpred",
