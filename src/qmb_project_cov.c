@@ -25,6 +25,103 @@ static inline qmb_real zinv(const qmb_scratch *s, int n, int i, int j) {
   return i >= j ? s->A[AT(i, j)] : s->A[AT(j, i)];
 }
 
+/* the forms of a block's position columns (position_forms) */
+enum { QMB_PC_ZERO, QMB_PC_DIAG, QMB_PC_GEN };
+
+/* the structure of each block's position columns: zero (rotation rows),
+ * diagonal (point rows [+-I, -[r]x] not turned) or general; a product
+ * with a structural zero changes no sum, so the sums that leave them
+ * out keep their value (kb, sb: the nk blocks at a body and its side) */
+static void position_forms(const qmb_scratch *s, const int *kb, const int *sb, int nk,
+                           unsigned char *pc) {
+  for (int a = 0; a < nk; a++) {
+    const qmb_block *bk = &s->blk[kb[a]];
+    const qmb_real(*J)[6] = bk->Jlin[sb[a]];
+    int off = 0, dg = 0;
+    for (int i = 0; i < bk->nrow; i++) {
+      for (int p = 0; p < 3; p++) {
+        if (J[i][p] == 0) continue;
+        if (i == p)
+          dg = 1;
+        else
+          off = 1;
+      }
+    }
+    pc[a] = off || (dg && bk->nrow != 3) ? QMB_PC_GEN : dg ? QMB_PC_DIAG : QMB_PC_ZERO;
+  }
+}
+
+/* M += sum_k J_k^T (sum_l Z_kl J_l) over the blocks at a body (6 x 6,
+ * symmetric) */
+static void body_information(const qmb_scratch *s, int n, const int *kb, const int *sb, int nk,
+                             const unsigned char *pc, qmb_real M[6][6]) {
+  for (int a = 0; a < nk; a++) {
+    const qmb_block *bk = &s->blk[kb[a]];
+    const qmb_real(*Jk)[6] = bk->Jlin[sb[a]];
+    /* Y = sum_l Z_kl J_l (rows of k; M needs no position column of Y
+     * when k has none) */
+    const int pm = pc[a] == QMB_PC_ZERO ? 3 : 0;
+    qmb_real Y[3][6] = {{0}};
+    for (int c = 0; c < nk; c++) {
+      const qmb_block *bl = &s->blk[kb[c]];
+      const qmb_real(*Jl)[6] = bl->Jlin[sb[c]];
+      const int p1 = pc[c] == QMB_PC_GEN ? 0 : 3; /* dense from p1 on */
+      for (int i = 0; i < bk->nrow; i++) {
+        qmb_real z[3];
+        for (int j = 0; j < bl->nrow; j++) z[j] = zinv(s, n, bk->row0 + i, bl->row0 + j);
+        if (pc[c] == QMB_PC_DIAG && pm == 0) {
+          for (int p = 0; p < 3; p++) Y[i][p] += z[p] * Jl[p][p];
+        }
+        for (int p = p1 > pm ? p1 : pm; p < 6; p++) {
+          qmb_real t = Y[i][p];
+          for (int j = 0; j < bl->nrow; j++) t += z[j] * Jl[j][p];
+          Y[i][p] = t;
+        }
+      }
+    }
+    /* M += J_k^T Y (upper triangle) */
+    for (int p = pm; p < 6; p++) {
+      if (p < 3 && pc[a] == QMB_PC_DIAG) {
+        for (int q = p; q < 6; q++) M[p][q] += Jk[p][p] * Y[p][q];
+        continue;
+      }
+      for (int q = p; q < 6; q++) {
+        qmb_real t = M[p][q];
+        for (int i = 0; i < bk->nrow; i++) t += Jk[i][p] * Y[i][q];
+        M[p][q] = t;
+      }
+    }
+  }
+  for (int p = 0; p < 6; p++) {
+    for (int q = 0; q < p; q++) M[p][q] = M[q][p];
+  }
+}
+
+/* N_b -= (N6 M) N6^T, accepted if positive definite */
+static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]) {
+  qmb_scratch *s = &d->scratch;
+  /* X = N6 M, then N_b - X N6^T (upper triangle, mirrored) */
+  const qmb_real *N = d->N[b];
+  qmb_real X[NX][6];
+  for (int r = 0; r < NX; r++) {
+    for (int q = 0; q < 6; q++) {
+      qmb_real t = 0;
+      for (int p = 0; p < 6; p++) t += N[r * NX + p] * M[p][q];
+      X[r][q] = t;
+    }
+  }
+  qmb_real *Pn = s->Pn;
+  for (int r = 0; r < NX; r++) {
+    for (int c = r; c < NX; c++) {
+      qmb_real t = 0;
+      for (int q = 0; q < 6; q++) t += X[r][q] * N[c * NX + q];
+      Pn[r * NX + c] = N[r * NX + c] - t;
+    }
+  }
+  qmb_la_mirror(Pn, NX);
+  qmb_accept_cov(m, d, b, Pn);
+}
+
 /* Simon & Chia on every body's own part: N_b -= G_b A^-1 G_b^T, G_b =
  * N6 J_b^T with N6 = N_b's columns of the position and rotation error (the
  * rows of a position block depend on nothing else; J of the last
@@ -35,8 +132,6 @@ static inline qmb_real zinv(const qmb_scratch *s, int n, int i, int j) {
  * a quarter fewer products than G Z G^T and no limit on the number of
  * blocks at a body. A body whose result is not positive definite keeps its
  * covariance (flagged). */
-enum { QMB_PC_ZERO, QMB_PC_DIAG, QMB_PC_GEN };
-
 void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
   inverse(d, n, 0);
@@ -48,87 +143,11 @@ void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n)
       }
     }
     if (nk == 0) continue; /* body not constrained */
-    /* the structure of each block's position columns: zero (rotation rows),
-     * diagonal (point rows [+-I, -[r]x] not turned) or general; a product
-     * with a structural zero changes no sum, so the sums that leave them
-     * out keep their value */
     unsigned char pc[QMB_MAX_BLOCKS];
-    for (int a = 0; a < nk; a++) {
-      const qmb_block *bk = &s->blk[kb[a]];
-      const qmb_real(*J)[6] = bk->Jlin[sb[a]];
-      int off = 0, dg = 0;
-      for (int i = 0; i < bk->nrow; i++) {
-        for (int p = 0; p < 3; p++) {
-          if (J[i][p] == 0) continue;
-          if (i == p)
-            dg = 1;
-          else
-            off = 1;
-        }
-      }
-      pc[a] = off || (dg && bk->nrow != 3) ? QMB_PC_GEN : dg ? QMB_PC_DIAG : QMB_PC_ZERO;
-    }
+    position_forms(s, kb, sb, nk, pc);
     qmb_real M[6][6] = {{0}};
-    for (int a = 0; a < nk; a++) {
-      const qmb_block *bk = &s->blk[kb[a]];
-      const qmb_real(*Jk)[6] = bk->Jlin[sb[a]];
-      /* Y = sum_l Z_kl J_l (rows of k; M needs no position column of Y
-       * when k has none) */
-      const int pm = pc[a] == QMB_PC_ZERO ? 3 : 0;
-      qmb_real Y[3][6] = {{0}};
-      for (int c = 0; c < nk; c++) {
-        const qmb_block *bl = &s->blk[kb[c]];
-        const qmb_real(*Jl)[6] = bl->Jlin[sb[c]];
-        const int p1 = pc[c] == QMB_PC_GEN ? 0 : 3; /* dense from p1 on */
-        for (int i = 0; i < bk->nrow; i++) {
-          qmb_real z[3];
-          for (int j = 0; j < bl->nrow; j++) z[j] = zinv(s, n, bk->row0 + i, bl->row0 + j);
-          if (pc[c] == QMB_PC_DIAG && pm == 0) {
-            for (int p = 0; p < 3; p++) Y[i][p] += z[p] * Jl[p][p];
-          }
-          for (int p = p1 > pm ? p1 : pm; p < 6; p++) {
-            qmb_real t = Y[i][p];
-            for (int j = 0; j < bl->nrow; j++) t += z[j] * Jl[j][p];
-            Y[i][p] = t;
-          }
-        }
-      }
-      /* M += J_k^T Y (upper triangle) */
-      for (int p = pm; p < 6; p++) {
-        if (p < 3 && pc[a] == QMB_PC_DIAG) {
-          for (int q = p; q < 6; q++) M[p][q] += Jk[p][p] * Y[p][q];
-          continue;
-        }
-        for (int q = p; q < 6; q++) {
-          qmb_real t = M[p][q];
-          for (int i = 0; i < bk->nrow; i++) t += Jk[i][p] * Y[i][q];
-          M[p][q] = t;
-        }
-      }
-    }
-    for (int p = 0; p < 6; p++) {
-      for (int q = 0; q < p; q++) M[p][q] = M[q][p];
-    }
-    /* X = N6 M, then N_b - X N6^T (upper triangle, mirrored) */
-    const qmb_real *N = d->N[b];
-    qmb_real X[NX][6];
-    for (int r = 0; r < NX; r++) {
-      for (int q = 0; q < 6; q++) {
-        qmb_real t = 0;
-        for (int p = 0; p < 6; p++) t += N[r * NX + p] * M[p][q];
-        X[r][q] = t;
-      }
-    }
-    qmb_real *Pn = s->Pn;
-    for (int r = 0; r < NX; r++) {
-      for (int c = r; c < NX; c++) {
-        qmb_real t = 0;
-        for (int q = 0; q < 6; q++) t += X[r][q] * N[c * NX + q];
-        Pn[r * NX + c] = N[r * NX + c] - t;
-      }
-    }
-    qmb_la_mirror(Pn, NX);
-    qmb_accept_cov(m, d, b, Pn);
+    body_information(s, n, kb, sb, nk, pc, M);
+    body_update(m, d, b, M);
   }
 }
 
