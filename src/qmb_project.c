@@ -166,6 +166,54 @@ static qmb_status pos_failed(const qmb_model *m, qmb_data *d) {
   return QMB_WARN_PROJECTION;
 }
 
+/* a linearisation at the iterate, factored and solved; with gate, the slip
+ * test after it: a foot that slipped has its rows leave the system (its
+ * anchor goes to the foot after the projection). 0 on success */
+static int relinearize(const qmb_model *m, qmb_data *d, int nblk, int nrow, int gate) {
+  qmb_scratch *s = &d->scratch;
+  s->drop_fix = 0; /* the dropped rows are zero in the new factor */
+  if (qmb_prj_linearize(m, d, nblk, nrow) != 0) return -1;
+  if (gate) {
+    unsigned sl = qmb_prj_slipped(m, d, nblk, nrow, QMB_KIND_CPOS);
+    if (sl && qmb_prj_drop(m, d, nblk, nrow, sl) != 0) return -1;
+  }
+  return 0;
+}
+
+/* a chord iteration, rhs = -C(x_j) + J Sigma J^T lambda_{j-1}, solved with
+ * the last factor; 0 on success */
+static int chord(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real jl[QMB_MAX_ROWS];
+  qmb_prj_jsj_times(d, nblk, nrow, s->lam, jl);
+  for (int k = 0; k < nblk; k++) {
+    qmb_block *bk = &s->blk[k];
+    for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = jl[bk->row0 + i] - bk->c[i];
+  }
+  return qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc);
+}
+
+/* the iterate moved to the new displacements; returns how far they moved
+ * (the largest change of a pose or an anchor) */
+static qmb_real take_step(const qmb_model *m, qmb_data *d) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real change = 0;
+  for (int b = 0; b < m->nbody; b++) {
+    for (int i = 0; i < NX; i++) {
+      qmb_real t = QMB_FABS(s->delta[b][i] - s->delta_prev[b][i]);
+      if (i < 6 && t > change) change = t;
+      s->delta_prev[b][i] = s->delta[b][i];
+    }
+  }
+  for (int i = 0; i < NC; i++) {
+    qmb_real t = QMB_FABS(s->dc[i] - s->dc_prev[i]);
+    if (i >= QMB_CM_ANCHOR(0) && t > change) change = t;
+    s->dc_prev[i] = s->dc[i];
+  }
+  apply_delta(m, d, s->delta, s->dc);
+  return change;
+}
+
 qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   qmb_scratch *s = &d->scratch;
   const qmb_real tol = m->opt.tol;
@@ -196,43 +244,15 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
     const int relin = factored && ((nlin < m->opt.max_lin && turned(m, d) > m->opt.relin_rot) ||
                                    s->inv_from < nrow);
     if (!factored || relin) {
-      s->drop_fix = 0; /* the dropped rows are zero in the new factor */
-      if (qmb_prj_linearize(m, d, nblk, nrow) != 0) return pos_failed(m, d);
+      if (relinearize(m, d, nblk, nrow, !gated) != 0) return pos_failed(m, d);
       nlin++;
-      if (!gated) {
-        /* a foot that slipped: its rows leave the system (its anchor goes
-         * to the foot after the projection) */
-        unsigned sl = qmb_prj_slipped(m, d, nblk, nrow, QMB_KIND_CPOS);
-        gated = 1;
-        if (sl && qmb_prj_drop(m, d, nblk, nrow, sl) != 0) return pos_failed(m, d);
-      }
+      gated = 1;
       factored = 1;
-    } else {
-      /* chord: rhs = -C(x_j) + J Sigma J^T lambda_{j-1} */
-      qmb_real jl[QMB_MAX_ROWS];
-      qmb_prj_jsj_times(d, nblk, nrow, s->lam, jl);
-      for (int k = 0; k < nblk; k++) {
-        qmb_block *bk = &s->blk[k];
-        for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = jl[bk->row0 + i] - bk->c[i];
-      }
-      if (qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0) return pos_failed(m, d);
+    } else if (chord(m, d, nblk, nrow) != 0) {
+      return pos_failed(m, d);
     }
     d->iter++;
-    qmb_real change = 0;
-    for (int b = 0; b < m->nbody; b++) {
-      for (int i = 0; i < NX; i++) {
-        qmb_real t = QMB_FABS(s->delta[b][i] - s->delta_prev[b][i]);
-        if (i < 6 && t > change) change = t;
-        s->delta_prev[b][i] = s->delta[b][i];
-      }
-    }
-    for (int i = 0; i < NC; i++) {
-      qmb_real t = QMB_FABS(s->dc[i] - s->dc_prev[i]);
-      if (i >= QMB_CM_ANCHOR(0) && t > change) change = t;
-      s->dc_prev[i] = s->dc[i];
-    }
-    apply_delta(m, d, s->delta, s->dc);
-    if (change <= tol) done = 1;
+    if (take_step(m, d) <= tol) done = 1;
   }
   /* an iteration that ends with much larger violations than it started with
    * (soft constraints may trade a little between rows) is not taken */
