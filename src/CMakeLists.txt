@@ -5,7 +5,8 @@ set(QMB_SOURCES
   qmb_model.c        # model check, default options, status strings
   qmb_kin.c          # forward kinematics, kinematic links, centre of mass
   qmb_ukf.c          # per-body quaternion UKF (paper eq. 2)
-  qmb_common.c       # the common mode: root filter, biases, anchors
+  qmb_common.c       # the common mode: its state, anchors, floor rule, hygiene
+  qmb_common_kf.c    # its Kalman filter: the root's prediction, measurement updates
   qmb_constraint.c   # joint / contact constraint rows and Jacobians
   qmb_project.c      # covariance-weighted projection (paper sec. 6): the iteration
   qmb_project_sys.c  # its linear system: assembly, factor, solve

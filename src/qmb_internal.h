@@ -67,7 +67,7 @@ int qmb_cov_hygiene(const qmb_options *o, qmb_real P[QMB_NX * QMB_NX]);
 int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn);
 int qmb_state_finite(const qmb_state *x);
 
-/* --- qmb_common.c: the common mode ------------------------------------------ */
+/* --- qmb_common.c, qmb_common_kf.c: the common mode ------------------------ */
 /* the root IMU (the first IMU on body 0; its biases are states) or NULL */
 const qmb_imu *qmb_root_imu(const qmb_model *m);
 /* rigid transport T (12 x 12) of the root's error to body b's, at the
@@ -127,6 +127,8 @@ int qmb_cm_hygiene(const qmb_options *o, qmb_real *P, int n, const unsigned char
 /* hygiene of d->Pc: -1 if it is not finite or has a negative variance, 1
  * if something was clamped, 0 otherwise */
 int qmb_cm_check(const qmb_model *m, qmb_data *d);
+/* the common mode's velocity-like states (1: the ceiling var_max_vel) */
+const unsigned char *qmb_cm_vel_mask(void);
 
 /* --- qmb_constraint.c: constraint rows ------------------------------------ */
 /* forms of a block's Jacobian rows (qmb_block.form), per body side:

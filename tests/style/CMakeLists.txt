@@ -10,10 +10,10 @@ else()
   message(WARNING "clang-format not found: no style_format test (tools/qmb-setup installs it)")
 endif()
 
-# Short functions in the host tools and the tests: none over 80 lines
-# (tools/common/func_lengths.py; the library's longest are listed in the
-# README's known limits)
+# Short functions in the library, the host tools and the tests: none over 80
+# lines (tools/common/func_lengths.py)
 add_test(NAME style_func_lengths
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/common/func_lengths.py
+          ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/port
           ${PROJECT_SOURCE_DIR}/tools ${PROJECT_SOURCE_DIR}/tests --over 80)
 set_tests_properties(style_func_lengths PROPERTIES LABELS style TIMEOUT 60)
