@@ -159,21 +159,7 @@ static void cm_process_noise(const qmb_model *m, qmb_data *d, const qmb_imu *imu
   qmb_real *Pn = d->scratch.cm.Pn;
   const qmb_body *bd = &m->body[0];
   const qmb_options *o = &m->opt;
-  const qmb_real h2 = QMB_R(0.5) * dt * dt;
-  qmb_real va = bd->acc_std * bd->acc_std;
-  if (has_acc) va = imu->acc_noise * imu->acc_noise / dt;
-  const qmb_real vw = bd->angacc_std * bd->angacc_std;
-  const qmb_real q11 = h2 * h2, q12 = h2 * dt, q22 = dt * dt;
-  for (int i = 0; i < 3; i++) {
-    Pn[i * NC + i] += q11 * va;
-    Pn[i * NC + 6 + i] += q12 * va;
-    Pn[(6 + i) * NC + i] += q12 * va;
-    Pn[(6 + i) * NC + 6 + i] += q22 * va;
-    Pn[(3 + i) * NC + 3 + i] += q11 * vw;
-    Pn[(3 + i) * NC + 9 + i] += q12 * vw;
-    Pn[(9 + i) * NC + 3 + i] += q12 * vw;
-    Pn[(9 + i) * NC + 9 + i] += q22 * vw;
-  }
+  qmb_add_input_noise(bd, imu, has_acc, dt, Pn, NC);
   const qmb_imu *ri = qmb_root_imu(m);
   if (ri) {
     for (int i = 0; i < 3; i++) {

@@ -57,6 +57,12 @@ void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L
                         qmb_real em[3], qmb_real am[3]);
 /* the mean acceleration input of eq. 2 at orientation q, angular velocity
  * w: a = R(q) acc_b + g - w x (w x R(q) r_imu) */
+/* process noise of a body's inputs on the (p, theta, v, w) rows of the n x n
+ * covariance P: [dt^2/2; dt] * input noise (eq. 2 with u = mean + Gaussian
+ * noise): the accelerometer's noise density (has_acc) or the body's
+ * acceleration spread, and its angular-acceleration spread */
+void qmb_add_input_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qmb_real dt,
+                         qmb_real *P, int n);
 void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
                    const qmb_real acc_b[3], const qmb_real r_imu[3], qmb_real a[3]);
 /* keep a 12 x 12 covariance symmetric with variances in [var_min, var_max];

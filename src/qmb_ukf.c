@@ -80,24 +80,22 @@ static qmb_status commit(const qmb_model *m, qmb_data *d, int b, const qmb_state
   return QMB_OK;
 }
 
-/* process noise of the inputs: [dt^2/2; dt] * input noise (eq. 2 with
- * u = mean + Gaussian noise) */
-static void add_process_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qmb_real dt,
-                              qmb_real *Pn) {
+void qmb_add_input_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qmb_real dt,
+                         qmb_real *P, int n) {
   const qmb_real h2 = QMB_R(0.5) * dt * dt;
   qmb_real va = bd->acc_std * bd->acc_std;
   if (has_acc) va = imu->acc_noise * imu->acc_noise / dt;
   qmb_real vw = bd->angacc_std * bd->angacc_std;
   const qmb_real q11 = h2 * h2, q12 = h2 * dt, q22 = dt * dt;
   for (int i = 0; i < 3; i++) {
-    Pn[i * NX + i] += q11 * va;
-    Pn[i * NX + 6 + i] += q12 * va;
-    Pn[(6 + i) * NX + i] += q12 * va;
-    Pn[(6 + i) * NX + 6 + i] += q22 * va;
-    Pn[(3 + i) * NX + 3 + i] += q11 * vw;
-    Pn[(3 + i) * NX + 9 + i] += q12 * vw;
-    Pn[(9 + i) * NX + 3 + i] += q12 * vw;
-    Pn[(9 + i) * NX + 9 + i] += q22 * vw;
+    P[i * n + i] += q11 * va;
+    P[i * n + 6 + i] += q12 * va;
+    P[(6 + i) * n + i] += q12 * va;
+    P[(6 + i) * n + 6 + i] += q22 * va;
+    P[(3 + i) * n + 3 + i] += q11 * vw;
+    P[(3 + i) * n + 9 + i] += q12 * vw;
+    P[(9 + i) * n + 3 + i] += q12 * vw;
+    P[(9 + i) * n + 9 + i] += q22 * vw;
   }
 }
 
@@ -275,7 +273,7 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, 
   cross_cov(P, Lz, Z, acc ? 9 : 6, dt, U);
   qmb_real *Pn = d->scratch.Pn;
   predicted_cov(P, U, S, acc != NULL, dt, Pn);
-  add_process_noise(bd, imu, acc != NULL, dt, Pn);
+  qmb_add_input_noise(bd, imu, acc != NULL, dt, Pn, NX);
   qmb_state xn = *x;
   for (int i = 0; i < 3; i++) {
     xn.p[i] += dt * x->v[i] + h2 * am[i];
@@ -329,7 +327,7 @@ qmb_status qmb_ekf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt) 
       if (9 + i >= r) Pn[r * NX + 9 + i] = t[9 + i];
     }
   }
-  add_process_noise(bd, NULL, 0, dt, Pn);
+  qmb_add_input_noise(bd, NULL, 0, dt, Pn, NX);
   qmb_state xn = d->x[b];
   for (int i = 0; i < 3; i++) xn.p[i] += dt * xn.v[i];
   qmb_quat_boxplus(xn.q, dth);

@@ -626,8 +626,47 @@ START_TEST(test_nees_linear_toy) {
 END_TEST
 #endif
 
+/* the anchors' slip random walk: while a foot is loaded, its anchor's
+ * position and rotation variances grow by the slip process noise per axis
+ * (opt.slip_pos, slip_z, slip_tilt, slip_yaw, each a std per sqrt(s)) times
+ * dt in one prediction (the prediction moves the root's rows only); without
+ * support by no_support_vel (position) and 1 rad/sqrt(s); a released foot's
+ * anchor has no variance at all */
+START_TEST(test_anchor_slip_walk) {
+  TM_BIPED_STAND(m, d, enc);
+  (void)enc;
+  m.opt.slip_pos = (qmb_real)2e-3;
+  m.opt.slip_z = (qmb_real)5e-4;
+  m.opt.slip_tilt = (qmb_real)5e-3;
+  m.opt.slip_yaw = (qmb_real)3e-3;
+  m.opt.no_support_vel = (qmb_real)0.5;
+  d.contact_active[0] = 1;
+  d.contact_active[1] = 0;
+  qmb_cm_anchor_set(&m, &d, 0, 1, NULL, NULL);
+  qmb_cm_anchor_clear(&d, 1);
+  const qmb_real dt = (qmb_real)0.005;
+  const double sp[6] = {2e-3, 2e-3, 5e-4, 5e-3, 5e-3, 3e-3};
+  for (int nosup = 0; nosup < 2; nosup++) {
+    d.no_support = nosup;
+    qmb_real P0[QMB_NC * QMB_NC];
+    qmb_la_copy(P0, d.Pc, QMB_NC * QMB_NC);
+    ck_assert_int_eq(qmb_cm_predict(&m, &d, dt, &m.imu[0], NULL), QMB_OK);
+    for (int i = 0; i < 6; i++) {
+      const int a = QMB_CM_ANCHOR(0) + i, r = QMB_CM_ANCHOR(1) + i;
+      const double v = nosup ? (i < 3 ? 0.5 : 1.0) : sp[i];
+      const double got = (double)(d.Pc[a * QMB_NC + a] - P0[a * QMB_NC + a]);
+      ck_assert_msg(fabs(got - v * v * (double)dt) < TOL(1e-9, 1e-2) * v * v * (double)dt,
+                    "anchor axis %d, no support %d: %g, expected %g", i, nosup, got,
+                    v * v * (double)dt);
+      ck_assert(d.Pc[r * QMB_NC + r] == 0);
+    }
+  }
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
+      {test_anchor_slip_walk, 1},
       {test_linear_kf_equivalence, 1},
       {test_spinning_body_exact_imu, 1},
       {test_gyro_subset, 1},
