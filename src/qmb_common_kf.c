@@ -192,7 +192,6 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
   const qmb_options *o = &m->opt;
   const qmb_real lam = (qmb_real)6 + o->ukf_kappa;
   const qmb_real w0 = o->ukf_kappa / lam, wi = QMB_R(0.5) / lam;
-  const qmb_real h2 = QMB_R(0.5) * dt * dt;
   qmb_real Lz[36];
   for (int i = 0; i < 6; i++) {
     for (int j = 0; j < 6; j++) Lz[i * 6 + j] = lam * P[ZI[i] * NC + ZI[j]];
@@ -214,13 +213,8 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
   cm_propagate_cov(d, (const qmb_real(*)[9])K, S, nf, dt, C, acc != NULL);
   cm_process_noise(m, d, imu, acc != NULL, dt);
   /* the mean */
-  qmb_state xn = *x;
-  for (int i = 0; i < 3; i++) {
-    xn.p[i] += dt * x->v[i] + h2 * am[i];
-    xn.v[i] += dt * am[i];
-  }
-  qmb_la_copy(xn.q, q0, 4);
-  qmb_quat_boxplus(xn.q, em);
+  qmb_state xn;
+  qmb_ukf_mean(&xn, x, dt, q0, em, am);
   /* (the hygiene below mirrors Pn's upper triangle: the lower one does not count) */
   if (!qmb_state_finite(&xn) || !qmb_la_finite_upper(Pn, NC)) {
     d->body_faults[0] |= QMB_FAULT_PREDICT;

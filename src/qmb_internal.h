@@ -63,6 +63,10 @@ void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L
  * acceleration spread, and its angular-acceleration spread */
 void qmb_add_input_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qmb_real dt,
                          qmb_real *P, int n);
+/* the propagated mean of a body's UKF from its points' means: p += dt v +
+ * dt^2/2 am, v += dt am, q = q0 [+] em (qmb_ukf_rot_points) */
+void qmb_ukf_mean(qmb_state *xn, const qmb_state *x, qmb_real dt, const qmb_real q0[4],
+                  const qmb_real em[3], const qmb_real am[3]);
 void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
                    const qmb_real acc_b[3], const qmb_real r_imu[3], qmb_real a[3]);
 /* keep a 12 x 12 covariance symmetric with variances in [var_min, var_max];

@@ -99,6 +99,18 @@ void qmb_add_input_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qm
   }
 }
 
+void qmb_ukf_mean(qmb_state *xn, const qmb_state *x, qmb_real dt, const qmb_real q0[4],
+                  const qmb_real em[3], const qmb_real am[3]) {
+  const qmb_real h2 = QMB_R(0.5) * dt * dt;
+  *xn = *x;
+  for (int i = 0; i < 3; i++) {
+    xn->p[i] += dt * x->v[i] + h2 * am[i];
+    xn->v[i] += dt * am[i];
+  }
+  qmb_la_copy(xn->q, q0, 4);
+  qmb_quat_boxplus(xn->q, em);
+}
+
 void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
                    const qmb_real acc_b[3], const qmb_real r_imu[3], qmb_real a[3]) {
   qmb_real rw[3], wr[3], wwr[3];
@@ -250,7 +262,6 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, 
   const qmb_state *x = &d->x[b];
   const qmb_real lam = (qmb_real)6 + m->opt.ukf_kappa;
   const qmb_real w0 = m->opt.ukf_kappa / lam, wi = QMB_R(0.5) / lam;
-  const qmb_real h2 = QMB_R(0.5) * dt * dt;
   qmb_real Lz[36];
   for (int i = 0; i < 6; i++) {
     for (int j = 0; j < 6; j++) Lz[i * 6 + j] = lam * P[ZI[i] * NX + ZI[j]];
@@ -274,13 +285,8 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, 
   qmb_real *Pn = d->scratch.Pn;
   predicted_cov(P, U, S, acc != NULL, dt, Pn);
   qmb_add_input_noise(bd, imu, acc != NULL, dt, Pn, NX);
-  qmb_state xn = *x;
-  for (int i = 0; i < 3; i++) {
-    xn.p[i] += dt * x->v[i] + h2 * am[i];
-    xn.v[i] += dt * am[i];
-  }
-  qmb_la_copy(xn.q, q0, 4);
-  qmb_quat_boxplus(xn.q, em);
+  qmb_state xn;
+  qmb_ukf_mean(&xn, x, dt, q0, em, am);
   return commit(m, d, b, &xn, Pn, QMB_FAULT_PREDICT);
 }
 
