@@ -571,6 +571,337 @@ START_TEST(test_baseline_com) {
 }
 END_TEST
 
+/* qmb_reset refuses what it cannot start from (missing arguments, encoder
+ * angles that are not finite or beyond enc_max, a root pose that is not
+ * finite or not a rotation) and leaves the data as it was; a model without
+ * gravity still has an "up": the root frame's z at the start attitude */
+START_TEST(test_reset_checks) {
+  TM_BIPED_STAND(m, d, enc);
+  keep = d;
+  const qmb_real p[3] = {0, 0, 0.3}, q[4] = {1, 0, 0, 0}, zero[4] = {0, 0, 0, 0};
+  const qmb_real pnan[3] = {0, (qmb_real)NAN, 0.3};
+  ck_assert_int_eq(qmb_reset(NULL, &d, p, q, enc), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_reset(&m, NULL, p, q, enc), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_reset(&m, &d, NULL, q, enc), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_reset(&m, &d, p, NULL, enc), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_reset(&m, &d, pnan, q, enc), QMB_ERR_STATE);
+  ck_assert_int_eq(qmb_reset(&m, &d, p, zero, enc), QMB_ERR_STATE);
+  const qmb_real bad_enc[] = {(qmb_real)NAN, 2 * m.opt.enc_max, -2 * m.opt.enc_max};
+  for (int k = 0; k < 3; k++) {
+    qmb_real e[12];
+    memcpy(e, enc, sizeof e);
+    e[4] = bad_enc[k];
+    ck_assert_int_eq(qmb_reset(&m, &d, p, q, e), QMB_ERR_STATE);
+  }
+  ck_assert(memcmp(&d, &keep, sizeof d) == 0);
+  /* root frame turned by 90 degrees about x: the world's z is its y */
+  const qmb_real h = (qmb_real)0.70710678118654752, qx[4] = {h, h, 0, 0};
+  const qmb_real up[3] = {0, 1, 0};
+  for (int g = 0; g < 2; g++) {
+    m.gravity[2] = g ? 0 : (qmb_real)-9.81;
+    ck_assert_int_eq(qmb_reset(&m, &d, p, qx, enc), QMB_OK);
+    for (int i = 0; i < 3; i++) ck_assert(fabs(d.up_root[i] - up[i]) < TOL(1e-12, 1e-6));
+  }
+  /* without gravity and with an accelerometer reading 0 the robot is not
+   * tilted: never flagged without support while its feet are loaded */
+  qmb_input in;
+  for (int k = 0; k < 5; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[2] = 0;
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    ck_assert(!(d.faults & QMB_FAULT_NO_SUPPORT));
+  }
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+/* the accessors' and qmb_set_body's refusals change nothing; a variance
+ * that is not positive reads as a standard deviation of 0, never NaN */
+START_TEST(test_accessor_checks) {
+  TM_BIPED_STAND(m, d, enc);
+  keep = d;
+  qmb_state x = d.x[0];
+  ck_assert_int_eq(qmb_set_body(NULL, &d, 0, &x, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_set_body(&m, NULL, 0, &x, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, NULL, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_set_body(&m, &d, -1, &x, NULL), QMB_ERR_RANGE);
+  x.p[0] = (qmb_real)2e5; /* beyond 1e5 m */
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, NULL), QMB_ERR_STATE);
+  x = d.x[0];
+  x.v[2] = (qmb_real)-200; /* beyond 100 m/s */
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, NULL), QMB_ERR_STATE);
+  ck_assert(memcmp(&d, &keep, sizeof d) == 0);
+  qmb_body_out o, o0;
+  qmb_real P[144], P0[144];
+  memset(&o, 0x5a, sizeof o);
+  o0 = o;
+  for (int i = 0; i < 144; i++) P[i] = P0[i] = 7;
+  ck_assert_int_eq(qmb_get_body(NULL, &d, 0, &o), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_get_body(&m, NULL, 0, &o), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_get_body(&m, &d, 0, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_get_body(&m, &d, -1, &o), QMB_ERR_RANGE);
+  ck_assert_int_eq(qmb_get_cov(NULL, &d, 0, P), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_get_cov(&m, NULL, 0, P), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_get_cov(&m, &d, 0, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_get_cov(&m, &d, -1, P), QMB_ERR_RANGE);
+  ck_assert_int_eq(qmb_get_cov(&m, &d, m.nbody, P), QMB_ERR_RANGE);
+  static qmb_data fresh; /* never reset */
+  ck_assert_int_eq(qmb_get_cov(&m, &fresh, 0, P), QMB_ERR_NOT_INIT);
+  ck_assert(memcmp(&o, &o0, sizeof o) == 0);
+  ck_assert(memcmp(P, P0, sizeof P) == 0);
+  /* a broken own covariance: its negative variance reads as 0 */
+  d.N[3][0] = -1;
+  ck_assert_int_eq(qmb_get_body(&m, &d, 3, &o), QMB_OK);
+  ck_assert(o.std[0] == 0);
+  for (int i = 1; i < QMB_NX; i++) ck_assert(qmb_finite(o.std[i]) && o.std[i] > 0);
+  qmb_input_clear(NULL, (qmb_real)0.005); /* no crash */
+}
+END_TEST
+
+/* the root's state and covariance set while both feet stand: the root's
+ * block of the common mode is cov, its correlations go, the anchors are set
+ * again from it (the sole's error includes the root's) and stay active */
+START_TEST(test_set_root_with_cov) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  for (int k = 0; k < 3; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  qmb_real C[144], P[144];
+  memset(C, 0, sizeof C);
+  for (int i = 0; i < 12; i++) C[i * 12 + i] = (qmb_real)(i < 6 ? 4e-4 : 1e-2);
+  qmb_state x = d.x[0];
+  x.p[0] += (qmb_real)0.01;
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, C), QMB_OK);
+  ck_assert(d.x[0].p[0] == x.p[0]);
+  ck_assert_int_eq(qmb_get_cov(&m, &d, 0, P), QMB_OK);
+  for (int i = 0; i < 144; i++) ck_assert_msg(fabs(P[i] - C[i]) < TOL(1e-12, 1e-7), "%d", i);
+  for (int j = QMB_NX; j < QMB_NC; j++) {
+    if (j >= QMB_CM_ANCHOR(0)) continue; /* the anchors are set from the root */
+    for (int i = 0; i < QMB_NX; i++) ck_assert(d.Pc[i * QMB_NC + j] == 0);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  for (int c = 0; c < 2; c++) {
+    const int a = QMB_CM_ANCHOR(c);
+    ck_assert(d.Pc[a * QMB_NC + a] >= (qmb_real)0.99 * C[0]);
+  }
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+/* encoder and force-sensor counts out of range (< 0, beyond the capacity)
+ * read as nothing given: every value held, flagged; an encoder marked
+ * invalid is held; a given rate is used as given, held when beyond
+ * enc_rate_max or its encoder is invalid; a counter at its maximum stays */
+START_TEST(test_input_counts) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  const int bad_n[] = {-1, QMB_MAX_ENCODERS + 1};
+  qmb_real held[12];
+  for (int k = 0; k < 2; k++) {
+    memcpy(held, d.enc, sizeof held);
+    tm_biped_input(&in, enc, 30, 30);
+    for (int i = 0; i < 12; i++) in.enc[i] += (qmb_real)0.01;
+    in.enc_n = bad_n[k];
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+    ck_assert(d.faults & QMB_FAULT_ENC);
+    for (int i = 0; i < 12; i++) ck_assert(d.enc[i] == held[i]);
+  }
+  tm_biped_input(&in, enc, 30, 30);
+  in.enc[2] += (qmb_real)0.01;
+  in.enc_valid[2] = 0;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_ENC);
+  ck_assert(d.enc[2] == held[2]);
+  ck_assert(d.enc[5] == enc[5]);
+  /* given rates */
+  tm_biped_input(&in, enc, 30, 30);
+  in.has_enc_rate = 1;
+  for (int i = 0; i < 12; i++) in.enc_rate[i] = (qmb_real)0.01;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  for (int i = 0; i < 12; i++) ck_assert(d.enc_rate[i] == (qmb_real)0.01);
+  in.enc_rate[1] = in.enc_rate[2] = 2 * m.opt.enc_rate_max;
+  in.enc_valid[2] = 0;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_ENC_RATE);
+  ck_assert(d.enc_rate[1] == (qmb_real)0.01 && d.enc_rate[2] == (qmb_real)0.01);
+  in.enc_rate[2] = (qmb_real)0.02; /* plausible, its encoder invalid */
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.enc_rate[2] == (qmb_real)0.01 && d.enc_rate[3] == (qmb_real)0.01);
+  d.count.steps = (unsigned long)-1;
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert_uint_eq(d.count.steps, (unsigned long)-1);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+/* force sensors not given (fsr_n < 0, beyond the capacity, too few) or
+ * marked invalid: flagged, and their foot's contact state is held although
+ * the given values (0) would lift it off */
+START_TEST(test_fsr_counts) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  for (int k = 0; k < 3; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  const int bad_n[] = {-1, QMB_MAX_FSR + 1};
+  for (int k = 0; k < 2; k++) {
+    tm_biped_input(&in, enc, 0, 0);
+    in.fsr_n = bad_n[k];
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+    ck_assert(d.faults & QMB_FAULT_FSR);
+    ck_assert(d.contact_active[0] && d.contact_active[1]);
+  }
+  tm_biped_input(&in, enc, 0, 0);
+  in.fsr_valid[6] = 0; /* the right foot's */
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_FSR);
+  ck_assert(!d.contact_active[0] && d.contact_active[1]);
+  tm_biped_input(&in, enc, 0, 0);
+  in.fsr_n = 4; /* the left foot's only */
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert(d.faults & QMB_FAULT_FSR);
+  ck_assert(!d.contact_active[0] && d.contact_active[1]);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+/* on one foot (the other unloaded): a broken common mode is reset and the
+ * standing foot's anchor set again, the lifted one stays released; a root
+ * that leaves the bounds within the step (sane at its start) goes back to
+ * its state of the step's start, at rest, every body placed from it */
+START_TEST(test_one_foot_repairs) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  for (int k = 0; k < 3; k++) {
+    tm_biped_input(&in, enc, 40, 0);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  ck_assert(d.contact_active[0] && !d.contact_active[1]);
+  const int a0 = QMB_CM_ANCHOR(0), a1 = QMB_CM_ANCHOR(1);
+  d.Pc[4 * QMB_NC + 4] = -1;
+  tm_biped_input(&in, enc, 40, 0);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_NUMERIC);
+  ck_assert(d.body_faults[0] & QMB_FAULT_PREDICT);
+  ck_assert(d.Pc[4 * QMB_NC + 4] > 0);
+  ck_assert(d.Pc[a0 * QMB_NC + a0] > 0);
+  ck_assert(d.Pc[a1 * QMB_NC + a1] == 0);
+  ck_assert(d.contact_active[0] && !d.contact_active[1]);
+  ck_assert(all_finite(&m, &d));
+  /* the root's covariance set: the standing foot's anchor set again only */
+  qmb_real C[144];
+  qmb_cm_marginal(&d, 0, C);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &d.x[0], C), QMB_OK);
+  ck_assert(d.Pc[a0 * QMB_NC + a0] > 0 && d.Pc[a1 * QMB_NC + a1] == 0);
+  m.opt.project_pos = m.opt.project_vel = 0; /* nothing would pull it back */
+  qmb_state x = d.x[0];
+  x.p[0] = (qmb_real)99999.9;
+  x.v[0] = 90; /* 0.45 m in the step: beyond 1e5 m */
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, NULL), QMB_OK);
+  const qmb_state start = d.x[0];
+  tm_biped_input(&in, enc, 40, 0);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_NUMERIC);
+  for (int b = 0; b < m.nbody; b++) ck_assert(d.body_faults[b] & QMB_FAULT_REINIT);
+  for (int i = 0; i < 3; i++) {
+    ck_assert(d.x[0].p[i] == start.p[i]);
+    ck_assert(d.x[0].v[i] == 0 && d.x[0].w[i] == 0);
+  }
+  ck_assert(fabs(d.x[3].p[0] - start.p[0]) < 0.2);
+  ck_assert(d.Pc[a0 * QMB_NC + a0] > 0 && d.Pc[a1 * QMB_NC + a1] == 0);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+/* position fixes: axes picks the rows (none: nothing measured), a fix not
+ * marked valid is not used: both steps are the ones of the model without
+ * fixes; a fix of x and z moves the torso along x and z */
+START_TEST(test_posfix_axes) {
+  static qmb_model m, m0;
+  static qmb_data d0;
+  tm_biped(&m0);
+  m = m0;
+  m.nposfix = 2;
+  for (int i = 0; i < 2; i++) {
+    m.posfix[i].body = 0;
+    m.posfix[i].noise = (qmb_real)1e-3;
+  }
+  m.posfix[0].axes = 5; /* x and z */
+  m.posfix[1].axes = 0;
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  tm_biped_stand(&m0, &d0, enc);
+  qmb_input in;
+  qmb_body_out o;
+  ck_assert_int_eq(qmb_get_body(&m, &d, 0, &o), QMB_OK);
+  const unsigned valid[] = {0, 2};
+  for (int k = 0; k < 2; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    for (int f = 0; f < 2; f++) {
+      for (int i = 0; i < 3; i++) in.posfix[f][i] = o.frame_pos[i] + (qmb_real)0.02;
+    }
+    in.posfix_valid = valid[k];
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+    in.posfix_valid = 0;
+    ck_assert_int_eq(qmb_step(&m0, &d0, &in), QMB_OK);
+    ck_assert(same_estimate(&d, &d0));
+  }
+  tm_biped_input(&in, enc, 30, 30);
+  for (int i = 0; i < 3; i++) in.posfix[0][i] = o.frame_pos[i] + (qmb_real)0.02;
+  in.posfix_valid = 1;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  in.posfix_valid = 0;
+  ck_assert_int_eq(qmb_step(&m0, &d0, &in), QMB_OK);
+  const qmb_real dx = d.x[0].p[0] - d0.x[0].p[0], dy = d.x[0].p[1] - d0.x[0].p[1];
+  const qmb_real dz = d.x[0].p[2] - d0.x[0].p[2];
+  ck_assert_msg(dx > (qmb_real)1e-3 && dz > (qmb_real)1e-3, "dx %g dz %g", (double)dx, (double)dz);
+  ck_assert_msg(QMB_FABS(dy) < (qmb_real)0.2 * dx, "dy %g dx %g", (double)dy, (double)dx);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
+/* the no-support rule without a root accelerometer (no IMU on the root, an
+ * IMU without one, a sample not valid): the lifted robot is flagged after
+ * support_gap all the same and stays finite; a robot lying on its back is
+ * not released after support_gap of loaded feet (it is tilted) */
+START_TEST(test_no_support_without_acc) {
+  qmb_model m;
+  qmb_real enc[12];
+  qmb_input in;
+  for (int v = 0; v < 3; v++) {
+    tm_biped(&m);
+    if (v == 0) m.nimu = 0;
+    if (v == 1) m.imu[0].has_acc = 0;
+    tm_biped_stand(&m, &d, enc);
+    for (int k = 0; k < 200; k++) { /* 1 s */
+      tm_biped_input(&in, enc, 0, 0);
+      in.imu[0].acc_valid = v == 2 ? 0 : 1;
+      (void)qmb_step(&m, &d, &in);
+      if (k < 80) ck_assert(!(d.faults & QMB_FAULT_NO_SUPPORT));
+    }
+    ck_assert_msg(d.faults & QMB_FAULT_NO_SUPPORT, "variant %d", v);
+    ck_assert(all_finite(&m, &d));
+    ck_assert(qmb_v3_norm(d.x[0].v) < 1);
+  }
+  tm_biped(&m);
+  m.opt.support_gap = (qmb_real)0.02; /* 4 steps */
+  tm_biped_stand(&m, &d, enc);
+  for (int k = 0; k < 10; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[0] = (qmb_real)9.81;
+    in.imu[0].acc[2] = 0;
+    (void)qmb_step(&m, &d, &in);
+    ck_assert(d.faults & QMB_FAULT_NO_SUPPORT);
+  }
+  ck_assert(d.supported > m.opt.support_gap);
+  ck_assert(all_finite(&m, &d));
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_null_and_init, 1},
                               {test_configuration_mismatch, 1},
@@ -585,6 +916,14 @@ int main(void) {
                               {test_non_spd_inside, 1},
                               {test_fuzz_never_nan, 2},
                               {test_no_support, 1},
-                              {test_baseline_com, 1}};
+                              {test_baseline_com, 1},
+                              {test_reset_checks, 1},
+                              {test_accessor_checks, 1},
+                              {test_set_root_with_cov, 1},
+                              {test_input_counts, 1},
+                              {test_fsr_counts, 1},
+                              {test_one_foot_repairs, 1},
+                              {test_posfix_axes, 1},
+                              {test_no_support_without_acc, 1}};
   return CHECK_RUN_TABLE("step", "core", 60, tests);
 }
