@@ -190,10 +190,95 @@ START_TEST(test_public_entry_checks) {
 }
 END_TEST
 
+/* missing arguments are refused; no encoder array (NULL) is every angle 0;
+ * a link's hinge without an encoder stays at angle 0 (the fixed link) */
+START_TEST(test_entry_nulls_and_zero_angles) {
+  qmb_model m;
+  arm(&m);
+  const qmb_real zero[3] = {0, 0, 0}, p0[3] = {0.1f, 0.2f, 1}, q0[4] = {1, 0, 0, 0};
+  qmb_real pos[QMB_MAX_BODIES][3], quat[QMB_MAX_BODIES][4], com[3];
+  ck_assert_int_eq(qmb_forward_kinematics(NULL, p0, q0, zero, pos, quat), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_forward_kinematics(&m, NULL, q0, zero, pos, quat), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_forward_kinematics(&m, p0, NULL, zero, pos, quat), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_forward_kinematics(&m, p0, q0, zero, pos, NULL), QMB_ERR_NULL);
+  ck_assert_int_eq(qmb_kinematic_com(NULL, p0, q0, zero, com), QMB_ERR_NULL);
+  qmb_real pz[QMB_MAX_BODIES][3], qz[QMB_MAX_BODIES][4], cz[3];
+  ck_assert_int_eq(qmb_forward_kinematics(&m, p0, q0, zero, pz, qz), QMB_OK);
+  ck_assert_int_eq(qmb_forward_kinematics(&m, p0, q0, NULL, pos, quat), QMB_OK);
+  for (int b = 0; b < m.nbody; b++) {
+    for (int i = 0; i < 3; i++) ck_assert(pos[b][i] == pz[b][i]);
+    for (int i = 0; i < 4; i++) ck_assert(quat[b][i] == qz[b][i]);
+  }
+  m.nkin = 1;
+  qmb_kin *k = y_link(&m, 2, (qmb_real)-0.2, (qmb_real)0.7);
+  k->ipos[0] = (qmb_real)0.05;
+  k->hinge.encoder = -1; /* the hinge not measured: angle 0 */
+  const qmb_real enc[3] = {0.3f, -0.2f, 0.1f};
+  ck_assert_int_eq(qmb_kinematic_com(&m, p0, q0, enc, com), QMB_OK);
+  k->hinge.axis[1] = 0; /* fixed */
+  ck_assert_int_eq(qmb_kinematic_com(&m, p0, q0, enc, cz), QMB_OK);
+  for (int i = 0; i < 3; i++) ck_assert(fabs(com[i] - cz[i]) < TOL(1e-15, 1e-7));
+  ck_assert_int_eq(qmb_kinematic_com(&m, p0, q0, NULL, com), QMB_OK);
+  ck_assert_int_eq(qmb_kinematic_com(&m, p0, q0, zero, cz), QMB_OK);
+  for (int i = 0; i < 3; i++) ck_assert(com[i] == cz[i]);
+}
+END_TEST
+
+/* the internal kinematics' documented defaults (qmb_internal.h): an
+ * unmeasured hinge's angle and rate are 0, and so without an array; a scale
+ * of 0 reads as 1; qmb_joint_rel takes an unmeasured hinge's angle from
+ * *free_angle (NULL: 0) and computes the anchor only when asked; kin_rdot
+ * only from a previous sample over dt > 0 */
+START_TEST(test_internal_defaults) {
+  qmb_hinge h;
+  memset(&h, 0, sizeof h);
+  h.axis[2] = 1;
+  h.encoder = 1;
+  h.scale = 2;
+  h.offset = (qmb_real)0.125;
+  const qmb_real enc[3] = {0.5, 0.25, 0.1f}, rate[2] = {1, 3};
+  ck_assert(qmb_hinge_angle(&h, enc) == (qmb_real)0.75);
+  ck_assert(qmb_hinge_rate(&h, rate) == 6);
+  ck_assert(qmb_hinge_angle(&h, NULL) == 0 && qmb_hinge_rate(&h, NULL) == 0);
+  h.scale = 0;
+  ck_assert(qmb_hinge_angle(&h, enc) == (qmb_real)0.375 && qmb_hinge_rate(&h, rate) == 3);
+  h.encoder = -1;
+  ck_assert(qmb_hinge_angle(&h, enc) == 0 && qmb_hinge_rate(&h, rate) == 0);
+  qmb_model m;
+  arm(&m);
+  qmb_real q_meas[4], a_meas[3], q[4], a[3], q0[4], a0[3];
+  qmb_joint_rel(&m.joint[1], enc, NULL, q_meas, a_meas);
+  qmb_joint jt = m.joint[1];
+  jt.hinge[1].encoder = -1;
+  const qmb_real free_angle = enc[2];
+  qmb_joint_rel(&jt, enc, &free_angle, q, a);
+  for (int i = 0; i < 4; i++) ck_assert(fabs(q[i] - q_meas[i]) < TOL(1e-15, 1e-7));
+  for (int i = 0; i < 3; i++) ck_assert(fabs(a[i] - a_meas[i]) < TOL(1e-15, 1e-7));
+  qmb_joint_rel(&jt, enc, &free_angle, q, NULL);
+  for (int i = 0; i < 4; i++) ck_assert(fabs(q[i] - q_meas[i]) < TOL(1e-15, 1e-7));
+  const qmb_real zero = 0;
+  qmb_joint_rel(&jt, enc, NULL, q, a);
+  qmb_joint_rel(&jt, enc, &zero, q0, a0);
+  for (int i = 0; i < 4; i++) ck_assert(q[i] == q0[i]);
+  for (int i = 0; i < 3; i++) ck_assert(a[i] == a0[i]);
+  /* kin_rdot */
+  m.nkin = 1;
+  y_link(&m, 0, (qmb_real)-0.1, 2)->ipos[2] = (qmb_real)-0.2;
+  const qmb_real e1[3] = {0.1f, 0, 0};
+  qmb_kin_update(&m, &d, enc, 0, 0);
+  qmb_kin_update(&m, &d, e1, (qmb_real)0.01, 1);
+  ck_assert(fabs(d.kin_rdot[0][0]) > 1); /* 0.4 rad in 10 ms */
+  qmb_kin_update(&m, &d, enc, 0, 1);
+  for (int i = 0; i < 3; i++) ck_assert(d.kin_rdot[0][i] == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_fk_analytic, 1},
                               {test_kinematic_com, 1},
                               {test_com_velocity_includes_links, 1},
-                              {test_public_entry_checks, 1}};
+                              {test_public_entry_checks, 1},
+                              {test_entry_nulls_and_zero_angles, 1},
+                              {test_internal_defaults, 1}};
   return CHECK_RUN_TABLE("kin", "core", 0, tests);
 }
