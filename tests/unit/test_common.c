@@ -626,9 +626,63 @@ START_TEST(test_nees_linear_toy) {
 END_TEST
 #endif
 
+/* the anchors and the common mode's covariance of a and b agree */
+static int same_anchors(const qmb_data *a, const qmb_data *b) {
+  return memcmp(a->anchor_pos, b->anchor_pos, sizeof a->anchor_pos) == 0 &&
+         memcmp(a->anchor_quat, b->anchor_quat, sizeof a->anchor_quat) == 0 &&
+         memcmp(a->Pc, b->Pc, sizeof a->Pc) == 0;
+}
+
+/* the floor rule at a touchdown (qmb_cm_floor): the new anchor takes the
+ * height and the normal of the other active anchor, each only when its std
+ * is > 0; a normal opposite to the other's has no defined turn: kept;
+ * without another active anchor nothing changes */
+START_TEST(test_floor_rule) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  for (int k = 0; k < 3; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  static qmb_data base;
+  const qmb_real ex[3] = {1, 0, 0}, ez[3] = {0, 0, 1};
+  qmb_real qt[4], qy[4], n0[3], n1[3];
+  qmb_quat_axis_angle(qt, ex, (qmb_real)0.1);
+  qmb_quat_axis_angle(qy, ez, (qmb_real)0.3);
+  qmb_quat_mul(d.anchor_quat[1], qt, qy); /* tilted by 0.1 rad, turned */
+  d.anchor_pos[1][2] = d.anchor_pos[0][2] + (qmb_real)0.005;
+  base = d;
+  const qmb_options opt = m.opt;
+  m.opt.floor_tilt_std = m.opt.floor_height_std = 0;
+  qmb_cm_floor(&m, &d, 1);
+  ck_assert(same_anchors(&d, &base));
+  m.opt = opt;
+  qmb_cm_floor(&m, &d, 1);
+  ck_assert(d.anchor_pos[1][2] == d.anchor_pos[0][2]);
+  qmb_quat_rotate(n0, d.anchor_quat[0], ez);
+  qmb_quat_rotate(n1, d.anchor_quat[1], ez);
+  for (int i = 0; i < 3; i++) ck_assert(fabs(n1[i] - n0[i]) < TOL(1e-12, 1e-6));
+  /* upside down against a level anchor */
+  d = base;
+  const qmb_real level[4] = {1, 0, 0, 0}, flipped[4] = {0, 1, 0, 0};
+  qmb_la_copy(d.anchor_quat[0], level, 4);
+  qmb_la_copy(d.anchor_quat[1], flipped, 4);
+  qmb_cm_floor(&m, &d, 1);
+  for (int i = 0; i < 4; i++) ck_assert(d.anchor_quat[1][i] == flipped[i]);
+  ck_assert(d.anchor_pos[1][2] == d.anchor_pos[0][2]);
+  ck_assert(qmb_la_finite(d.Pc, QMB_NC * QMB_NC));
+  /* alone on the floor */
+  d = base;
+  d.contact_active[0] = 0;
+  qmb_cm_floor(&m, &d, 1);
+  ck_assert(same_anchors(&d, &base));
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
       {test_linear_kf_equivalence, 1},
+      {test_floor_rule, 1},
       {test_spinning_body_exact_imu, 1},
       {test_gyro_subset, 1},
       {test_bias_converges, 1},
