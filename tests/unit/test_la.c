@@ -86,6 +86,36 @@ START_TEST(test_chol_indefinite) {
   ck_assert_int_eq(qmb_la_chol(C, 1, 1, NULL), 1);
   qmb_real D[1] = {NAN};
   ck_assert_int_eq(qmb_la_chol(D, 1, 1, NULL), 1);
+  qmb_real E[4] = {1, 0, 0, (qmb_real)INFINITY}; /* a pivot not finite */
+  mr = 1;
+  ck_assert_int_eq(qmb_la_chol(E, 2, 2, &mr), 2);
+  ck_assert(mr == 0);
+  /* beyond the capacity: refused, untouched */
+  enum { M = QMB_LA_MAX_N + 1 };
+  static qmb_real F[M * M];
+  for (int i = 0; i < M; i++) F[i * M + i] = 1;
+  ck_assert_int_ne(qmb_la_chol(F, M, M, NULL), 0);
+  for (int i = 0; i < M * M; i++) ck_assert(F[i] == (i % (M + 1) == 0 ? 1 : 0));
+  /* n = 0 zeroes nothing */
+  qmb_real z[1] = {3};
+  qmb_la_zero(z, 0);
+  ck_assert(z[0] == 3);
+}
+END_TEST
+
+/* the inverse of a dense factor (first = NULL): A^-1 */
+START_TEST(test_chol_inv_dense) {
+  qmb_real A[9] = {4, 1, 0.5, 1, 3, 0.25, 0.5, 0.25, 2}, L[9];
+  qmb_la_copy(L, A, 9);
+  ck_assert_int_eq(qmb_la_chol(L, 3, 3, NULL), 0);
+  qmb_la_chol_inv_env(L, 3, 3, NULL, 0, 3);
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      double t = 0; /* (A Z)_ij, Z symmetric from its lower triangle */
+      for (int k = 0; k < 3; k++) t += A[i * 3 + k] * (k >= j ? L[k * 3 + j] : L[j * 3 + k]);
+      ck_assert_msg(fabs(t - (i == j)) < TOL(1e-12, 1e-5), "%d %d %g", i, j, t);
+    }
+  }
 }
 END_TEST
 
@@ -178,6 +208,7 @@ END_TEST
 int main(void) {
   const check_test tests[] = {{test_mul, 1},           {test_vec3, 1},
                               {test_chol_spd, 3},      {test_chol_indefinite, 1},
-                              {test_chol_envelope, 5}, {test_finite_maxabs, 1}};
+                              {test_chol_envelope, 5}, {test_finite_maxabs, 1},
+                              {test_chol_inv_dense, 1}};
   return CHECK_RUN_TABLE("la", "core", 0, tests);
 }
