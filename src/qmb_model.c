@@ -42,6 +42,7 @@ const char *qmb_fault_str(unsigned bit) {
     case QMB_FAULT_FSR_SAT: return "fsr_sat";
     case QMB_FAULT_REINIT: return "reinit";
     case QMB_FAULT_NO_SUPPORT: return "no_support";
+    case QMB_FAULT_BIAS: return "bias";
     default: return "unknown";
   }
 }

@@ -509,6 +509,29 @@ static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, 
   return st;
 }
 
+/* The biases within QMB_BIAS_BOUND times their prior std: a real IMU's
+ * bias is within a few sigma of its data sheet's; an estimate far beyond is
+ * the filter explaining inputs that contradict each other (loaded feet under
+ * a robot whose accelerometer says it lies on its back would otherwise be
+ * learnt as a 9 m/s^2 bias in half a second, which then hides the fall). It
+ * is held at the bound and flagged; the contradiction stays in the
+ * innovations. Returns QMB_FAULT_BIAS or 0. */
+#define QMB_BIAS_BOUND 10
+static unsigned bias_bound(const qmb_model *m, qmb_data *d) {
+  const qmb_real lim[2] = {QMB_BIAS_BOUND * m->opt.gyro_bias_std0,
+                           QMB_BIAS_BOUND * m->opt.acc_bias_std0};
+  qmb_real *b[2] = {d->gyro_bias, d->acc_bias};
+  unsigned f = 0;
+  for (int k = 0; k < 2; k++) {
+    for (int i = 0; i < 3; i++) {
+      if (QMB_FABS(b[k][i]) <= lim[k]) continue;
+      b[k][i] = b[k][i] > 0 ? lim[k] : -lim[k];
+      f = QMB_FAULT_BIAS;
+    }
+  }
+  return f;
+}
+
 /* the step's faults (f: the inputs'), status and counters */
 static qmb_status step_end(const qmb_model *m, qmb_data *d, qmb_status st, unsigned f,
                            qmb_real dt) {
@@ -563,6 +586,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   if (m->opt.project_vel) st = worse(st, qmb_project_vel(m, d));
 
   /* 7. nothing absurd leaves the step; touchdowns on the step's estimate */
+  f |= bias_bound(m, d);
   repair(m, d, &root0);
   qmb_contact_decide(m, d, in, dt, cell_ok);
 

@@ -76,9 +76,12 @@ enum {
   QMB_FAULT_FSR_SAT = 1u << 15,     /* a force sensor read at or above opt.fsr_cell_max */
   QMB_FAULT_REINIT = 1u << 16,      /* a body's state was absurd: re-initialised from the
                                        kinematics of its neighbours */
-  QMB_FAULT_NO_SUPPORT = 1u << 17   /* no foot on the ground for longer than opt.support_gap
+  QMB_FAULT_NO_SUPPORT = 1u << 17,  /* no foot on the ground for longer than opt.support_gap
                                        (lifted, fallen): the root's velocity is held near 0,
                                        its position drifts */
+  QMB_FAULT_BIAS = 1u << 18         /* a gyro or accelerometer bias estimate went beyond 10
+                                       times its prior std (opt.*_bias_std0): held there (the
+                                       inputs contradict each other) */
 };
 
 /* the fault bits that mean an input value was rejected (QMB_WARN_INPUT) */

@@ -61,9 +61,9 @@ START_TEST(test_null_and_init) {
     ck_assert_str_ne(qmb_status_str(all[i]), "unknown status");
     for (int j = 0; j < i; j++) ck_assert_str_ne(qmb_status_str(all[i]), qmb_status_str(all[j]));
   }
-  /* every fault bit has its own name (QMB_FAULT_NO_SUPPORT is bit 17) */
-  ck_assert_uint_eq(QMB_FAULT_NO_SUPPORT, 1u << 17);
-  for (unsigned i = 0; i < 18; i++) {
+  /* every fault bit has its own name (QMB_FAULT_BIAS is bit 18, the last) */
+  ck_assert_uint_eq(QMB_FAULT_BIAS, 1u << 18);
+  for (unsigned i = 0; i < 19; i++) {
     ck_assert_str_ne(qmb_fault_str(1u << i), "unknown");
     for (unsigned j = 0; j < i; j++)
       ck_assert_str_ne(qmb_fault_str(1u << i), qmb_fault_str(1u << j));
@@ -902,28 +902,47 @@ START_TEST(test_no_support_without_acc) {
 }
 END_TEST
 
+/* loaded feet under a robot whose accelerometer says it lies on its back
+ * (gravity along the torso's x): the contradiction must not be learnt as an
+ * accelerometer bias that hides the fall. The bias estimates stay within 10
+ * times their prior std (QMB_FAULT_BIAS when held there), the no-support
+ * rule stays latched for all of 2 s (the default support_gap is 0.5 s), and
+ * everything stays finite. */
+START_TEST(test_lying_bias_bound) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  const double la = 10 * (double)m.opt.acc_bias_std0, lg = 10 * (double)m.opt.gyro_bias_std0;
+  int bias_flag = 0;
+  for (int k = 0; k < 400; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].acc[0] = (qmb_real)9.81;
+    in.imu[0].acc[2] = 0;
+    (void)qmb_step(&m, &d, &in);
+    ck_assert_msg(d.faults & QMB_FAULT_NO_SUPPORT, "step %d: released", k);
+    bias_flag |= (d.faults & QMB_FAULT_BIAS) != 0;
+    for (int i = 0; i < 3; i++) {
+      ck_assert_msg(fabs((double)d.acc_bias[i]) <= la * (1 + 1e-6), "step %d acc bias %d: %g", k, i,
+                    (double)d.acc_bias[i]);
+      ck_assert(fabs((double)d.gyro_bias[i]) <= lg * (1 + 1e-6));
+    }
+    ck_assert(all_finite(&m, &d));
+  }
+  ck_assert(bias_flag);
+  ck_assert(d.supported > m.opt.support_gap);
+}
+END_TEST
+
 int main(void) {
-  const check_test tests[] = {{test_null_and_init, 1},
-                              {test_configuration_mismatch, 1},
-                              {test_model_remembered, 1},
-                              {test_gap_predicted, 1},
-                              {test_rates_robust_to_time, 1},
-                              {test_absurd_state_repaired, 1},
-                              {test_capacity_and_model_errors, 1},
-                              {test_bad_dt_leaves_state, 1},
-                              {test_bad_sensor_values_skipped, 1},
-                              {test_set_body_checks, 1},
-                              {test_non_spd_inside, 1},
-                              {test_fuzz_never_nan, 2},
-                              {test_no_support, 1},
-                              {test_baseline_com, 1},
-                              {test_reset_checks, 1},
-                              {test_accessor_checks, 1},
-                              {test_set_root_with_cov, 1},
-                              {test_input_counts, 1},
-                              {test_fsr_counts, 1},
-                              {test_one_foot_repairs, 1},
-                              {test_posfix_axes, 1},
+  const check_test tests[] = {{test_null_and_init, 1},          {test_lying_bias_bound, 1},
+                              {test_configuration_mismatch, 1}, {test_model_remembered, 1},
+                              {test_gap_predicted, 1},          {test_rates_robust_to_time, 1},
+                              {test_absurd_state_repaired, 1},  {test_capacity_and_model_errors, 1},
+                              {test_bad_dt_leaves_state, 1},    {test_bad_sensor_values_skipped, 1},
+                              {test_set_body_checks, 1},        {test_non_spd_inside, 1},
+                              {test_fuzz_never_nan, 2},         {test_no_support, 1},
+                              {test_baseline_com, 1},           {test_reset_checks, 1},
+                              {test_accessor_checks, 1},        {test_set_root_with_cov, 1},
+                              {test_input_counts, 1},           {test_fsr_counts, 1},
+                              {test_one_foot_repairs, 1},       {test_posfix_axes, 1},
                               {test_no_support_without_acc, 1}};
   return CHECK_RUN_TABLE("step", "core", 60, tests);
 }
