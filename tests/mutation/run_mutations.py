@@ -129,7 +129,10 @@ def sync_copy(root, copy):
                 if b.read() == data:
                     continue
         os.makedirs(os.path.dirname(dst), exist_ok=True)
-        shutil.copy2(src, dst)
+        # a new mtime (not the tree's): the scratch build's objects may be
+        # newer than the tree's file (built from a mutant restored later)
+        shutil.copyfile(src, dst)
+        shutil.copymode(src, dst)
         n += 1
     return n
 
