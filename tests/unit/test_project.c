@@ -18,8 +18,8 @@ static int act[QMB_NC], nact;
 
 /* a random tree, perturbed off its constraints, with random own
  * covariances; unmeasured: the hinge (index) of the last joint without
- * encoder (-1: none); contact: a contact on the last body with an anchor
- * off the sole */
+ * encoder (-1: none); contact: a contact on the last body (2: on the root)
+ * with an anchor off the sole */
 static void setup(rng_t *r, qmb_model *m, int n, const int *parent, int unmeasured, int contact) {
   tm_tree(r, m, n, parent, 3);
   qmb_joint *jl = &m->joint[n - 2];
@@ -41,7 +41,7 @@ static void setup(rng_t *r, qmb_model *m, int n, const int *parent, int unmeasur
   }
   if (contact) {
     m->ncontact = 1;
-    m->contact[0].body = n - 1;
+    m->contact[0].body = contact == 2 ? 0 : n - 1;
     for (int i = 0; i < 3; i++) m->contact[0].pos[i] = (qmb_real)(0.05 * rng_s(r));
     rng_quat(r, m->contact[0].quat, 0.5);
   }
@@ -276,8 +276,9 @@ static void check_posterior(const qmb_model *m, int D, int nrow, qmb_real Ns[][1
 }
 #endif
 
-/* not_conv: QMB_WARN_NOT_CONVERGED (with its fault bit) is accepted too */
-static void check_projection_nc(const qmb_model *m, double gtol, int not_conv) {
+/* not_conv: QMB_WARN_NOT_CONVERGED (with its fault bit) is accepted too;
+ * the residual ends below shrink times the start's */
+static void check_projection_keep(const qmb_model *m, double gtol, int not_conv, double shrink) {
   (void)gtol; /* (float builds skip the optimality checks) */
   qmb_status st = qmb_project_pos(m, &d);
   if (not_conv && st == QMB_WARN_NOT_CONVERGED) {
@@ -289,7 +290,7 @@ static void check_projection_nc(const qmb_model *m, double gtol, int not_conv) {
   ck_assert(d.res_pos_before > 1e-4);
   ck_assert(d.iter >= 1 && d.iter <= QMB_MAX_ITER);
   /* soft constraints: the residual is what the compliance allows */
-  ck_assert_msg(d.res_pos_after < 0.5 * d.res_pos_before, "residual %g of %g",
+  ck_assert_msg(d.res_pos_after < shrink * d.res_pos_before, "residual %g of %g",
                 (double)d.res_pos_after, (double)d.res_pos_before);
 #ifndef QMB_USE_FLOAT
   static qmb_state xs[QMB_MAX_BODIES];
@@ -331,6 +332,9 @@ static void check_projection_nc(const qmb_model *m, double gtol, int not_conv) {
 #endif
 }
 
+static void check_projection_nc(const qmb_model *m, double gtol, int not_conv) {
+  check_projection_keep(m, gtol, not_conv, 0.5);
+}
 static void check_projection(const qmb_model *m, double gtol) { check_projection_nc(m, gtol, 0); }
 
 static const int two[] = {-1, 0};
@@ -351,6 +355,10 @@ START_TEST(test_two_bodies) { check_exact(11 + (uint64_t)_i, 2, two, -1, 0); }
 END_TEST
 
 START_TEST(test_chain5) { check_exact(23 + (uint64_t)_i, 5, chain5, -1, _i & 1); }
+END_TEST
+
+/* the contact on the root: its rows have no own part, only the common mode */
+START_TEST(test_root_contact) { check_exact(29 + (uint64_t)_i, 5, chain5, -1, 2); }
 END_TEST
 
 START_TEST(test_branched) { check_exact(37 + (uint64_t)_i, 6, branched, -1, _i & 1); }
@@ -527,6 +535,132 @@ START_TEST(test_factorisation_failure_keeps_estimate) {
 }
 END_TEST
 
+/* the common mode without some of its states (their rows and columns of Pc
+ * zero, as for states not in use): those stay exactly where they are and
+ * the projection is still the optimum over the others. 0: the root's
+ * rotation about x and the anchor's first position and rotation
+ * components; 1: the first two of each (the remaining third is the only
+ * one that moves) */
+static void drop_common(const int *cols, int ncol) {
+  for (int k = 0; k < ncol; k++) {
+    for (int i = 0; i < QMB_NC; i++) d.Pc[cols[k] * QMB_NC + i] = d.Pc[i * QMB_NC + cols[k]] = 0;
+  }
+  memcpy(Pc0, d.Pc, sizeof Pc0);
+  nact = 0;
+  for (int i = 0; i < QMB_NC; i++) {
+    if (d.Pc[i * QMB_NC + i] > 0) act[nact++] = i;
+  }
+}
+
+START_TEST(test_common_mode_partial) {
+  static const int c0[] = {3, QMB_CM_ANCHOR(0), QMB_CM_ANCHOR(0) + 3};
+  static const int c1[] = {
+      3, 4, QMB_CM_ANCHOR(0), QMB_CM_ANCHOR(0) + 1, QMB_CM_ANCHOR(0) + 3, QMB_CM_ANCHOR(0) + 4};
+  const int *cols = _i == 0 ? c0 : c1;
+  const int ncol = _i == 0 ? 3 : 6;
+  rng_t r = {71 + (uint64_t)_i};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, -1, 1);
+  drop_common(cols, ncol);
+  m.opt.max_lin = m.opt.max_iter;
+  check_projection_keep(&m, 2e-5, 0, 1); /* (less freedom: a larger residual) */
+  ck_assert(d.iter >= 2);
+  for (int k = 0; k < ncol; k++) {
+    ck_assert(d.scratch.dc[cols[k]] == 0);
+    ck_assert(d.Pc[cols[k] * QMB_NC + cols[k]] == 0);
+  }
+  const int free_rot = _i == 0 ? 4 : 5; /* the root rotation still in use moved */
+  ck_assert(d.scratch.dc[free_rot] != 0);
+}
+END_TEST
+
+/* Bodies whose own parts leave out their first k states (N's rows and
+ * columns zero, k = 1..5): those components of the displacements are
+ * exactly zero (the next one is not), and the result is that of the same prior made regular
+ * (variances 1e-20 instead of 0) */
+START_TEST(test_own_part_partial) {
+  static qmb_data d0;
+  static qmb_state xs[QMB_MAX_BODIES];
+  const int k = _i + 1;
+  rng_t r = {83 + (uint64_t)_i};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, -1, 0);
+  m.opt.max_lin = m.opt.max_iter;
+  for (int b = 1; b < m.nbody; b++) {
+    for (int i = 0; i < k; i++) {
+      for (int j = 0; j < 12; j++) d.N[b][i * 12 + j] = d.N[b][j * 12 + i] = 0;
+    }
+  }
+  d0 = d;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(d.iter >= 2);
+  memcpy(xs, d.x, sizeof xs);
+  for (int b = 1; b < m.nbody; b++) {
+    for (int i = 0; i < k; i++) ck_assert(d.scratch.delta[b][i] == 0);
+    ck_assert(d.scratch.delta[b][k] != 0);
+  }
+  d = d0;
+  for (int b = 1; b < m.nbody; b++) {
+    for (int i = 0; i < k; i++) d.N[b][i * 13] = (qmb_real)1e-20;
+  }
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  for (int b = 0; b < m.nbody; b++) {
+    qmb_real dx[12];
+    tm_boxminus(dx, &d.x[b], &xs[b]);
+    for (int i = 0; i < 12; i++)
+      ck_assert_msg(fabs(dx[i]) < TOL(1e-9, 1e-4), "body %d %d %g", b, i, (double)dx[i]);
+  }
+}
+END_TEST
+
+/* a pivot below opt.pivot_warn only flags QMB_FAULT_SMALL_PIVOT: the
+ * same estimate as without the warning (a threshold above every relative
+ * pivot) */
+START_TEST(test_small_pivot_flagged) {
+  static qmb_data d0;
+  static qmb_state xs[QMB_MAX_BODIES];
+  rng_t r = {97};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, -1, 1);
+  d0 = d;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(!(d.faults & QMB_FAULT_SMALL_PIVOT));
+  memcpy(xs, d.x, sizeof xs);
+  d = d0;
+  m.opt.pivot_warn = 2;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(d.faults & QMB_FAULT_SMALL_PIVOT);
+  ck_assert(d.min_pivot < 1);
+  ck_assert(memcmp(d.x, xs, sizeof(qmb_state) * (size_t)m.nbody) == 0);
+}
+END_TEST
+
+/* multipliers that overflow (a joint 1e306 m apart, float 1e34 m, held by
+ * compliances and variances of 1e-12): the solve fails and the
+ * unconstrained estimate is kept, for the positions and for the motion */
+START_TEST(test_overflow_keeps_estimate) {
+  rng_t r = {67};
+  qmb_model m;
+  setup(&r, &m, 2, two, -1, 0);
+  m.opt.comp_joint_pos = m.opt.comp_joint_rot = m.opt.comp_joint_vel = (qmb_real)1e-12;
+  qmb_la_zero(d.N[1], 144);
+  for (int i = 0; i < 12; i++) d.N[1][i * 13] = (qmb_real)1e-12;
+  qmb_real *f = _i == 0 ? &d.x[1].p[0] : &d.x[1].v[0];
+  *f += (qmb_real)TOL(1e306, 1e34);
+  static qmb_state xs[QMB_MAX_BODIES];
+  memcpy(xs, d.x, sizeof xs);
+  if (_i == 0) {
+    ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_WARN_PROJECTION);
+    ck_assert(d.faults & QMB_FAULT_POS_PROJ);
+  } else {
+    ck_assert_int_eq(qmb_project_vel(&m, &d), QMB_WARN_PROJECTION);
+    ck_assert(d.faults & QMB_FAULT_VEL_PROJ);
+  }
+  ck_assert(d.min_pivot > 0); /* (the factorisation did not fail) */
+  ck_assert(memcmp(d.x, xs, sizeof(qmb_state) * (size_t)m.nbody) == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_two_bodies, 3},
                               {test_chain5, 4},
@@ -536,6 +670,11 @@ int main(void) {
                               {test_chord_relin, 6},
                               {test_worse_refused, 1},
                               {test_motion_kalman, 2},
-                              {test_factorisation_failure_keeps_estimate, 1}};
+                              {test_factorisation_failure_keeps_estimate, 1},
+                              {test_root_contact, 2},
+                              {test_common_mode_partial, 2},
+                              {test_own_part_partial, 5},
+                              {test_small_pivot_flagged, 1},
+                              {test_overflow_keeps_estimate, 2}};
   return CHECK_RUN_TABLE("project", "core", 120, tests);
 }
