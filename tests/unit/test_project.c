@@ -661,6 +661,70 @@ START_TEST(test_overflow_keeps_estimate) {
 }
 END_TEST
 
+/* the common mode's floor after the projection: variances below
+ * opt.var_min are raised to it, flagged QMB_FAULT_COV_CLAMP; everything
+ * else as without the floor (a threshold between the posterior's
+ * variances) */
+START_TEST(test_common_floor) {
+  static qmb_data d0;
+  static qmb_real P1[QMB_NC * QMB_NC];
+  rng_t r = {89};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, -1, 1);
+  m.opt.max_lin = m.opt.max_iter;
+  d0 = d;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(!(d.body_faults[0] & QMB_FAULT_COV_CLAMP));
+  memcpy(P1, d.Pc, sizeof P1);
+  qmb_real lo = 1e30, hi = 0;
+  for (int a = 0; a < nact; a++) {
+    const qmb_real v = P1[act[a] * (QMB_NC + 1)];
+    lo = v < lo ? v : lo;
+    hi = v > hi ? v : hi;
+  }
+  const qmb_real floor = (qmb_real)sqrt((double)lo * (double)hi);
+  d = d0;
+  m.opt.var_min = floor;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(d.body_faults[0] & QMB_FAULT_COV_CLAMP);
+  int raised = 0;
+  for (int i = 0; i < QMB_NC; i++) {
+    for (int j = 0; j < QMB_NC; j++) {
+      const qmb_real v = P1[i * QMB_NC + j];
+      if (i == j && v > 0 && v < floor) {
+        ck_assert(d.Pc[i * QMB_NC + j] == floor);
+        raised++;
+      } else {
+        ck_assert(d.Pc[i * QMB_NC + j] == v);
+      }
+    }
+  }
+  ck_assert(raised > 0);
+}
+END_TEST
+
+/* a common mode that is broken before the projection (a negative variance
+ * of a state not in use, which the update leaves as it is) is not kept:
+ * re-initialised with the contact's anchor, flagged QMB_FAULT_UPDATE */
+START_TEST(test_common_broken_reset) {
+  static qmb_data dr;
+  rng_t r = {91};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, -1, 1);
+  m.opt.max_lin = m.opt.max_iter;
+  const int unused = QMB_NC - 1;
+  ck_assert(d.Pc[unused * (QMB_NC + 1)] == 0);
+  d.Pc[unused * (QMB_NC + 1)] = -1;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_OK);
+  ck_assert(d.body_faults[0] & QMB_FAULT_UPDATE);
+  dr = d;
+  qmb_cm_init(&m, &dr);
+  qmb_cm_anchor_set(&m, &dr, 0, 0, NULL, NULL);
+  ck_assert(memcmp(d.Pc, dr.Pc, sizeof d.Pc) == 0);
+  ck_assert(d.Pc[unused * (QMB_NC + 1)] == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_two_bodies, 3},
                               {test_chain5, 4},
@@ -675,6 +739,8 @@ int main(void) {
                               {test_common_mode_partial, 2},
                               {test_own_part_partial, 5},
                               {test_small_pivot_flagged, 1},
-                              {test_overflow_keeps_estimate, 2}};
+                              {test_overflow_keeps_estimate, 2},
+                              {test_common_floor, 1},
+                              {test_common_broken_reset, 1}};
   return CHECK_RUN_TABLE("project", "core", 120, tests);
 }
