@@ -143,9 +143,99 @@ START_TEST(test_predict_refuses_broken_covariance) {
 }
 END_TEST
 
+/* a state is finite when every component of p, q, v and w is */
+START_TEST(test_state_finite) {
+  rng_t r = {7};
+  qmb_model m;
+  two_bodies(&m, &r);
+  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  const qmb_state x = d.x[1];
+  ck_assert(qmb_state_finite(&x));
+  for (int k = 0; k < 13; k++) {
+    qmb_state y = x;
+    qmb_real *c = k < 3 ? &y.p[k] : k < 7 ? &y.q[k - 3] : k < 10 ? &y.v[k - 7] : &y.w[k - 10];
+    *c = (qmb_real)(k & 1 ? NAN : INFINITY);
+    ck_assert_msg(!qmb_state_finite(&y), "component %d", k);
+  }
+}
+END_TEST
+
+/* a prediction that ends off the finite numbers is refused and leaves the
+ * body as it was: from an infinite velocity (0), from a process noise whose
+ * variance overflows (1) */
+START_TEST(test_predict_refuses_overflow) {
+  rng_t r = {9};
+  qmb_model m;
+  two_bodies(&m, &r);
+  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  if (_i == 0)
+    d.x[1].v[0] = (qmb_real)INFINITY;
+  else
+    m.body[1].acc_std = (qmb_real)TOL(1e200, 1e30);
+  const qmb_state keep = d.x[1];
+  qmb_real N0[144];
+  qmb_la_copy(N0, d.N[1], 144);
+  d.body_faults[1] = 0;
+  ck_assert_int_eq(qmb_ukf_predict(&m, &d, 1, (qmb_real)0.005, NULL, NULL), QMB_WARN_NUMERIC);
+  ck_assert(d.body_faults[1] & QMB_FAULT_PREDICT);
+  ck_assert(memcmp(&keep, &d.x[1], sizeof keep) == 0);
+  ck_assert(memcmp(N0, d.N[1], sizeof N0) == 0);
+}
+END_TEST
+
+/* an updated own covariance: variances below opt.var_min (or NaN) are
+ * raised to it (0), one above the position ceiling is scaled down to it
+ * with its correlations kept, flagged QMB_FAULT_COV_CLAMP (1), a matrix
+ * that is not positive definite is refused with QMB_FAULT_UPDATE and the
+ * body keeps its covariance (2) */
+START_TEST(test_accept_cov) {
+  rng_t r = {13};
+  qmb_model m;
+  two_bodies(&m, &r);
+  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  qmb_real Nn[144], ref[144], N0[144];
+  rng_spd(&r, Nn, 12, 0.1, 1e-3);
+  qmb_la_copy(N0, d.N[1], 144);
+  d.body_faults[1] = 0;
+  if (_i == 0) {
+    for (int i = 0; i < 12; i++) Nn[i * 12 + 4] = Nn[4 * 12 + i] = 0;
+    Nn[7 * 13] = (qmb_real)NAN;
+    for (int i = 0; i < 12; i++) Nn[i * 12 + 7] = Nn[7 * 12 + i] = 0;
+    qmb_la_copy(ref, Nn, 144);
+    ref[4 * 13] = ref[7 * 13] = m.opt.var_min;
+    ck_assert_int_eq(qmb_accept_cov(&m, &d, 1, Nn), 1);
+    ck_assert(memcmp(d.N[1], ref, sizeof ref) == 0);
+    ck_assert(!(d.body_faults[1] & QMB_FAULT_COV_CLAMP));
+  } else if (_i == 1) {
+    qmb_la_copy(ref, Nn, 144);
+    for (int i = 0; i < 12; i++) Nn[i * 12 + 1] *= 10, Nn[12 + i] *= 10;
+    ck_assert(Nn[13] > 4 * m.opt.var_max_pos);
+    const double f = sqrt((double)m.opt.var_max_pos / (double)Nn[13]);
+    ck_assert_int_eq(qmb_accept_cov(&m, &d, 1, Nn), 1);
+    ck_assert(d.body_faults[1] & QMB_FAULT_COV_CLAMP);
+    ck_assert(fabs(d.N[1][13] - m.opt.var_max_pos) < TOL(1e-12, 1e-6));
+    for (int i = 0; i < 12; i++) {
+      if (i == 1) continue;
+      const double want = 10 * f * ref[i * 12 + 1];
+      ck_assert(fabs(d.N[1][i * 12 + 1] - want) < TOL(1e-12, 1e-6) * (1 + fabs(want)));
+      ck_assert(d.N[1][12 + i] == d.N[1][i * 12 + 1]);
+    }
+  } else {
+    Nn[0 * 12 + 2] = Nn[2 * 12 + 0] = 2 * sqrt((double)Nn[0] * (double)Nn[2 * 13]);
+    ck_assert_int_eq(qmb_accept_cov(&m, &d, 1, Nn), 0);
+    ck_assert(d.body_faults[1] & QMB_FAULT_UPDATE);
+    ck_assert(memcmp(d.N[1], N0, sizeof N0) == 0);
+  }
+}
+END_TEST
+
 int main(void) {
-  const check_test tests[] = {{test_partitioned_matches_full, 4},
-                              {test_first_order_matches_ukf, 2},
-                              {test_predict_refuses_broken_covariance, 1}};
+  const check_test tests[] = {
+      {test_partitioned_matches_full, 4},          {test_first_order_matches_ukf, 2},
+      {test_predict_refuses_broken_covariance, 1}, {test_state_finite, 1},
+      {test_predict_refuses_overflow, 2},          {test_accept_cov, 3}};
   return CHECK_RUN_TABLE("ukf", "core", 0, tests);
 }
