@@ -725,6 +725,50 @@ START_TEST(test_common_broken_reset) {
 }
 END_TEST
 
+/* a relinearisation only when the correction turns a body by more than
+ * opt.relin_rot: with a threshold above every turn, max_lin = max_iter
+ * gives the very estimate of max_lin = 1 (chord steps after the start's
+ * linearisation) */
+START_TEST(test_relin_threshold) {
+  static qmb_data d0;
+  static qmb_state xs[QMB_MAX_BODIES];
+  static qmb_real Ns[QMB_MAX_BODIES][144];
+  rng_t r = {43};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, 1, 1);
+  d0 = d;
+  m.opt.max_lin = 1;
+  const qmb_status st = qmb_project_pos(&m, &d);
+  const int iter = d.iter;
+  ck_assert(iter >= 2);
+  memcpy(xs, d.x, sizeof xs);
+  memcpy(Ns, d.N, sizeof Ns);
+  d = d0;
+  m.opt.max_lin = m.opt.max_iter;
+  m.opt.relin_rot = 1e3;
+  ck_assert_int_eq(qmb_project_pos(&m, &d), st);
+  ck_assert_int_eq(d.iter, iter);
+  ck_assert(memcmp(d.x, xs, sizeof(qmb_state) * (size_t)m.nbody) == 0);
+  ck_assert(memcmp(d.N, Ns, sizeof Ns) == 0);
+}
+END_TEST
+
+/* a position that is not a number: the residual says so (NaN), and the
+ * projection fails and keeps the unconstrained estimate */
+START_TEST(test_nan_state_keeps_estimate) {
+  rng_t r = {47};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, -1, 1);
+  d.x[2].p[1] = (qmb_real)NAN;
+  static qmb_state xs[QMB_MAX_BODIES];
+  memcpy(xs, d.x, sizeof xs);
+  ck_assert_int_eq(qmb_project_pos(&m, &d), QMB_WARN_PROJECTION);
+  ck_assert(d.faults & QMB_FAULT_POS_PROJ);
+  ck_assert(isnan(d.res_pos_before));
+  ck_assert(memcmp(d.x, xs, sizeof(qmb_state) * (size_t)m.nbody) == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_two_bodies, 3},
                               {test_chain5, 4},
@@ -741,6 +785,8 @@ int main(void) {
                               {test_small_pivot_flagged, 1},
                               {test_overflow_keeps_estimate, 2},
                               {test_common_floor, 1},
-                              {test_common_broken_reset, 1}};
+                              {test_common_broken_reset, 1},
+                              {test_relin_threshold, 1},
+                              {test_nan_state_keeps_estimate, 1}};
   return CHECK_RUN_TABLE("project", "core", 120, tests);
 }
