@@ -717,6 +717,144 @@ START_TEST(test_floor_rule) {
 }
 END_TEST
 
+/* the inverse of a 3 x 3 matrix in place (by cofactors), and a^T S b */
+static void ref_inv3(double S[9]) {
+  const double c[9] = {
+      S[4] * S[8] - S[5] * S[7], S[2] * S[7] - S[1] * S[8], S[1] * S[5] - S[2] * S[4],
+      S[5] * S[6] - S[3] * S[8], S[0] * S[8] - S[2] * S[6], S[2] * S[3] - S[0] * S[5],
+      S[3] * S[7] - S[4] * S[6], S[1] * S[6] - S[0] * S[7], S[0] * S[4] - S[1] * S[3]};
+  const double det = S[0] * c[0] + S[1] * c[3] + S[2] * c[6];
+  for (int i = 0; i < 9; i++) S[i] = c[i] / det;
+}
+static double quad3(const double a[3], const double S[9], const double b[3]) {
+  double t = 0;
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) t += a[i] * S[i * 3 + j] * b[j];
+  }
+  return t;
+}
+
+/* a two-body tree at rest with a random root covariance (12 states) and a
+ * random own covariance of body 1 */
+static void kf_two(qmb_model *m, rng_t *r) {
+  static const int parent[2] = {-1, 0};
+  tm_tree(r, m, 2, parent, 3);
+  ck_assert_int_eq(qmb_model_check(m), QMB_OK);
+  const qmb_real p0[3] = {0, 0, 0.5}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(m, &d, p0, q0, NULL), QMB_OK);
+  qmb_real Pr[144];
+  rng_spd(r, Pr, 12, 0.05, 1e-4);
+  qmb_la_zero(d.Pc, QMB_NC * QMB_NC);
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) d.Pc[i * QMB_NC + j] = Pr[i * 12 + j];
+  }
+  rng_spd(r, d.N[1], 12, 0.05, 1e-4);
+}
+
+/* The update of a body's own part with the common mode: a position fix of
+ * body 1 against the dense Kalman update of the two independent parts,
+ * S = Hc Pc Hc^T + H N H^T + R, Pc -= Pc Hc^T S^-1 Hc Pc and
+ * N -= N H^T S^-1 H N (Hc = H T, the transport at the body); with a floor
+ * above the posterior's smallest own variance the variances below it (of
+ * both parts) are raised to it, flagged QMB_FAULT_COV_CLAMP (variant 1) */
+START_TEST(test_own_update_dense) {
+  rng_t r = {101};
+  qmb_model m;
+  kf_two(&m, &r);
+  qmb_real H[3][QMB_NX] = {{0}}, T[144], nu[3] = {0.01, -0.02, 0.005}, rv[3] = {1e-3, 2e-3, 1e-3};
+  for (int i = 0; i < 3; i++) H[i][i] = 1;
+  qmb_cm_transport(&d, 1, T);
+  double Hc[3][QMB_NC] = {{0}}, PH[QMB_NC][3], NH[12][3], S[9], Pc1[QMB_NC * QMB_NC], N1[144];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 12; j++) Hc[i][j] = T[i * 12 + j];
+  }
+  for (int k = 0; k < QMB_NC; k++) {
+    for (int i = 0; i < 3; i++) {
+      PH[k][i] = 0;
+      for (int j = 0; j < QMB_NC; j++) PH[k][i] += d.Pc[k * QMB_NC + j] * Hc[i][j];
+      if (k < 12) NH[k][i] = d.N[1][k * 12 + i];
+    }
+  }
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      S[i * 3 + j] = NH[i][j] + (i == j ? rv[i] : 0);
+      for (int k = 0; k < QMB_NC; k++) S[i * 3 + j] += Hc[i][k] * PH[k][j];
+    }
+  }
+  ref_inv3(S);
+  for (int k = 0; k < QMB_NC; k++) {
+    for (int l = 0; l < QMB_NC; l++)
+      Pc1[k * QMB_NC + l] = d.Pc[k * QMB_NC + l] - quad3(PH[k], S, PH[l]);
+  }
+  for (int k = 0; k < 12; k++) {
+    for (int l = 0; l < 12; l++) N1[k * 12 + l] = d.N[1][k * 12 + l] - quad3(NH[k], S, NH[l]);
+  }
+  double lo = 1e30;
+  for (int k = 0; k < 12; k++) lo = N1[k * 13] < lo ? N1[k * 13] : lo;
+  if (_i == 1) m.opt.var_min = (qmb_real)(2 * lo);
+  d.body_faults[1] = 0;
+  ck_assert_int_eq(qmb_cm_update(&m, &d, 1, 3, (const qmb_real(*)[QMB_NX])H, NULL, nu, rv), QMB_OK);
+  ck_assert_int_eq((d.body_faults[1] & QMB_FAULT_COV_CLAMP) != 0, _i == 1);
+  const double vmin = _i == 1 ? 2 * lo : 0; /* (the floor of both parts) */
+  for (int k = 0; k < QMB_NC * QMB_NC; k++) {
+    const double want = k % (QMB_NC + 1) == 0 && Pc1[k] > 0 && Pc1[k] < vmin ? vmin : Pc1[k];
+    ck_assert_msg(fabs(d.Pc[k] - want) < TOL(1e-12, 1e-6), "Pc %d: %g vs %g", k, (double)d.Pc[k],
+                  want);
+  }
+  for (int k = 0; k < 144; k++) {
+    const double want = k % 13 == 0 && N1[k] < vmin ? vmin : N1[k];
+    ck_assert_msg(fabs(d.N[1][k] - want) < TOL(1e-12, 1e-6), "N %d: %g vs %g", k, (double)d.N[1][k],
+                  want);
+  }
+}
+END_TEST
+
+/* refused updates leave the estimate as it was, flagged QMB_FAULT_UPDATE:
+ * an innovation covariance that is not positive definite (negative noise
+ * variances, 0), an innovation that is not a number through the common mode
+ * (1) and, with no common mode in use, through the own part only (2), an
+ * own covariance far from positive definite whose downdate overflows (3: a
+ * huge covariance of a measured and an unmeasured state; the innovation
+ * covariance and the displacements stay finite) */
+START_TEST(test_update_refused) {
+  static qmb_data d0;
+  rng_t r = {103};
+  qmb_model m;
+  kf_two(&m, &r);
+  if (_i == 2) qmb_la_zero(d.Pc, QMB_NC * QMB_NC);
+  qmb_real H[3][QMB_NX] = {{0}}, nu[3] = {0.01, -0.02, 0.005}, rv[3] = {1e-3, 1e-3, 1e-3};
+  for (int i = 0; i < 3; i++) H[i][i] = 1;
+  if (_i == 0) rv[0] = rv[1] = rv[2] = -10;
+  if (_i == 1 || _i == 2) nu[1] = (qmb_real)NAN;
+  if (_i == 3) d.N[1][5 * 12] = d.N[1][5] = (qmb_real)TOL(1e200, 1e30);
+  d.body_faults[1] = 0;
+  d0 = d;
+  ck_assert_int_eq(qmb_cm_update(&m, &d, 1, 3, (const qmb_real(*)[QMB_NX])H, NULL, nu, rv),
+                   QMB_WARN_NUMERIC);
+  ck_assert(d.body_faults[1] & QMB_FAULT_UPDATE);
+  ck_assert(memcmp(d.x, d0.x, sizeof d.x) == 0);
+  ck_assert(memcmp(d.Pc, d0.Pc, sizeof d.Pc) == 0);
+  ck_assert(memcmp(d.N, d0.N, sizeof d.N) == 0);
+}
+END_TEST
+
+/* a root prediction whose process noise overflows the covariance is
+ * refused: QMB_FAULT_PREDICT, the root as it was */
+START_TEST(test_root_predict_overflow) {
+  static qmb_data d0;
+  rng_t r = {107};
+  qmb_model m;
+  kf_two(&m, &r);
+  m.body[0].acc_std = (qmb_real)TOL(1e200, 1e30);
+  d.body_faults[0] = 0;
+  d0 = d;
+  ck_assert_int_eq(qmb_cm_predict(&m, &d, (qmb_real)0.005, NULL, NULL), QMB_WARN_NUMERIC);
+  ck_assert(d.body_faults[0] & QMB_FAULT_PREDICT);
+  ck_assert(memcmp(&d.x[0], &d0.x[0], sizeof d.x[0]) == 0);
+  ck_assert(memcmp(d.Pc, d0.Pc, sizeof d.Pc) == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
       {test_anchor_slip_walk, 1},
@@ -727,6 +865,9 @@ int main(void) {
       {test_bias_converges, 1},
       {test_gyro_update_matches_ukf, 4},
       {test_transport_rigid_motion, 4},
+      {test_own_update_dense, 2},
+      {test_update_refused, 4},
+      {test_root_predict_overflow, 1},
 #ifndef QMB_USE_FLOAT
       {test_marginal_is_rigid_plus_own, 1},
       {test_nees_linear_toy, 1},
