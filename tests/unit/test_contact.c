@@ -379,10 +379,68 @@ START_TEST(test_fsr_readings) {
 }
 END_TEST
 
+/* the left foot 2 s in the air (0.1 s up), its cells reading offset each
+ * and cell sat (>= 0) reading opt.fsr_cell_max; the faults seen */
+static unsigned air_left(qmb_model *m, const qmb_real *enc, qmb_input *in, qmb_real offset,
+                         int sat) {
+  unsigned f = 0;
+  for (int k = 0; k < 420; k++) {
+    qmb_real e[12];
+    qmb_la_copy(e, enc, 12);
+    lift_left(e, (qmb_real)0.4 * (k < 20 ? (qmb_real)k / 20 : 1));
+    tm_biped_input(in, e, 0, 30);
+    for (int c = 0; c < 4; c++) in->fsr[c] += offset;
+    if (sat >= 0) in->fsr[sat] = m->opt.fsr_cell_max;
+    ck_assert_int_ge(qmb_step(m, &d, in), 0);
+    f |= d.faults;
+  }
+  return f;
+}
+
+/* zero tracking in the air takes no saturated reading: its cell keeps its
+ * zero, the others converge on their offsets */
+START_TEST(test_zero_tracking_skips_saturated) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  const unsigned f = air_left(&m, enc, &in, 3, 1);
+  ck_assert(f & QMB_FAULT_FSR_SAT);
+  ck_assert(d.fsr_zero[1] == 0);
+  for (int c = 0; c < 4; c++) {
+    if (c != 1) ck_assert_msg(fabs(d.fsr_zero[c] - 3) < 0.05, "zero %g", d.fsr_zero[c]);
+  }
+}
+END_TEST
+
+/* a robot with one contact has no other sole to measure its height
+ * against: no swing cue, so its sensors' zeros are not learnt in the air
+ * and their offsets stay load */
+START_TEST(test_single_contact_no_cue) {
+  qmb_model m;
+  tm_biped(&m);
+  m.ncontact = 1;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  air_left(&m, enc, &in, 3, -1);
+  for (int c = 0; c < 4; c++) ck_assert(d.fsr_zero[c] == 0);
+  ck_assert(fabs(d.contact_force[0] - 12) < 1e-4);
+}
+END_TEST
+
 int main(void) {
-  const check_test tests[] = {{test_anchor_and_release, 1},      {test_anchor_holds_foot, 1},
-                              {test_zero_tracking_converges, 1}, {test_stuck_contact_flagged, 1},
-                              {test_slip_detected, 1},           {test_slip_drop_exact, 1},
-                              {test_double_support, 1},          {test_fsr_readings, 1}};
+  const check_test tests[] = {{test_anchor_and_release, 1},
+                              {test_anchor_holds_foot, 1},
+                              {test_zero_tracking_converges, 1},
+                              {test_stuck_contact_flagged, 1},
+                              {test_slip_detected, 1},
+                              {test_slip_drop_exact, 1},
+                              {test_double_support, 1},
+                              {test_fsr_readings, 1},
+                              {test_zero_tracking_skips_saturated, 1},
+                              {test_single_contact_no_cue, 1}};
   return CHECK_RUN_TABLE("contact", "core", 30, tests);
 }
