@@ -855,6 +855,77 @@ START_TEST(test_root_predict_overflow) {
 }
 END_TEST
 
+/* an anchor placed at a given pose takes it (both given; with one of them
+ * missing the sole's); placed at the sole's own pose it is the default
+ * placement, covariance and all */
+START_TEST(test_anchor_set_given_pose) {
+  static qmb_data d0, dr;
+  TM_BIPED_STAND(m, d, enc);
+  (void)enc;
+  d0 = d;
+  qmb_real sp[3], sq[4];
+  qmb_contact_sole(&m, &d, 0, sp, sq);
+  qmb_cm_anchor_set(&m, &d, 0, 1, NULL, NULL);
+  dr = d;
+  d = d0;
+  qmb_cm_anchor_set(&m, &d, 0, 1, sp, sq);
+  ck_assert(memcmp(d.Pc, dr.Pc, sizeof d.Pc) == 0);
+  ck_assert(memcmp(d.anchor_pos[0], dr.anchor_pos[0], sizeof d.anchor_pos[0]) == 0);
+  ck_assert(memcmp(d.anchor_quat[0], dr.anchor_quat[0], sizeof d.anchor_quat[0]) == 0);
+  d = d0;
+  const qmb_real pos[3] = {0.3, -0.1, 0.02}, quat[4] = {0, 1, 0, 0};
+  qmb_cm_anchor_set(&m, &d, 0, 1, pos, NULL); /* (the sole's) */
+  ck_assert(memcmp(d.anchor_pos[0], dr.anchor_pos[0], sizeof d.anchor_pos[0]) == 0);
+  ck_assert(memcmp(d.Pc, dr.Pc, sizeof d.Pc) == 0);
+  d = d0;
+  qmb_cm_anchor_set(&m, &d, 0, 1, pos, quat);
+  for (int i = 0; i < 3; i++) ck_assert(d.anchor_pos[0][i] == pos[i]);
+  for (int i = 0; i < 4; i++) ck_assert(d.anchor_quat[0][i] == quat[i]);
+  ck_assert(memcmp(d.Pc, dr.Pc, sizeof d.Pc) != 0); /* (the lever arm changed) */
+  ck_assert_int_ge(qmb_cm_check(&m, &d), 0);
+}
+END_TEST
+
+/* the common mode's check: a NaN in the upper triangle or a negative
+ * variance is broken (-1); a NaN in the lower one does not count (mirrored
+ * from the upper) */
+START_TEST(test_cm_check_broken) {
+  static qmb_data d0;
+  rng_t r = {109};
+  qmb_model m;
+  kf_two(&m, &r);
+  d0 = d;
+  ck_assert_int_eq(qmb_cm_check(&m, &d), 0);
+  d = d0;
+  d.Pc[2 * QMB_NC + 5] = (qmb_real)NAN;
+  ck_assert_int_eq(qmb_cm_check(&m, &d), -1);
+  d = d0;
+  d.Pc[5 * QMB_NC + 2] = (qmb_real)NAN;
+  ck_assert_int_eq(qmb_cm_check(&m, &d), 0);
+  ck_assert(d.Pc[5 * QMB_NC + 2] == d.Pc[2 * QMB_NC + 5]);
+  d = d0;
+  d.Pc[20 * (QMB_NC + 1)] = -1;
+  ck_assert_int_eq(qmb_cm_check(&m, &d), -1);
+}
+END_TEST
+
+/* the hygiene without a mask of velocity-like states: every ceiling is
+ * opt.var_max_pos (with the mask a velocity's is var_max_vel) */
+START_TEST(test_hygiene_no_mask) {
+  qmb_model m;
+  qmb_default_options(&m.opt);
+  const qmb_real v = (qmb_real)(0.5 * (m.opt.var_max_pos + m.opt.var_max_vel));
+  qmb_real P[4] = {v, 0, 0, v};
+  const unsigned char mask[2] = {0, 1};
+  ck_assert_int_eq(qmb_cm_hygiene(&m.opt, P, 2, mask), 1);
+  ck_assert(fabs(P[0] - m.opt.var_max_pos) < TOL(1e-12, 1e-6) && P[3] == v);
+  P[0] = P[3] = v;
+  ck_assert_int_eq(qmb_cm_hygiene(&m.opt, P, 2, NULL), 1);
+  ck_assert(fabs(P[0] - m.opt.var_max_pos) < TOL(1e-12, 1e-6));
+  ck_assert(fabs(P[3] - m.opt.var_max_pos) < TOL(1e-12, 1e-6));
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
       {test_anchor_slip_walk, 1},
@@ -868,6 +939,9 @@ int main(void) {
       {test_own_update_dense, 2},
       {test_update_refused, 4},
       {test_root_predict_overflow, 1},
+      {test_anchor_set_given_pose, 1},
+      {test_cm_check_broken, 1},
+      {test_hygiene_no_mask, 1},
 #ifndef QMB_USE_FLOAT
       {test_marginal_is_rigid_plus_own, 1},
       {test_nees_linear_toy, 1},
