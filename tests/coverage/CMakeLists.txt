@@ -9,7 +9,7 @@ find_program(QMB_GCOVR gcovr)
 if(QMB_GCOVR)
   # the floors the test enforces (percent); raise them as the suites grow
   set(QMB_COVERAGE_MIN_LINE 99 CACHE STRING "coverage_unit fails below this line coverage of src/")
-  set(QMB_COVERAGE_MIN_BRANCH 96 CACHE STRING "... and below this branch coverage")
+  set(QMB_COVERAGE_MIN_BRANCH 98 CACHE STRING "... and below this branch coverage")
   add_test(NAME coverage_unit
     COMMAND ${CMAKE_COMMAND} -E env --unset=MAKEFLAGS
             bash ${CMAKE_CURRENT_SOURCE_DIR}/coverage.sh ${PROJECT_SOURCE_DIR}
