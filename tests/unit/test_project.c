@@ -725,6 +725,27 @@ START_TEST(test_common_broken_reset) {
 }
 END_TEST
 
+/* the same on the biped with one of its two contacts active: the reset
+ * re-anchors that one only, the other's states stay out of use */
+START_TEST(test_common_broken_reset_one_of_two) {
+  static qmb_data dr;
+  TM_BIPED_STAND(m, d, enc);
+  (void)enc;
+  d.contact_active[0] = 1;
+  qmb_cm_anchor_set(&m, &d, 0, 1, NULL, NULL);
+  const int unused = QMB_NC - 1;
+  ck_assert(!d.contact_active[1] && d.Pc[unused * (QMB_NC + 1)] == 0);
+  d.Pc[unused * (QMB_NC + 1)] = -1;
+  ck_assert_int_ge(qmb_project_pos(&m, &d), 0);
+  ck_assert(d.body_faults[0] & QMB_FAULT_UPDATE);
+  dr = d;
+  qmb_cm_init(&m, &dr);
+  qmb_cm_anchor_set(&m, &dr, 0, 0, NULL, NULL);
+  ck_assert(memcmp(d.Pc, dr.Pc, sizeof d.Pc) == 0);
+  for (int i = QMB_CM_ANCHOR(1); i < QMB_NC; i++) ck_assert(d.Pc[i * (QMB_NC + 1)] == 0);
+}
+END_TEST
+
 /* a relinearisation only when the correction turns a body by more than
  * opt.relin_rot: with a threshold above every turn, max_lin = max_iter
  * gives the very estimate of max_lin = 1 (chord steps after the start's
@@ -786,6 +807,7 @@ int main(void) {
                               {test_overflow_keeps_estimate, 2},
                               {test_common_floor, 1},
                               {test_common_broken_reset, 1},
+                              {test_common_broken_reset_one_of_two, 1},
                               {test_relin_threshold, 1},
                               {test_nan_state_keeps_estimate, 1}};
   return CHECK_RUN_TABLE("project", "core", 120, tests);
