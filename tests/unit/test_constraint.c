@@ -188,6 +188,39 @@ START_TEST(test_offset_after_unmeasured_refused) {
 }
 END_TEST
 
+/* the motion rows with a contact skipped: the rows of the contact made
+ * inactive, block for block (the biped standing, both feet active) */
+START_TEST(test_vel_skip_contact) {
+  static qmb_block ref[QMB_MAX_BLOCKS];
+  TM_BIPED_STAND(m, d, enc);
+  (void)enc;
+  for (int c = 0; c < 2; c++) {
+    d.contact_active[c] = 1;
+    qmb_cm_anchor_set(&m, &d, c, 1, NULL, NULL);
+  }
+  d.x[3].v[0] = (qmb_real)0.1; /* (some motion to show) */
+  int nrow_all, nrow_ref, nrow;
+  const int nall = qmb_constraint_vel(&m, &d, &nrow_all, 0);
+  d.contact_active[_i] = 0;
+  const int nref = qmb_constraint_vel(&m, &d, &nrow_ref, 0);
+  memcpy(ref, d.scratch.blk, sizeof ref);
+  d.contact_active[_i] = 1;
+  const int nblk = qmb_constraint_vel(&m, &d, &nrow, 1u << _i);
+  ck_assert_int_eq(nblk, nref);
+  ck_assert_int_eq(nrow, nrow_ref);
+  ck_assert_int_eq(nrow, nrow_all - 6);
+  ck_assert_int_eq(nblk, nall - 2);
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *a = &d.scratch.blk[k], *b = &ref[k];
+    ck_assert_int_eq(a->kind, b->kind);
+    ck_assert_int_eq(a->contact, b->contact);
+    ck_assert_int_eq(a->row0, b->row0);
+    ck_assert(memcmp(a->c, b->c, sizeof a->c) == 0);
+    ck_assert(memcmp(a->J, b->J, sizeof a->J) == 0);
+  }
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
       {test_fk_feasible, 4},
@@ -196,6 +229,7 @@ int main(void) {
       {test_pos_jacobian_numeric, 2},
 #endif
       {test_offset_after_unmeasured_refused, 1},
+      {test_vel_skip_contact, 2},
   };
   return CHECK_RUN_TABLE("constraint", "core", 0, tests);
 }
