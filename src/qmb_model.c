@@ -80,6 +80,12 @@ unsigned long qmb_model_sum(const qmb_model *m) {
  * carry their own uncertainty: placement at touchdown and a random walk
  * while loaded (slip_*). Float builds use looser numbers so the
  * factorisation keeps its precision. */
+#ifdef QMB_USE_FLOAT
+#define BY_TYPE(dbl, flt) QMB_R(flt)
+#else
+#define BY_TYPE(dbl, flt) QMB_R(dbl)
+#endif
+
 void qmb_default_options(qmb_options *o) {
   if (!o) return;
   o->dt_min = QMB_R(1e-4);
@@ -91,19 +97,12 @@ void qmb_default_options(qmb_options *o) {
   o->relin_rot = QMB_R(0.02);
   o->project_pos = 1;
   o->project_vel = 1;
-#ifdef QMB_USE_FLOAT
-  o->tol = QMB_R(2e-5);
-  o->comp_joint_pos = QMB_R(1e-7);
-  o->comp_joint_rot = QMB_R(1e-6);
-  o->pivot_warn = QMB_R(1e-5);
-  o->var_min = QMB_R(1e-10);
-#else
-  o->tol = QMB_R(1e-5);
-  o->comp_joint_pos = QMB_R(1e-8);
-  o->comp_joint_rot = QMB_R(2e-7);
-  o->pivot_warn = QMB_R(1e-10);
-  o->var_min = QMB_R(1e-14);
-#endif
+  /* the scalar type's precision sets these: BY_TYPE(double, float) */
+  o->tol = BY_TYPE(1e-5, 2e-5);
+  o->comp_joint_pos = BY_TYPE(1e-8, 1e-7);
+  o->comp_joint_rot = BY_TYPE(2e-7, 1e-6);
+  o->pivot_warn = BY_TYPE(1e-10, 1e-5);
+  o->var_min = BY_TYPE(1e-14, 1e-10);
   o->comp_contact_pos = QMB_R(1e-6);
   o->comp_contact_rot = QMB_R(1e-4);
   o->comp_joint_vel = QMB_R(1e-6);
