@@ -57,39 +57,9 @@ static void cm_input(const qmb_model *m, const qmb_data *d, const qmb_imu *imu, 
   for (int i = 0; i < 3; i++) ac[i] = acc[i] - d->acc_bias[i];
   qmb_quat_rotate(acc_b, imu->quat, ac);
   for (int i = 0; i < 3; i++) r_imu[i] = imu->pos[i] - m->body[0].ipos[i];
-  qmb_real qc[4], Rc[9];
+  qmb_real qc[4];
   qmb_quat_mul(qc, d->x[0].q, imu->quat);
-  qmb_quat_to_mat(Rc, qc);
-  qmb_la_copy(C, Rc, 9);
-}
-
-/* the sigma points' deviations of (z', a) from their means, their
- * covariance S (nf x nf, stride 9) and the gain K = P_zz^-1 Cov(z, (z', a))
- * = Lz^-T E / 2, E[c] = f(+c) - f(-c) */
-static void cm_point_cov(const qmb_real Lz[36], const qmb_real dz[13][6], const qmb_real e[13][3],
-                         const qmb_real a[13][3], const qmb_real em[3], const qmb_real am[3],
-                         int nf, qmb_real w0, qmb_real wi, qmb_real S[81], qmb_real K[6][9]) {
-  qmb_real Z[13][9];
-  for (int k = 0; k < 13; k++) {
-    for (int i = 0; i < 3; i++) {
-      Z[k][i] = e[k][i] - em[i];
-      Z[k][3 + i] = dz[k][3 + i];
-      Z[k][6 + i] = nf > 6 ? a[k][i] - am[i] : 0;
-    }
-  }
-  for (int i = 0; i < nf; i++) {
-    for (int j = i; j < nf; j++) {
-      qmb_real t = 0;
-      for (int k = 1; k < 13; k++) t += Z[k][i] * Z[k][j];
-      S[i * 9 + j] = S[j * 9 + i] = wi * t + w0 * Z[0][i] * Z[0][j];
-    }
-  }
-  for (int j = 0; j < nf; j++) {
-    qmb_real col[6];
-    for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
-    qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
-    for (int i = 0; i < 6; i++) K[i][j] = col[i];
-  }
+  qmb_quat_to_mat(C, qc);
 }
 
 /* Pn = the propagated common-mode covariance before the process noise:
@@ -208,8 +178,8 @@ qmb_status qmb_cm_predict(const qmb_model *m, qmb_data *d, qmb_real dt, const qm
   qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
   qmb_real S[81], K[6][9];
   const int nf = acc ? 9 : 6;
-  cm_point_cov(Lz, (const qmb_real(*)[6])dz, (const qmb_real(*)[3])e, (const qmb_real(*)[3])a, em,
-               am, nf, w0, wi, S, K);
+  qmb_ukf_point_stats(Lz, (const qmb_real(*)[6])dz, (const qmb_real(*)[3])e,
+                      (const qmb_real(*)[3])a, em, am, acc != NULL, w0, wi, S, K);
   cm_propagate_cov(d, (const qmb_real(*)[9])K, S, nf, dt, C, acc != NULL);
   cm_process_noise(m, d, imu, acc != NULL, dt);
   /* the mean */

@@ -63,6 +63,13 @@ void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L
  * acceleration spread, and its angular-acceleration spread */
 void qmb_add_input_noise(const qmb_body *bd, const qmb_imu *imu, int has_acc, qmb_real dt,
                          qmb_real *P, int n);
+/* the statistics of the 13 propagated points of qmb_ukf_rot_points (Lz: the
+ * factor of lam * P_zz; has_acc: with the input a): their covariance S of
+ * (z', a) (nf x nf, stride 9; nf = 9 with the input, else 6) and the gain
+ * K = P_zz^-1 Cov(z, (z', a)) (6 x nf) */
+void qmb_ukf_point_stats(const qmb_real Lz[36], const qmb_real dz[13][6], const qmb_real e[13][3],
+                         const qmb_real a[13][3], const qmb_real em[3], const qmb_real am[3],
+                         int has_acc, qmb_real w0, qmb_real wi, qmb_real S[81], qmb_real K[6][9]);
 /* the propagated mean of a body's UKF from its points' means: p += dt v +
  * dt^2/2 am, v += dt am, q = q0 [+] em (qmb_ukf_rot_points) */
 void qmb_ukf_mean(qmb_state *xn, const qmb_state *x, qmb_real dt, const qmb_real q0[4],

@@ -172,14 +172,13 @@ void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L
   }
 }
 
-/* the deviations of the propagated points from their means, Z[k] = (z' (6),
- * then the input a (3)) (w' = w: its deviations are the points' own, mean
- * 0), and their weighted covariance S (nf x nf, stride 9: nf = 9 with an
- * input, else 6) */
-static void point_moments(qmb_real dz[13][6], qmb_real e[13][3], qmb_real a[13][3],
-                          const qmb_real em[3], const qmb_real am[3], int has_acc, qmb_real w0,
-                          qmb_real wi, qmb_real Z[13][9], qmb_real S[81]) {
+void qmb_ukf_point_stats(const qmb_real Lz[36], const qmb_real dz[13][6], const qmb_real e[13][3],
+                         const qmb_real a[13][3], const qmb_real em[3], const qmb_real am[3],
+                         int has_acc, qmb_real w0, qmb_real wi, qmb_real S[81], qmb_real K[6][9]) {
   const int ns = 2 * 6 + 1;
+  /* the deviations Z[k] = (z' (6), then the input a (3)) (w' = w: its
+   * deviations are the points' own, mean 0) */
+  qmb_real Z[13][9];
   for (int k = 0; k < ns; k++) {
     for (int i = 0; i < 3; i++) {
       Z[k][i] = e[k][i] - em[i];
@@ -196,22 +195,21 @@ static void point_moments(qmb_real dz[13][6], qmb_real e[13][3], qmb_real a[13][
       S[i * 9 + j] = S[j * 9 + i] = wi * t + w0 * Z[0][i] * Z[0][j];
     }
   }
-}
-
-/* U = F Sigma_yz K: the propagated y's covariance with z' (cols 0..5) and
- * with a (cols 6..8), nf columns */
-static void cross_cov(const qmb_real *P, const qmb_real Lz[36], qmb_real Z[13][9], int nf,
-                      qmb_real dt, qmb_real U[6][9]) {
   /* K = Sigma_zz^-1 Cov(z, (z', a)). The points are z +- Lz e_c with
    * Lz Lz^T = lam Sigma_zz, so Cov(z, f) = wi Lz E with E[c] = f(+c) - f(-c),
    * and K = lam wi Lz^-T E = Lz^-T E / 2: one back substitution a column */
-  qmb_real K[6][9];
   for (int j = 0; j < nf; j++) {
     qmb_real col[6];
     for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
     qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
     for (int i = 0; i < 6; i++) K[i][j] = col[i];
   }
+}
+
+/* U = F Sigma_yz K: the propagated y's covariance with z' (cols 0..5) and
+ * with a (cols 6..8), nf columns */
+static void cross_cov(const qmb_real *P, const qmb_real K[6][9], int nf, qmb_real dt,
+                      qmb_real U[6][9]) {
   /* U = Sigma_yz K: Cov(y, z') (cols 0..5) and Cov(y, a) (cols 6..8) */
   for (int i = 0; i < 6; i++) {
     for (int j = 0; j < nf; j++) {
@@ -279,9 +277,10 @@ qmb_status qmb_ukf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt, 
    * to the propagated centre */
   qmb_real q0[4], dz[13][6], e[13][3], a[13][3], em[3], am[3];
   qmb_ukf_rot_points(m, x, Lz, dt, w0, wi, acc ? acc_b : NULL, r_imu, q0, dz, e, a, em, am);
-  qmb_real Z[13][9], S[81], U[6][9];
-  point_moments(dz, e, a, em, am, acc != NULL, w0, wi, Z, S);
-  cross_cov(P, Lz, Z, acc ? 9 : 6, dt, U);
+  qmb_real S[81], K[6][9], U[6][9];
+  qmb_ukf_point_stats(Lz, (const qmb_real(*)[6])dz, (const qmb_real(*)[3])e,
+                      (const qmb_real(*)[3])a, em, am, acc != NULL, w0, wi, S, K);
+  cross_cov(P, (const qmb_real(*)[9])K, acc ? 9 : 6, dt, U);
   qmb_real *Pn = d->scratch.Pn;
   predicted_cov(P, U, S, acc != NULL, dt, Pn);
   qmb_add_input_noise(bd, imu, acc != NULL, dt, Pn, NX);

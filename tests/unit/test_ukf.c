@@ -27,6 +27,13 @@ static void random_body1(rng_t *r, const qmb_model *m, qmb_real P[144], double s
   ck_assert_int_eq(qmb_set_body(m, &d, 1, &x, P), QMB_OK);
 }
 
+/* two_bodies, reset at the origin, upright, every hinge at 0 */
+static void two_bodies_reset(qmb_model *m, rng_t *r) {
+  two_bodies(m, r);
+  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(m, &d, p0, q0, NULL), QMB_OK);
+}
+
 /* the partitioned transform agrees with the unscented transform over all 12
  * error states, for a free limb and for one driven by an accelerometer
  * mounted off its centre of mass with a rotated mount */
@@ -125,9 +132,7 @@ END_TEST
 START_TEST(test_predict_refuses_broken_covariance) {
   rng_t r = {5};
   qmb_model m;
-  two_bodies(&m, &r);
-  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  two_bodies_reset(&m, &r);
   qmb_state keep = d.x[1];
   d.N[1][3 * 13] = -1; /* a rotation variance < 0: no factor */
   ck_assert_int_eq(qmb_ukf_predict(&m, &d, 1, (qmb_real)0.005, NULL, NULL), QMB_WARN_NUMERIC);
@@ -147,9 +152,7 @@ END_TEST
 START_TEST(test_state_finite) {
   rng_t r = {7};
   qmb_model m;
-  two_bodies(&m, &r);
-  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  two_bodies_reset(&m, &r);
   const qmb_state x = d.x[1];
   ck_assert(qmb_state_finite(&x));
   for (int k = 0; k < 13; k++) {
@@ -167,9 +170,7 @@ END_TEST
 START_TEST(test_predict_refuses_overflow) {
   rng_t r = {9};
   qmb_model m;
-  two_bodies(&m, &r);
-  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  two_bodies_reset(&m, &r);
   if (_i == 0)
     d.x[1].v[0] = (qmb_real)INFINITY;
   else
@@ -193,9 +194,7 @@ END_TEST
 START_TEST(test_accept_cov) {
   rng_t r = {13};
   qmb_model m;
-  two_bodies(&m, &r);
-  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  two_bodies_reset(&m, &r);
   qmb_real Nn[144], ref[144], N0[144];
   rng_spd(&r, Nn, 12, 0.1, 1e-3);
   qmb_la_copy(N0, d.N[1], 144);
