@@ -95,6 +95,11 @@ void qmb_la_symmetrize(qmb_real *A, int n) {
  * the x87) */
 int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel) {
   qmb_real inv[QMB_LA_MAX_N];
+  return qmb_la_chol_env_r(A, n, lda, first, min_rel, inv, 0);
+}
+
+int qmb_la_chol_env_r(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel,
+                      qmb_real *inv, int from) {
   qmb_real *row[QMB_LA_MAX_N]; /* where each row starts */
   int fst[QMB_LA_MAX_N];
   qmb_real mr = 1;
@@ -103,7 +108,7 @@ int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min
     row[i] = A + qmb_la_row(i, lda);
     fst[i] = first ? first[i] : 0;
   }
-  for (int i = 0; i < n; i++) {
+  for (int i = from > 0 ? from : 0; i < n; i++) {
     qmb_real *ri = row[i];
     const int fi = fst[i];
     for (int k = 0; k < fi; k++) ri[k] = 0;
@@ -170,37 +175,39 @@ void qmb_la_chol_inv_env(qmb_real *L, int n, int lda, const int *first, int j0, 
   }
 }
 
-void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b,
-                          int from) {
+void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first,
+                          const qmb_real *rdiag, qmb_real *b, int from) {
   for (int i = from; i < n; i++) {
     const qmb_real *ri = L + qmb_la_row(i, lda);
     int k0 = first ? first[i] : 0;
     if (k0 < from) k0 = from;
     qmb_real s = b[i];
     for (int k = k0; k < i; k++) s -= ri[k] * b[k];
-    b[i] = s / ri[i];
+    b[i] = rdiag ? s * rdiag[i] : s / ri[i];
   }
 }
 
 void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int from) {
-  qmb_la_fwd_subst_env(L, n, lda, NULL, b, from);
+  qmb_la_fwd_subst_env(L, n, lda, NULL, NULL, b, from);
 }
 
-void qmb_la_back_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b) {
+void qmb_la_back_subst_env(const qmb_real *L, int n, int lda, const int *first,
+                           const qmb_real *rdiag, qmb_real *b) {
   /* row by row of L, from the last */
   for (int i = n - 1; i >= 0; i--) {
     const qmb_real *ri = L + qmb_la_row(i, lda);
-    qmb_real x = b[i] / ri[i];
+    qmb_real x = rdiag ? b[i] * rdiag[i] : b[i] / ri[i];
     b[i] = x;
     for (int k = first ? first[i] : 0; k < i; k++) b[k] -= ri[k] * x;
   }
 }
 
-void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b) {
-  qmb_la_fwd_subst_env(L, n, lda, first, b, 0);
-  qmb_la_back_subst_env(L, n, lda, first, b);
+void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first,
+                           const qmb_real *rdiag, qmb_real *b) {
+  qmb_la_fwd_subst_env(L, n, lda, first, rdiag, b, 0);
+  qmb_la_back_subst_env(L, n, lda, first, rdiag, b);
 }
 
 void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b) {
-  qmb_la_chol_solve_env(L, n, lda, NULL, b);
+  qmb_la_chol_solve_env(L, n, lda, NULL, NULL, b);
 }

@@ -134,6 +134,11 @@ int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel);
  * column first[i] (first[i] <= i); the work skips those zeros. first = NULL
  * is the dense case. n <= QMB_LA_MAX_N. */
 int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel);
+/* the same, and rdiag[i] = 1 / L_ii for the solves below (a division
+ * costs four multiplications on an x87); rows [0, from) are a factor
+ * already, with their rdiag (a matrix whose rows from `from` on changed) */
+int qmb_la_chol_env_r(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel,
+                      qmb_real *rdiag, int from);
 /* the entries of A^-1 within the envelope of the factor L (first as for
  * qmb_la_chol_env), in place of L, column by column from j1 - 1 down to
  * j0: column j needs L's column j and A^-1 of the rows and columns after
@@ -142,15 +147,19 @@ int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min
  * from row and column j0 on holds A^-1 (symmetric); L's columns >= j0 are
  * gone, its columns < j0 are intact. */
 void qmb_la_chol_inv_env(qmb_real *L, int n, int lda, const int *first, int j0, int j1);
-/* solve L L^T x = b in place (b of length n) with the factor of qmb_la_chol */
+/* solve L L^T x = b in place (b of length n) with the factor of qmb_la_chol.
+ * The _env solves take the envelope (first, or NULL) and rdiag: the
+ * diagonal's reciprocals of qmb_la_chol_env_r, or NULL (divide). */
 void qmb_la_chol_solve(const qmb_real *L, int n, int lda, qmb_real *b);
-void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b);
+void qmb_la_chol_solve_env(const qmb_real *L, int n, int lda, const int *first,
+                           const qmb_real *rdiag, qmb_real *b);
 /* solve L^T x = b in place */
-void qmb_la_back_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b);
+void qmb_la_back_subst_env(const qmb_real *L, int n, int lda, const int *first,
+                           const qmb_real *rdiag, qmb_real *b);
 /* solve L y = b in place, b[0..from) known to be zero */
 void qmb_la_fwd_subst(const qmb_real *L, int n, int lda, qmb_real *b, int from);
-void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first, qmb_real *b,
-                          int from);
+void qmb_la_fwd_subst_env(const qmb_real *L, int n, int lda, const int *first,
+                          const qmb_real *rdiag, qmb_real *b, int from);
 
 /* the largest matrix the factorisation takes */
 #define QMB_LA_MAX_N (QMB_MAX_ROWS > QMB_NX_LA ? QMB_MAX_ROWS : QMB_NX_LA)

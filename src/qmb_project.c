@@ -170,8 +170,6 @@ static qmb_status pos_failed(const qmb_model *m, qmb_data *d) {
  * test after it: a foot that slipped has its rows leave the system (its
  * anchor goes to the foot after the projection). 0 on success */
 static int relinearize(const qmb_model *m, qmb_data *d, int nblk, int nrow, int gate) {
-  qmb_scratch *s = &d->scratch;
-  s->drop_fix = 0; /* the dropped rows are zero in the new factor */
   if (qmb_prj_linearize(m, d, nblk, nrow) != 0) return -1;
   if (gate) {
     unsigned sl = qmb_prj_slipped(m, d, nblk, nrow, QMB_KIND_CPOS);
@@ -220,7 +218,6 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   int nrow = 0, nblk = 0, done = 0, factored = 0, gated = 0, nlin = 0;
   d->iter = 0;
   s->drop = 0;
-  s->drop_fix = 0;
   save_start(m, d);
   for (int it = 0;; it++) {
     nblk = qmb_constraint_pos(m, d, &nrow);
@@ -276,7 +273,6 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
   qmb_scratch *s = &d->scratch;
   int nrow = 0;
   s->drop = 0;
-  s->drop_fix = 0;
   save_start(m, d);
   int nblk = qmb_constraint_vel(m, d, &nrow, 0);
   d->res_vel_before = d->res_vel_after = max_residual(d, nblk);

@@ -20,6 +20,10 @@ int qmb_prj_solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*d
 /* the position system linearised at the iterate: U, Gc, G, A, its factor,
  * the solve; 0 on success */
 int qmb_prj_linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow);
+/* A's rows from `from` (a block's first row) on assembled and factored
+ * again, with the blocks as they are now (a dropped contact's rows
+ * decoupled); the rows before are kept. 0 on success */
+int qmb_prj_refactor(const qmb_model *m, qmb_data *d, int nblk, int n, int from);
 /* out = J0 Sigma J0^T lam from the factor in s->A (the chord iterations) */
 void qmb_prj_jsj_times(qmb_data *d, int nblk, int n, const qmb_real *lam, qmb_real *out);
 /* the motion system of the current blocks, factored and solved; 0 on
@@ -39,12 +43,9 @@ static inline int qmb_prj_is_dropped(const qmb_scratch *s, const qmb_block *bk) 
 }
 /* the dropped contact's rows after a constraint evaluation: nothing */
 void qmb_prj_drop_zero(qmb_data *d, int nblk);
-/* a solve x with the full factor made the reduced system's */
-void qmb_prj_drop_correct(const qmb_scratch *s, qmb_real *x);
-/* the selected inverse's columns j0..j1-1 made the reduced system's */
-void qmb_prj_drop_inverse(qmb_scratch *s, int n, int j0, int j1);
 /* take the rows of the contacts in mask out of the factored, solved
- * system, and solve again; 0 on success */
+ * system (the factor from their first row on made again), and solve
+ * again; 0 on success */
 int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask);
 /* the contact whose blocks of kind `kind` fail the slip gate worst, as a
  * bit mask (0: none) */

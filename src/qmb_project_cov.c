@@ -15,7 +15,6 @@ static void inverse(qmb_data *d, int n, int j0) {
   QMB_ASSERT(s->inv_from >= 0); /* not after qmb_prj_cov_update_common */
   if (j0 >= s->inv_from) return;
   qmb_la_chol_inv_env(s->A, n, QMB_LA_PACKED, s->first, j0, s->inv_from);
-  qmb_prj_drop_inverse(s, n, j0, s->inv_from);
   s->inv_from = j0;
 }
 

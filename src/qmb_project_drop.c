@@ -4,17 +4,13 @@
  * projection).
  *
  * A slipped contact's foot moved against its anchor, so the anchor holds
- * no information in this step; removing its rows K needs no new
- * factorisation: with Z = A^-1,
- *   lambda_r' = lambda_r - Z_rK Z_KK^-1 lambda_K,   lambda_K' = 0
- * solves the reduced system A_rr lambda_r' = r_r whatever r_K is, and
- *   (A_rr)^-1 = Z_rr - Z_rK Z_KK^-1 Z_Kr.
- * V = Z_{:,K} (|K| solves with the factor) and W = Z_KK^-1 are kept while
- * the factor in A is the full system's (s->drop_fix): every solve with it
- * and its selected inverse are corrected. A later linearisation evaluates
- * the rows K as zero (drop_zero), and its factor is the reduced system's
- * own. Either way the rows K end as alpha lambda_K = 0 with alpha = 1 and
- * zero Jacobians: decoupled, no information, no gain. */
+ * no information in this step. Its rows K become decoupled rows of the
+ * identity (zero Jacobians, compliance 1, zero right-hand side: lambda_K =
+ * 0), which is the reduced system with K taken out. The factor's rows
+ * before K do not depend on them, so only the rows from K's first on are
+ * assembled and factored again (the contacts sit in the middle of the
+ * block order: about half of the system). A later linearisation evaluates
+ * the rows K as zero too (drop_zero). */
 #include "qmb_project.h"
 
 /* the dropped contact's rows after a constraint evaluation: nothing */
@@ -32,102 +28,35 @@ void qmb_prj_drop_zero(qmb_data *d, int nblk) {
   }
 }
 
-/* x -= V W x_K, x_K = 0: a solve with the full factor made the reduced
- * system's */
-void qmb_prj_drop_correct(const qmb_scratch *s, qmb_real *x) {
-  if (!s->drop_fix) return;
-  qmb_real w[6];
-  for (int a = 0; a < s->ndrop; a++) {
-    qmb_real t = 0;
-    for (int b = 0; b < s->ndrop; b++) t += s->W[a][b] * x[s->drop_row[b]];
-    w[a] = t;
-  }
-  for (int i = 0; i < s->nrow_drop; i++) {
-    qmb_real t = 0;
-    for (int a = 0; a < s->ndrop; a++) t += s->V[i][a] * w[a];
-    x[i] -= t;
-  }
-  for (int a = 0; a < s->ndrop; a++) x[s->drop_row[a]] = 0;
-}
-
-/* the selected inverse's columns j0..j1-1, just computed from the full
- * factor, made the reduced system's: Z_ij -= (V_i W) V_j^T on the
- * envelope; the rows and columns K become the identity's */
-void qmb_prj_drop_inverse(qmb_scratch *s, int n, int j0, int j1) {
-  if (!s->drop_fix) return;
-  int in_k[QMB_MAX_ROWS] = {0};
-  for (int a = 0; a < s->ndrop; a++) in_k[s->drop_row[a]] = 1;
-  for (int i = j0; i < n; i++) {
-    const int c0 = s->first[i] > j0 ? s->first[i] : j0, c1 = i < j1 - 1 ? i : j1 - 1;
-    if (c0 > c1) continue;
-    qmb_real *Zi = s->A + AT(i, 0);
-    if (in_k[i]) {
-      for (int j = c0; j <= c1; j++) Zi[j] = (j == i);
-      continue;
-    }
-    qmb_real u[6];
-    for (int b = 0; b < s->ndrop; b++) {
-      qmb_real t = 0;
-      for (int a = 0; a < s->ndrop; a++) t += s->V[i][a] * s->W[a][b];
-      u[b] = t;
-    }
-    for (int j = c0; j <= c1; j++) {
-      if (in_k[j]) {
-        Zi[j] = 0;
-        continue;
-      }
-      qmb_real t = 0;
-      for (int b = 0; b < s->ndrop; b++) t += u[b] * s->V[j][b];
-      Zi[j] -= t;
-    }
-  }
-}
-
-/* take contact mask's rows out of the factored, solved system: V, W from
- * the factor, then the solve again (corrected) for lambda and the
- * displacements; the linearisation's copies of their Jacobians (Jlin, Gc)
- * zeroed for the covariance updates. 0 on success. */
+/* take contact mask's rows out of the factored, solved system: they
+ * become decoupled rows of the identity with a zero right-hand side, the
+ * factor is made again from their first row on (the rows before do not
+ * depend on them), then the solve again for lambda and the displacements;
+ * the linearisation's copies of their Jacobians (Jlin, Gc) zeroed for the
+ * covariance updates. 0 on success. */
 int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask) {
   qmb_scratch *s = &d->scratch;
+  int from = n;
   s->ndrop = 0;
-  s->nrow_drop = n;
-  for (int k = 0; k < nblk; k++) {
-    qmb_block *bk = &s->blk[k];
-    if (bk->contact < 0 || !(mask & (1u << bk->contact))) continue;
-    for (int i = 0; i < bk->nrow && s->ndrop < 6; i++) s->drop_row[s->ndrop++] = bk->row0 + i;
-  }
-  qmb_real v[QMB_MAX_ROWS], Vk[36];
-  for (int a = 0; a < s->ndrop; a++) {
-    const int r = s->drop_row[a];
-    qmb_la_zero(v, n);
-    v[r] = 1;
-    qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, v, r);
-    qmb_la_back_subst_env(s->A, n, QMB_LA_PACKED, s->first, v);
-    for (int i = 0; i < n; i++) s->V[i][a] = v[i];
-  }
-  for (int a = 0; a < s->ndrop; a++) {
-    for (int b = 0; b < s->ndrop; b++) Vk[a * 6 + b] = s->V[s->drop_row[a]][b];
-  }
-  if (qmb_la_chol(Vk, s->ndrop, 6, NULL) != 0) return -1;
-  for (int b = 0; b < s->ndrop; b++) {
-    qmb_real e[6] = {0};
-    e[b] = 1;
-    qmb_la_chol_solve(Vk, s->ndrop, 6, e);
-    for (int a = 0; a < s->ndrop; a++) s->W[a][b] = e[a];
-  }
   s->drop = mask;
-  s->drop_fix = 1;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
     if (!qmb_prj_is_dropped(s, bk)) continue;
+    if (bk->row0 < from) from = bk->row0;
+    s->ndrop += bk->nrow;
     memset(bk->Jlin, 0, sizeof bk->Jlin);
-    for (int i = 0; i < bk->nrow; i++) bk->comp[i] = 1;
+    memset(bk->G, 0, sizeof bk->G);
+    for (int i = 0; i < bk->nrow; i++) {
+      bk->comp[i] = 1;
+      bk->rhs[i] = 0;
+    }
   }
   for (int k = 0; k < s->ncblk; k++) {
     qmb_cblock *cb = &s->cblk[k];
     if (!qmb_prj_is_dropped(s, &s->blk[cb->blk])) continue;
     qmb_la_zero(&cb->Gc[0][0], QMB_NC * 3);
   }
+  if (qmb_prj_refactor(m, d, nblk, n, from) != 0) return -1;
   return qmb_prj_solve(m, d, nblk, n, s->delta, s->dc);
 }
 
@@ -161,7 +90,7 @@ static qmb_real contact_chi2(qmb_data *d, const qmb_block *bk, int n, qmb_real g
   for (int j = 0; j < bk->nrow; j++) {
     qmb_la_zero(Y[j] + r0, n - r0);
     Y[j][r0 + j] = 1;
-    qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, Y[j], r0);
+    qmb_la_fwd_subst_env(s->A, n, QMB_LA_PACKED, s->first, s->rdiag, Y[j], r0);
   }
   for (int i = 0; i < bk->nrow; i++) {
     for (int j = 0; j <= i; j++) {

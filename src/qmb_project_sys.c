@@ -187,8 +187,10 @@ static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
 /* A = J Sigma J^T + diag(comp) (lower triangle), n = nrow, lda = n. Blocks
  * couple through a shared body with an own covariance, and contact blocks
  * with each other: row i of A is zero left of first[i]; the factorisation
- * skips those zeros. */
-static void assemble(qmb_data *d, int nblk, int n, int sub) {
+ * skips those zeros. Only the rows from the block starting at row `from`
+ * on (the rows before stay as they are); a dropped contact's blocks are
+ * decoupled rows of the identity. */
+static void assemble(qmb_data *d, int nblk, int n, int sub, int from) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
   int first_contact = n;
@@ -208,6 +210,7 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
       }
     }
     if (bk->contact >= 0 && first_contact < f) f = first_contact;
+    if (bk->row0 < from) continue;
     for (int i = 0; i < bk->nrow; i++) {
       int r = bk->row0 + i;
       s->first[r] = f;
@@ -216,8 +219,10 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
   }
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
-    for (int l = 0; l <= k; l++) {
+    if (bk->row0 < from) continue;
+    for (int l = 0; l <= k && !qmb_prj_is_dropped(s, bk); l++) {
       const qmb_block *bl = &s->blk[l];
+      if (qmb_prj_is_dropped(s, bl)) continue;
       for (int sk = 0; sk < 2; sk++) {
         int b = bk->body[sk];
         if (!own(bk, sk)) continue;
@@ -238,12 +243,13 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
   for (int k = 0; k < s->ncblk; k++) {
     const qmb_cblock *ck = &s->cblk[k];
     const qmb_block *bk = &s->blk[ck->blk];
+    if (bk->row0 < from || qmb_prj_is_dropped(s, bk)) continue;
     qmb_unz z;
     u_nonzeros(bk, ck, &z);
     for (int l = 0; l < s->ncblk; l++) {
       const qmb_cblock *cl = &s->cblk[l];
       const qmb_block *bl = &s->blk[cl->blk];
-      if (bl->row0 > bk->row0) continue;
+      if (bl->row0 > bk->row0 || qmb_prj_is_dropped(s, bl)) continue;
       for (int i = 0; i < bk->nrow; i++) {
         qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
         int jmax = (bl == bk) ? i + 1 : bl->nrow;
@@ -253,18 +259,26 @@ static void assemble(qmb_data *d, int nblk, int n, int sub) {
   }
 }
 
-/* factor A; returns 0 on success */
-static int factor(const qmb_model *m, qmb_data *d, int n) {
+/* factor A (its rows from `from` on: the rows before are factored);
+ * returns 0 on success */
+static int factor(const qmb_model *m, qmb_data *d, int n, int from) {
   qmb_scratch *s = &d->scratch;
   qmb_real mr = 1;
   s->inv_from = n;
-  if (qmb_la_chol_env(s->A, n, QMB_LA_PACKED, s->first, &mr) != 0) {
+  if (qmb_la_chol_env_r(s->A, n, QMB_LA_PACKED, s->first, &mr, s->rdiag, from) != 0) {
     d->min_pivot = 0;
     return -1;
   }
   if (mr < d->min_pivot) d->min_pivot = mr;
   if (mr < m->opt.pivot_warn) d->faults |= QMB_FAULT_SMALL_PIVOT;
   return 0;
+}
+
+int qmb_prj_refactor(const qmb_model *m, qmb_data *d, int nblk, int n, int from) {
+  const qmb_scratch *s = &d->scratch;
+  const int sub = nblk > 0 && s->blk[0].kind >= QMB_KIND_JVEL ? 6 : 0;
+  assemble(d, nblk, n, sub, from);
+  return factor(m, d, n, from);
 }
 
 /* lambda from the blocks' rhs, then the displacements from the step's
@@ -277,8 +291,7 @@ int qmb_prj_solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*d
   for (int k = 0; k < nblk; k++) {
     for (int i = 0; i < s->blk[k].nrow; i++) s->lam[s->blk[k].row0 + i] = s->blk[k].rhs[i];
   }
-  qmb_la_chol_solve_env(s->A, n, QMB_LA_PACKED, s->first, s->lam);
-  qmb_prj_drop_correct(s, s->lam);
+  qmb_la_chol_solve_env(s->A, n, QMB_LA_PACKED, s->first, s->rdiag, s->lam);
   if (!qmb_la_finite(s->lam, n)) return -1;
   qmb_la_zero(dc, NC);
   for (int k = 0; k < s->ncblk; k++) {
@@ -390,8 +403,9 @@ int qmb_prj_linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   }
   compute_Gc(d);
   compute_G(d, nblk, 0, 0); /* (and Jlin) */
-  assemble(d, nblk, nrow, 0);
-  return factor(m, d, nrow) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1 : 0;
+  assemble(d, nblk, nrow, 0, 0);
+  return factor(m, d, nrow, 0) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1
+                                                                                             : 0;
 }
 
 /* A0 lambda - alpha lambda with A0 = L L^T (the factor in s->A): the
@@ -427,6 +441,7 @@ int qmb_prj_motion_solve(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   compute_G(d, nblk, 6, 0);
   compute_U(d, nblk, 6, s->dc_prev);
   compute_Gc(d);
-  assemble(d, nblk, nrow, 6);
-  return factor(m, d, nrow) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1 : 0;
+  assemble(d, nblk, nrow, 6, 0);
+  return factor(m, d, nrow, 0) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1
+                                                                                             : 0;
 }

@@ -201,7 +201,7 @@ void qmb_ukf_point_stats(const qmb_real Lz[36], const qmb_real dz[13][6], const 
   for (int j = 0; j < nf; j++) {
     qmb_real col[6];
     for (int c = 0; c < 6; c++) col[c] = QMB_R(0.5) * (Z[1 + c][j] - Z[7 + c][j]);
-    qmb_la_back_subst_env(Lz, 6, 6, NULL, col);
+    qmb_la_back_subst_env(Lz, 6, 6, NULL, NULL, col);
     for (int i = 0; i < 6; i++) K[i][j] = col[i];
   }
 }

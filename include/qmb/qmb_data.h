@@ -84,7 +84,8 @@ typedef struct qmb_scratch_ {
       qmb_real WK[QMB_NC][9];       /* regressions on the root's rotational states */
     } cm;
   };
-  int inv_from; /* A's rows and columns from here on hold the inverse (n: none) */
+  int inv_from;                 /* A's rows and columns from here on hold the inverse (n: none) */
+  qmb_real rdiag[QMB_MAX_ROWS]; /* 1 / the diagonal of A's factor */
   qmb_real lam[QMB_MAX_ROWS];
   int first[QMB_MAX_ROWS];                /* envelope of A: first non-zero column per row */
   qmb_real delta[QMB_MAX_BODIES][QMB_NX]; /* displacement from x0 */
@@ -93,14 +94,9 @@ typedef struct qmb_scratch_ {
   qmb_real dc_prev[QMB_NC];
   qmb_real Pn[QMB_NX * QMB_NX]; /* a body's updated covariance before acceptance */
   /* a slipped contact's rows taken out of the factored system
-   * (qmb_project_drop.c): V = A^-1 E_K (its columns of the inverse),
-   * W = (V_KK)^-1 */
-  unsigned drop;   /* contact bit mask whose rows are out (0: none) */
-  int drop_fix;    /* the factor in A still contains them: solves are corrected */
-  int ndrop;       /* |K| */
-  int nrow_drop;   /* rows of the system V belongs to */
-  int drop_row[6]; /* K: the rows */
-  qmb_real V[QMB_MAX_ROWS][6], W[6][6];
+   * (qmb_project_drop.c) */
+  unsigned drop; /* contact bit mask whose rows are out (0: none) */
+  int ndrop;     /* how many rows */
 } qmb_scratch;
 
 /* counters since qmb_reset (saturate at their maximum) */

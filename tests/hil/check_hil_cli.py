@@ -25,6 +25,9 @@ CASES = [
     (["--suite", "short", "--jobs", "0"], "not in"),
     (["--suite", "short", "--scenarios", "walk,moonwalk"], "no scenario 'moonwalk'"),
     (["--jobs", "2"], "belong to --suite"),
+    (["--seeds", "1,2"], "belong to --suite"),
+    (["--suite", "short", "--seeds", "1,x"], "not a list of seeds"),
+    (["--suite", "short", "--seeds", ""], "not a list of seeds"),
     (["--frobnicate"], "unknown option --frobnicate"),
 ]
 

@@ -250,12 +250,18 @@ START_TEST(test_slip_drop_exact) {
   qmb_model m0 = m;
   m0.opt.slip_gate = 0;
   const double tol = TOL(1e-9, 2e-4);
-  for (int proj = 0; proj < 2; proj++) {
+  static qmb_data d0;
+  d0 = d;
+  for (int t = 0; t < 3; t++) {
     /* position: the right anchor 3 cm off its foot; motion: the right leg
      * swinging about its hip at 2 rad/s (hip roll rate, bodies' angular and
-     * linear velocities alike: the foot slides at ~0.6 m/s) */
+     * linear velocities alike: the foot slides at ~0.6 m/s); position again
+     * with the left anchor off (its rows sit before the right contact's
+     * and the right leg's, which are factored again) */
+    const int proj = t == 1, c = t == 2 ? 0 : 1;
+    d = d0;
     if (proj == 0) {
-      d.anchor_pos[1][1] += (qmb_real)0.03;
+      d.anchor_pos[c][1] += (qmb_real)0.03;
     } else {
       const qmb_real w[3] = {2, 0, 0};
       qmb_real hip[3];
@@ -275,15 +281,15 @@ START_TEST(test_slip_drop_exact) {
     ck_assert_uint_eq(d.count.slips, s0 + 1);
     ck_assert(d.faults & QMB_FAULT_SLIP);
     ck_assert_int_eq(proj == 0 ? d.nrow_pos : d.nrow_vel, 42);
-    d_ref.contact_active[1] = 0;
+    d_ref.contact_active[c] = 0;
     ck_assert_int_eq(proj == 0 ? qmb_project_pos(&m0, &d_ref) : qmb_project_vel(&m0, &d_ref),
                      QMB_OK);
     ck_assert_int_eq(proj == 0 ? d_ref.nrow_pos : d_ref.nrow_vel, 42);
-    expect_same_projection(&d, &d_ref, m.nbody, 1, tol);
+    expect_same_projection(&d, &d_ref, m.nbody, c, tol);
     /* the anchor went to the foot */
     qmb_real sole[3], sq[4];
-    qmb_contact_sole(&m, &d, 1, sole, sq);
-    for (int i = 0; i < 3; i++) ck_assert(fabs(d.anchor_pos[1][i] - sole[i]) < 1e-9);
+    qmb_contact_sole(&m, &d, c, sole, sq);
+    for (int i = 0; i < 3; i++) ck_assert(fabs(d.anchor_pos[c][i] - sole[i]) < 1e-9);
   }
 }
 END_TEST

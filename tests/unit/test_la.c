@@ -131,16 +131,12 @@ START_TEST(test_finite_maxabs) {
 }
 END_TEST
 
-/* the envelope Cholesky equals the dense one on a matrix with an envelope
- * (row i zero left of first[i]), and so do its solves */
-START_TEST(test_chol_envelope) {
-  rng_t r = {4711 + (uint64_t)_i};
-  enum { N = 40 };
-  static qmb_real A[N * N], L1[N * N], L2[N * N];
-  int first[N];
+/* an SPD N x N matrix (dense storage) with a random envelope: row i zero
+ * left of first[i] */
+static void env_spd(rng_t *r, int N, qmb_real *A, int *first) {
   /* a random envelope: blocks coupling to a few earlier blocks */
   for (int i = 0; i < N; i++) {
-    int f = i - (int)(rng_u(&r) * 12);
+    int f = i - (int)(rng_u(r) * 12);
     first[i] = f < 0 ? 0 : f;
     if (i > 0 && first[i] > first[i - 1] + 6) first[i] = first[i - 1] + 6;
     if (first[i] > i) first[i] = i;
@@ -149,10 +145,11 @@ START_TEST(test_chol_envelope) {
    * first[i] and first is non-decreasing enough to keep the envelope */
   for (int i = 1; i < N; i++)
     if (first[i] < first[i - 1]) first[i] = first[i - 1];
-  static double B[N * N];
+  static double B[64 * 64];
   memset(B, 0, sizeof B);
+  ck_assert(N <= 64);
   for (int i = 0; i < N; i++)
-    for (int k = first[i]; k <= i; k++) B[i * N + k] = rng_s(&r) + (k == i ? 2.0 : 0.0);
+    for (int k = first[i]; k <= i; k++) B[i * N + k] = rng_s(r) + (k == i ? 2.0 : 0.0);
   for (int i = 0; i < N; i++) {
     for (int j = 0; j < N; j++) {
       double t = 0;
@@ -162,6 +159,16 @@ START_TEST(test_chol_envelope) {
   }
   for (int i = 0; i < N; i++)
     for (int j = 0; j < first[i]; j++) ck_assert(A[i * N + j] == 0);
+}
+
+/* the envelope Cholesky equals the dense one on a matrix with an envelope
+ * (row i zero left of first[i]), and so do its solves */
+START_TEST(test_chol_envelope) {
+  rng_t r = {4711 + (uint64_t)_i};
+  enum { N = 40 };
+  static qmb_real A[N * N], L1[N * N], L2[N * N];
+  int first[N];
+  env_spd(&r, N, A, first);
   qmb_la_copy(L1, A, N * N);
   qmb_la_copy(L2, A, N * N);
   ck_assert_int_eq(qmb_la_chol(L1, N, N, NULL), 0);
@@ -171,7 +178,7 @@ START_TEST(test_chol_envelope) {
   qmb_real b1[N], b2[N];
   for (int i = 0; i < N; i++) b1[i] = b2[i] = (qmb_real)rng_s(&r);
   qmb_la_chol_solve(L1, N, N, b1);
-  qmb_la_chol_solve_env(L2, N, N, first, b2);
+  qmb_la_chol_solve_env(L2, N, N, first, NULL, b2);
   for (int i = 0; i < N; i++)
     ck_assert(fabs(b1[i] - b2[i]) <= TOL(1e-10, 1e-2) * (1 + fabs(b1[i])));
   /* the selected inverse: A^-1 inside the envelope, from the solves of unit
@@ -205,10 +212,53 @@ START_TEST(test_chol_envelope) {
 }
 END_TEST
 
+/* the factor made again from row `from` on (the rows before kept, with
+ * their reciprocal pivots) equals a whole factorisation of the changed
+ * matrix: three rows from `from` on made decoupled rows of the identity,
+ * as a slipped contact's in the projection; and the solves with the
+ * reciprocal pivots equal those that divide */
+START_TEST(test_chol_refactor) {
+  rng_t r = {907 + (uint64_t)_i};
+  enum { N = 40 };
+  static qmb_real A[N * N], L1[N * N], L2[N * N];
+  qmb_real rd1[N], rd2[N];
+  int first[N];
+  env_spd(&r, N, A, first);
+  const int from = 5 + 7 * _i;
+  qmb_la_copy(L2, A, N * N);
+  ck_assert_int_eq(qmb_la_chol_env_r(L2, N, N, first, NULL, rd2, 0), 0);
+  for (int k = from; k < from + 3; k++) {
+    for (int j = 0; j < N; j++) A[k * N + j] = A[j * N + k] = (j == k);
+  }
+  qmb_la_copy(L1, A, N * N);
+  ck_assert_int_eq(qmb_la_chol_env_r(L1, N, N, first, NULL, rd1, 0), 0);
+  for (int i = from; i < N; i++) qmb_la_copy(L2 + i * N, A + i * N, N);
+  ck_assert_int_eq(qmb_la_chol_env_r(L2, N, N, first, NULL, rd2, from), 0);
+  for (int i = 0; i < N; i++) {
+    ck_assert(fabs(rd1[i] - rd2[i]) <= TOL(1e-12, 1e-4) * fabs(rd1[i]));
+    ck_assert(fabs(rd1[i] * L1[i * N + i] - 1) <= TOL(1e-14, 1e-6));
+    for (int j = first[i]; j <= i; j++)
+      ck_assert(fabs(L1[i * N + j] - L2[i * N + j]) <=
+                TOL(1e-12, 1e-4) * (1 + fabs(L1[i * N + j])));
+  }
+  qmb_real b1[N], b2[N];
+  for (int i = 0; i < N; i++) b1[i] = b2[i] = (qmb_real)rng_s(&r);
+  qmb_la_chol_solve_env(L1, N, N, first, NULL, b1);
+  qmb_la_chol_solve_env(L2, N, N, first, rd2, b2);
+  for (int i = 0; i < N; i++)
+    ck_assert(fabs(b1[i] - b2[i]) <= TOL(1e-10, 1e-2) * (1 + fabs(b1[i])));
+  for (int k = from; k < from + 3; k++) ck_assert(L2[k * N + k] == 1);
+}
+END_TEST
+
 int main(void) {
-  const check_test tests[] = {{test_mul, 1},           {test_vec3, 1},
-                              {test_chol_spd, 3},      {test_chol_indefinite, 1},
-                              {test_chol_envelope, 5}, {test_finite_maxabs, 1},
-                              {test_chol_inv_dense, 1}};
+  const check_test tests[] = {{test_mul, 1},
+                              {test_vec3, 1},
+                              {test_chol_spd, 3},
+                              {test_chol_indefinite, 1},
+                              {test_chol_envelope, 5},
+                              {test_finite_maxabs, 1},
+                              {test_chol_inv_dense, 1},
+                              {test_chol_refactor, 4}};
   return CHECK_RUN_TABLE("la", "core", 0, tests);
 }

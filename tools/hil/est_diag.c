@@ -133,8 +133,9 @@ void est_diag_report(const est_node *n) {
     if (f->kind == EST_KIND_QMB) {
       const qmb_counters *c = &f->d->count;
       fprintf(stderr,
-              "; touchdowns %lu, liftoffs %lu, projection failures %lu, not converged %lu\n",
-              c->touchdowns, c->liftoffs, c->proj_fail, c->not_converged);
+              "; touchdowns %lu, liftoffs %lu, slips %lu, projection failures %lu, not "
+              "converged %lu\n",
+              c->touchdowns, c->liftoffs, c->slips, c->proj_fail, c->not_converged);
     } else {
       const legodo *lo = f->lo;
       fprintf(stderr,
