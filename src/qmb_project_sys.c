@@ -48,7 +48,7 @@ static void compute_G(qmb_data *d, int nblk, int sub, int r0) {
       const qmb_real *N = d->N[bk->body[side]];
       for (int r = r0 > sub ? r0 : sub; r < sub + 6; r++) {
         const qmb_real *Nr = N + r * NX + sub;
-        for (int j = 0; j < bk->nrow; j++) bk->G[side][r][j] = jdot(bk, side, j, Nr, 1);
+        for (int j = 0; j < bk->nrow; j++) bk->G[side][r - sub][j] = jdot(bk, side, j, Nr, 1);
       }
     }
   }
@@ -190,7 +190,7 @@ static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
  * skips those zeros. Only the rows from the block starting at row `from`
  * on (the rows before stay as they are); a dropped contact's blocks are
  * decoupled rows of the identity. */
-static void assemble(qmb_data *d, int nblk, int n, int sub, int from) {
+static void assemble(qmb_data *d, int nblk, int n, int from) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
   int first_contact = n;
@@ -232,7 +232,7 @@ static void assemble(qmb_data *d, int nblk, int n, int sub, int from) {
           for (int i = 0; i < bk->nrow; i++) {
             qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
             int jmax = (l == k) ? i + 1 : bl->nrow; /* lower triangle only */
-            for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][sub][j], 3);
+            for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][0][j], 3);
           }
         }
       }
@@ -275,9 +275,7 @@ static int factor(const qmb_model *m, qmb_data *d, int n, int from) {
 }
 
 int qmb_prj_refactor(const qmb_model *m, qmb_data *d, int nblk, int n, int from) {
-  const qmb_scratch *s = &d->scratch;
-  const int sub = nblk > 0 && s->blk[0].kind >= QMB_KIND_JVEL ? 6 : 0;
-  assemble(d, nblk, n, sub, from);
+  assemble(d, nblk, n, from);
   return factor(m, d, n, from);
 }
 
@@ -403,7 +401,7 @@ int qmb_prj_linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   }
   compute_Gc(d);
   compute_G(d, nblk, 0, 0); /* (and Jlin) */
-  assemble(d, nblk, nrow, 0, 0);
+  assemble(d, nblk, nrow, 0);
   return factor(m, d, nrow, 0) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1
                                                                                              : 0;
 }
@@ -441,7 +439,7 @@ int qmb_prj_motion_solve(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   compute_G(d, nblk, 6, 0);
   compute_U(d, nblk, 6, s->dc_prev);
   compute_Gc(d);
-  assemble(d, nblk, nrow, 6, 0);
+  assemble(d, nblk, nrow, 0);
   return factor(m, d, nrow, 0) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1
                                                                                              : 0;
 }

@@ -39,18 +39,19 @@ typedef struct qmb_state_ {
 /* one block of up to 3 constraint rows touching at most two bodies
  * (internal scratch, exposed only for its size) */
 typedef struct qmb_block_ {
-  int nrow;                 /* 2 or 3 */
-  int row0;                 /* first row in the stacked system */
-  int kind;                 /* internal kind code */
-  int form;                 /* sparsity of J rows (internal): see qmb_project_sys.c */
-  int body[2];              /* body indices, -1 = none */
-  int contact;              /* contact index of a contact block, else -1 */
-  qmb_real J[2][3][6];      /* Jacobian wrt (dp, dtheta) or (dv, domega) of each body */
-  qmb_real G[2][QMB_NX][3]; /* N_body * J^T (the bodies' own parts) */
-  qmb_real Jlin[2][3][6];   /* J of the last linearisation (own coordinates) */
-  qmb_real c[3];            /* residual (constraint value) */
-  qmb_real rhs[3];          /* right-hand side of the solve */
-  qmb_real comp[3];         /* compliance added on the diagonal */
+  int nrow;               /* 2 or 3 */
+  int row0;               /* first row in the stacked system */
+  int kind;               /* internal kind code */
+  int form;               /* sparsity of J rows (internal): see qmb_project_sys.c */
+  int body[2];            /* body indices, -1 = none */
+  int contact;            /* contact index of a contact block, else -1 */
+  qmb_real J[2][3][6];    /* Jacobian wrt (dp, dtheta) or (dv, domega) of each body */
+  qmb_real G[2][6][3];    /* N_body[:, sub..sub+5] J^T (the bodies' own parts; sub 0 in
+                             the position projection, 6 in the motion one) */
+  qmb_real Jlin[2][3][6]; /* J of the last linearisation (own coordinates) */
+  qmb_real c[3];          /* residual (constraint value) */
+  qmb_real rhs[3];        /* right-hand side of the solve */
+  qmb_real comp[3];       /* compliance added on the diagonal */
 } qmb_block;
 
 /* the common-mode columns of a contact block: U = dC / d(common state)
