@@ -55,8 +55,6 @@ void qmb_ukf_rot_points(const qmb_model *m, const qmb_state *x, const qmb_real L
                         qmb_real w0, qmb_real wi, const qmb_real *acc_b, const qmb_real r_imu[3],
                         qmb_real q0[4], qmb_real dz[13][6], qmb_real e[13][3], qmb_real a[13][3],
                         qmb_real em[3], qmb_real am[3]);
-/* the mean acceleration input of eq. 2 at orientation q, angular velocity
- * w: a = R(q) acc_b + g - w x (w x R(q) r_imu) */
 /* process noise of a body's inputs on the (p, theta, v, w) rows of the n x n
  * covariance P: [dt^2/2; dt] * input noise (eq. 2 with u = mean + Gaussian
  * noise): the accelerometer's noise density (has_acc) or the body's
@@ -74,6 +72,8 @@ void qmb_ukf_point_stats(const qmb_real Lz[36], const qmb_real dz[13][6], const 
  * dt^2/2 am, v += dt am, q = q0 [+] em (qmb_ukf_rot_points) */
 void qmb_ukf_mean(qmb_state *xn, const qmb_state *x, qmb_real dt, const qmb_real q0[4],
                   const qmb_real em[3], const qmb_real am[3]);
+/* the mean acceleration input of eq. 2 at orientation q, angular velocity
+ * w: a = R(q) acc_b + g - w x (w x R(q) r_imu) */
 void qmb_acc_input(const qmb_model *m, const qmb_real q[4], const qmb_real w[3],
                    const qmb_real acc_b[3], const qmb_real r_imu[3], qmb_real a[3]);
 /* keep a 12 x 12 covariance symmetric with variances in [var_min, var_max];

@@ -45,7 +45,6 @@ int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask
     if (bk->row0 < from) from = bk->row0;
     s->ndrop += bk->nrow;
     memset(bk->Jlin, 0, sizeof bk->Jlin);
-    memset(bk->G, 0, sizeof bk->G);
     for (int i = 0; i < bk->nrow; i++) {
       bk->comp[i] = 1;
       bk->rhs[i] = 0;

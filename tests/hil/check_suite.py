@@ -2,6 +2,7 @@
 """Checks the output folder of a qmb-hil scenario suite.
 
     check_suite.py DIR --scenarios A,B,.. [--seeds N] [--filters qmb,leg_odometry,ukf]
+                   [--ahead METRIC]... [--max-mean SCENARIO:FILTER.METRIC=V]...
 
   - summary.md, summary.json and summary.png written;
   - every scenario of --scenarios ran with N seeds, every run exited 0 and
@@ -10,7 +11,10 @@
     (NEES and the gyro reference included), and every filter of --filters is
     present, never non-finite and answered every truth sample;
   - summary.json carries, per scenario and present filter, mean / min / max /
-    std of the key metrics (the NEES only for a filter with a covariance).
+    std of the key metrics (the NEES only for a filter with a covariance);
+  - --ahead METRIC: in every scenario QMB-UKF's mean over the seeds is below
+    leg odometry's; --max-mean: a scenario's mean at most V (the README's
+    figures with their margins).
 """
 import argparse
 import json
@@ -25,12 +29,42 @@ SUMMARY_METRICS = ("com_pos_err_final_m", "com_pos_err_rms_m", "yaw_err_final_ra
                    "nees.position.mean", "steps", "nan_steps")
 
 
+def mean_problems(summ, ahead, max_mean):
+    """--ahead and --max-mean on the summary's means over the seeds"""
+    fails = []
+    means = {s["name"]: s["filters"] for s in summ["scenarios"]}
+
+    def mean(scen, filt, key):
+        st = means.get(scen, {}).get(filt, {}).get(key)
+        return st["mean"] if st else None
+
+    for key in ahead:
+        for scen in means:
+            q, lo = mean(scen, "qmb", key), mean(scen, "leg_odometry", key)
+            ok = q is not None and lo is not None and q < lo
+            print("  %-18s %s: QMB-UKF %.4g, leg odometry %.4g%s" % (
+                scen, key, q if q is not None else float("nan"),
+                lo if lo is not None else float("nan"), "" if ok else "  <- not ahead"))
+            if not ok:
+                fails.append("%s %s: QMB-UKF %r not below leg odometry %r" % (scen, key, q, lo))
+    for spec in max_mean:
+        scen, rest = spec.split(":", 1)
+        name, lim = rest.split("=", 1)
+        filt, key = name.split(".", 1)
+        v = mean(scen, filt, key)
+        if v is None or not v <= float(lim):
+            fails.append("%s %s.%s: mean %r, limit %s" % (scen, filt, key, v, lim))
+    return fails
+
+
 def main(argv):
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
     ap.add_argument("--scenarios", required=True)
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--filters", default=",".join(hil_report.FILTERS))
+    ap.add_argument("--ahead", action="append", default=[])
+    ap.add_argument("--max-mean", action="append", default=[])
     a = ap.parse_args(argv[1:])
     want = [s for s in a.scenarios.split(",") if s]
     filters = [f for f in a.filters.split(",") if f]
@@ -74,6 +108,7 @@ def main(argv):
                 st = m.get(k)
                 if not st or set(st.keys()) != {"mean", "min", "max", "std", "n"} or st["n"] != a.seeds:
                     fails.append("summary.json: %s %s %s: %r" % (s["name"], f, k, st))
+    fails += mean_problems(summ, a.ahead, a.max_mean)
     if fails:
         print("FAIL:\n  " + "\n  ".join(fails))
         return 1
