@@ -352,6 +352,7 @@ static void contact_vel(const qmb_model *m, qmb_data *d, int c, int *nb, int *nr
     set_point_jac(k->J[0], s, 1);
     k = new_block(d, &nblk, nrow, QMB_KIND_CANG, f, -1, 3, o->comp_contact_angvel);
     k->contact = c;
+    k->comp[2] = o->comp_contact_angvel_yaw; /* world z: rows 0, 1 span the horizontal */
     for (int i = 0; i < 3; i++) {
       k->c[i] = xf->w[i];
       k->J[0][i][3 + i] = 1;

@@ -74,12 +74,18 @@ unsigned long qmb_model_sum(const qmb_model *m) {
  * rows ~ a sole that gives by a millimetre and rolls by 10 mrad within one
  * step; a foot "at rest" moves by 3 cm/s and turns by 0.1 rad/s (the soles
  * of a walking NAO in the simulator: 3, 4 and 10 mm/s, 0.095 rad/s RMS
- * while loaded); the encoder rates' own variance is added to the
- * angular-velocity rows (enc_noise). The slip gate: chi^2 of 25 for three
- * rows (p = 1.5e-5). Anchors
- * carry their own uncertainty: placement at touchdown and a random walk
- * while loaded (slip_*). Float builds use looser numbers so the
- * factorisation keeps its precision. */
+ * while loaded), on the horizontal axes and about the vertical alike: the
+ * realistic profile's loaded soles turn faster (0.25-0.32 rad/s RMS about
+ * x, 0.14-0.17 about y, 0.11-0.125 about z), but rows that loose let the
+ * heading drift on long walks (README.md, "measured, not taken"). The
+ * encoder rates' own variance is added to the angular-velocity rows
+ * (enc_noise). The slip gate: chi^2 of 25 for three rows (p = 1.5e-5;
+ * 20 and 16 measured, README.md). Anchors carry their own
+ * uncertainty: placement at touchdown (a new foothold's heading within 1.1
+ * degrees: in double support the kinematics of both legs tells it better
+ * than the touchdown instant does) and a random walk while loaded (slip_*).
+ * Float builds use looser numbers so the factorisation keeps its
+ * precision. */
 #ifdef QMB_USE_FLOAT
 #define BY_TYPE(dbl, flt) QMB_R(flt)
 #else
@@ -109,6 +115,7 @@ void qmb_default_options(qmb_options *o) {
   o->comp_joint_angvel = QMB_R(1e-4);
   o->comp_contact_vel = QMB_R(1e-3);
   o->comp_contact_angvel = QMB_R(1e-2);
+  o->comp_contact_angvel_yaw = QMB_R(1e-2);
   o->var_max_pos = QMB_R(1.0);
   o->var_max_vel = QMB_R(100.0);
   o->ukf_kappa = 0;
@@ -128,7 +135,7 @@ void qmb_default_options(qmb_options *o) {
   o->swing_speed = QMB_R(0.3);
   o->stuck_time = QMB_R(0.15);
   o->anchor_pos_std0 = QMB_R(1e-3);
-  o->anchor_rot_std0 = QMB_R(5e-3);
+  o->anchor_rot_std0 = QMB_R(2e-2);
   o->slip_pos = QMB_R(2e-3);
   o->slip_z = QMB_R(5e-4);
   o->slip_tilt = QMB_R(5e-3);
@@ -306,6 +313,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->comp_joint_angvel,
                              o->comp_contact_vel,
                              o->comp_contact_angvel,
+                             o->comp_contact_angvel_yaw,
                              o->pivot_warn,
                              o->var_min,
                              o->ukf_kappa,

@@ -117,15 +117,17 @@ typedef struct qmb_options_ {
   int project_pos;    /* 1: project onto position constraints (paper sec. 6) */
   int project_vel;    /* 1: project onto motion constraints (eq. 32-35) */
   /* compliances: the variances of the constraint "measurements" */
-  qmb_real comp_joint_pos;      /* joint position rows (m^2) */
-  qmb_real comp_joint_rot;      /* joint orientation rows (rad^2): encoder noise, play */
-  qmb_real comp_contact_pos;    /* contact anchor position rows (m^2) */
-  qmb_real comp_contact_rot;    /* contact anchor orientation rows (rad^2) */
-  qmb_real comp_joint_vel;      /* joint linear-velocity rows ((m/s)^2) */
-  qmb_real comp_joint_angvel;   /* joint angular-velocity rows ((rad/s)^2), added to the
+  qmb_real comp_joint_pos;          /* joint position rows (m^2) */
+  qmb_real comp_joint_rot;          /* joint orientation rows (rad^2): encoder noise, play */
+  qmb_real comp_contact_pos;        /* contact anchor position rows (m^2) */
+  qmb_real comp_contact_rot;        /* contact anchor orientation rows (rad^2) */
+  qmb_real comp_joint_vel;          /* joint linear-velocity rows ((m/s)^2) */
+  qmb_real comp_joint_angvel;       /* joint angular-velocity rows ((rad/s)^2), added to the
                                    variance of the encoder rates (enc_noise) */
-  qmb_real comp_contact_vel;    /* foot zero-velocity rows ((m/s)^2) */
-  qmb_real comp_contact_angvel; /* foot zero-angular-velocity rows ((rad/s)^2) */
+  qmb_real comp_contact_vel;        /* foot zero-velocity rows ((m/s)^2) */
+  qmb_real comp_contact_angvel;     /* foot zero-angular-velocity rows about the horizontal axes
+                                   (the sole rolls: heel strike, toe-off) ((rad/s)^2) */
+  qmb_real comp_contact_angvel_yaw; /* the row about the vertical (the sole pivots) */
   /* numerical hygiene */
   qmb_real pivot_warn;  /* Cholesky pivot below this (relative to the diagonal) flags SMALL_PIVOT */
   qmb_real var_min;     /* every state variance is kept >= this */

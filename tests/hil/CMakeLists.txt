@@ -74,10 +74,10 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   # revision) with a margin of 1.5x, rounded up; the claims of the README as
   # comparisons. A run is deterministic for a seed, so a limit fails only
   # when the behaviour changed: update the README's figure with it.
-  #   ideal twin walk: QMB 5.6 mm end, 3.2 mm RMS, yaw 0.47 deg, tilt 0.19 deg RMS,
-  #   CoM velocity 9.0 mm/s, angular velocity 0.025 rad/s, on the gyro axes
+  #   ideal twin walk: QMB 5.7 mm end, 3.2 mm RMS, yaw 0.50 deg, tilt 0.19 deg RMS,
+  #   CoM velocity 9.1 mm/s, angular velocity 0.025 rad/s, on the gyro axes
   #   0.97 / 0.93 x the raw gyro (below 1: better than the sensor), NEES
-  #   orientation 0.49, velocity 3.15;
+  #   orientation 0.50, velocity 3.15;
   #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m, tilt 13 deg
 #   RMS (its yaw, 149 deg, is not bounded: 1.5x is more than 180 deg)
   set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.0 --max qmb.nees.orientation.mean=1.5 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --max ukf.tilt_err_rms_rad=0.35 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
@@ -88,13 +88,13 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   odometry's IMU tilt is better here: 0.77 deg), 23 mm/s; leg odometry 31 mm;
   #   UKF 196 m
   set(_mis_limits "--max qmb.com_pos_err_final_m=0.035 --max qmb.tilt_err_rms_rad=0.044 --max qmb.com_vel_err_rms_mps=0.035 --max leg_odometry.com_pos_err_final_m=0.046 --max leg_odometry.tilt_err_rms_rad=0.0203 --max ukf.com_pos_err_final_m=294 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
-  #   realistic walk: QMB 138 mm end, 70 mm RMS, yaw 4.0 deg, tilt 0.74 deg RMS,
-  #   21.6 mm/s, 0.119 rad/s, on the gyro axes 1.03 / 1.02 x the raw gyro;
-  #   NEES position 34, orientation 42 (over-confident: held, not endorsed);
+  #   realistic walk: QMB 144 mm end, 72 mm RMS, yaw 4.7 deg, tilt 0.75 deg RMS,
+  #   22.0 mm/s, 0.119 rad/s, on the gyro axes 1.03 / 1.03 x the raw gyro;
+  #   NEES position 36, orientation 47 (over-confident: held, not endorsed);
   #   leg odometry 45 mm (26 mm RMS), yaw 4.2 deg, tilt 1.23 deg, 45 mm/s; UKF 72 m
   set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=1.06 --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=51 --max qmb.nees.orientation.mean=64 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
-  #   realistic collision: QMB 87 mm end, tilt 0.67 deg RMS, 20 mm/s;
-  #   yaw 3.0 deg; leg odometry 42 mm, yaw 3.1 deg, tilt 1.25 deg, 46 mm/s; UKF 81 m
+  #   realistic collision: QMB 90 mm end, tilt 0.68 deg RMS, 20 mm/s;
+  #   yaw 3.5 deg; leg odometry 42 mm, yaw 3.1 deg, tilt 1.25 deg, 46 mm/s; UKF 81 m
   set(_rcoll_limits "--max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=1.06 --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
   # experiment 1: walk 20 s at 0.07 m/s (these bounds are for the estimator's twin, qmb-sim
   # --profile ideal; the realistic robot is the scenario suite's)
@@ -153,12 +153,12 @@ ${_check} walk '${_hil}/replay' --filters ${QMB_HIL_FILTERS}")
   # the README's twelve-seed comparison (five scenarios x seeds 1-12, 60 runs,
   # about 2 min): QMB-UKF ahead of leg odometry in every scenario's mean CoM
   # error (end and RMS) and tilt RMS, and its mean CoM end error within the
-  # measured value + 10 % (measured: walk 0.136, collision 0.194, friction
-  # 0.298, hip play 0.194, slope 0.133 m)
+  # measured value + 10 % (measured: walk 0.134, collision 0.191, friction
+  # 0.297, hip play 0.186, slope 0.128 m)
   set(_seeds "1,2,3,4,5,6,7,8,9,10,11,12")
   set(_seed_scen "walk,collision,friction_0.4,hip_play_0.5deg,slope_1deg")
   add_test(NAME hil_suite_seeds
-    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --max-mean walk:qmb.com_pos_err_final_m=0.150 --max-mean collision:qmb.com_pos_err_final_m=0.214 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.328 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.214 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.147")
+    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140")
   set_tests_properties(hil_suite_seeds PROPERTIES LABELS suite TIMEOUT 900 RUN_SERIAL TRUE)
 else()
   message(STATUS "hil: qmb-sim or qmb-estimator not built; no host-in-the-loop tests")

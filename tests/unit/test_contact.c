@@ -322,7 +322,7 @@ START_TEST(test_double_support) {
    * uncertainty made tiny too) */
   m.opt.comp_joint_pos = m.opt.comp_joint_rot = m.opt.comp_contact_pos = m.opt.comp_contact_rot = 0;
   m.opt.comp_joint_vel = m.opt.comp_joint_angvel = m.opt.comp_contact_vel =
-      m.opt.comp_contact_angvel = 0;
+      m.opt.comp_contact_angvel = m.opt.comp_contact_angvel_yaw = 0;
   m.opt.slip_pos = m.opt.slip_z = m.opt.slip_tilt = m.opt.slip_yaw = 0;
   m.opt.enc_noise = 0;
   m.opt.anchor_pos_std0 = m.opt.anchor_rot_std0 = 0;

@@ -560,6 +560,34 @@ START_TEST(test_max_iter_used) {
 }
 END_TEST
 
+/* a loaded sole's zero-angular-velocity rows: the world's horizontal axes
+ * (the sole rolls) with comp_contact_angvel, the vertical (it pivots) with
+ * comp_contact_angvel_yaw */
+START_TEST(test_contact_angvel_compliance) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  m.opt.comp_contact_angvel = (qmb_real)0.09;
+  m.opt.comp_contact_angvel_yaw = (qmb_real)0.004;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  int nrow, nb = qmb_constraint_vel(&m, &d, &nrow, 0), found = 0;
+  for (int k = 0; k < nb; k++) {
+    const qmb_block *bk = &d.scratch.blk[k];
+    if (bk->kind != QMB_KIND_CANG) continue;
+    found++;
+    ck_assert_int_eq(bk->nrow, 3);
+    for (int i = 0; i < 3; i++) {
+      const double want = i < 2 ? 0.09 : 0.004;
+      ck_assert_msg(fabs((double)bk->comp[i] - want) < 1e-6 * want,
+                    "row %d: compliance %g, want %g", i, (double)bk->comp[i], want);
+      for (int j = 0; j < 6; j++) ck_assert(bk->J[0][i][j] == (j == 3 + i ? 1 : 0));
+    }
+  }
+  ck_assert_int_eq(found, 2);
+}
+END_TEST
+
 /* the joint velocity rows' compliance carries the encoder rates' variance
  * on the lever arms of the hinge offsets downstream of each hinge:
  * comp_joint_vel + sum_j |down_j|^2 var(rate) */
@@ -633,6 +661,7 @@ int main(void) {
                               {test_limb_gyro_own_update, 1},
                               {test_max_iter_used, 1},
                               {test_velocity_row_compliance, 1},
+                              {test_contact_angvel_compliance, 1},
                               {test_twist_range, 1}};
   return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }

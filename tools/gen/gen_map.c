@@ -44,6 +44,7 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(comp_joint_angvel),
     OPT_R(comp_contact_vel),
     OPT_R(comp_contact_angvel),
+    OPT_R(comp_contact_angvel_yaw),
     OPT_R(pivot_warn),
     OPT_R(var_min),
     OPT_R(var_max_pos),
