@@ -127,7 +127,7 @@ typedef struct qmb_options_ {
   qmb_real comp_contact_vel;        /* foot zero-velocity rows ((m/s)^2) */
   qmb_real comp_contact_angvel;     /* foot zero-angular-velocity rows about the horizontal axes
                                    (the sole rolls: heel strike, toe-off) ((rad/s)^2) */
-  qmb_real comp_contact_angvel_yaw; /* the row about the vertical (the sole pivots) */
+  qmb_real comp_contact_angvel_yaw; /* the row about the vertical (the sole pivots) ((rad/s)^2) */
   /* numerical hygiene */
   qmb_real pivot_warn;  /* Cholesky pivot below this (relative to the diagonal) flags SMALL_PIVOT */
   qmb_real var_min;     /* every state variance is kept >= this */

@@ -48,9 +48,14 @@ def mean_problems(summ, ahead, max_mean):
             if not ok:
                 fails.append("%s %s: QMB-UKF %r not below leg odometry %r" % (scen, key, q, lo))
     for spec in max_mean:
-        scen, rest = spec.split(":", 1)
-        name, lim = rest.split("=", 1)
-        filt, key = name.split(".", 1)
+        try:
+            scen, rest = spec.split(":", 1)
+            name, lim = rest.split("=", 1)
+            filt, key = name.split(".", 1)
+            float(lim)
+        except ValueError:
+            fails.append("--max-mean %r: not SCENARIO:FILTER.METRIC=V" % spec)
+            continue
         v = mean(scen, filt, key)
         if v is None or not v <= float(lim):
             fails.append("%s %s.%s: mean %r, limit %s" % (scen, filt, key, v, lim))
