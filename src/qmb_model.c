@@ -158,6 +158,8 @@ void qmb_default_options(qmb_options *o) {
   /* a flat floor: footholds agree within 0.5 degree and 3 mm */
   o->floor_tilt_std = QMB_R(0.01);
   o->floor_height_std = QMB_R(0.003);
+  /* the gyro's latency is the robot's, not the filter's: none unless told */
+  o->gyro_lead = 0;
 }
 
 /* a model's lengths, masses, inertias and gravity within what a robot can
@@ -337,10 +339,12 @@ static qmb_status check_options(const qmb_options *o) {
                              o->no_support_vel,
                              o->no_support_acc,
                              o->fall_tilt,
+                             o->gyro_lead,
                              o->relin_rot};
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }
+  if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX)) return QMB_ERR_MODEL;
   if (!(o->var_max_pos > o->var_min) || !(o->var_max_vel > o->var_min) || !(o->enc_max > 0) ||
       !(o->enc_rate_max > 0) || !(o->fsr_max > 0))
     return QMB_ERR_MODEL;

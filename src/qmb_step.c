@@ -114,6 +114,7 @@ qmb_status qmb_reset_(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3
   qmb_constraint_order(m, d);
   qmb_kin_update(m, d, d->enc, 0, 0);
   qmb_com_update(m, d);
+  d->gyro_lead = m->opt.gyro_lead;
   d->min_pivot = 1;
   d->initialised = 1;
   return QMB_OK;
@@ -488,6 +489,27 @@ static void shock_hold(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb
   if (d->ba_hold > 0) qmb_count(&d->count.ba_frozen);
 }
 
+/* the root gyro's rate of change on the axes accepted this step and the
+ * last (the gyro lead's extrapolation). Over a step shorter than half the
+ * lead (time-stamp jitter) the difference is taken over half the lead: the
+ * lead never extrapolates more than twice the last change, so a short
+ * step's noise does not become a spike. */
+static void gyro_rate(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt) {
+  const qmb_imu *ri = qmb_root_imu(m);
+  unsigned ok = 0;
+  if (ri) {
+    const qmb_imu_sample *s = &in->imu[ri - m->imu];
+    const qmb_real h = dt > d->gyro_lead / 2 ? dt : d->gyro_lead / 2;
+    ok = gyro_mask(ri, s);
+    for (int a = 0; a < 3; a++) {
+      const int both = (ok & d->gyro_prev_ok) >> a & 1u;
+      d->gyro_rate[a] = both ? (s->gyro[a] - d->gyro_prev[a]) / h : 0;
+      if (ok & (1u << a)) d->gyro_prev[a] = s->gyro[a];
+    }
+  }
+  d->gyro_prev_ok = ok;
+}
+
 /* the measurement updates: gyros, position fixes (input faults into *f) */
 static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt,
                           unsigned *f) {
@@ -576,6 +598,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
 
   /* 4. measurement updates */
   st = worse(st, measure(m, d, in, dt, &f));
+  gyro_rate(m, d, in, dt);
   st = worse(st, no_support(m, d, in, dt));
 
   /* 5.-6. constraints */
@@ -604,6 +627,15 @@ qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_bod
   const qmb_state *x = &d->x[body];
   qmb_real t[3], P[NX * NX];
   out->x = *x;
+  /* the gyro lead: the rate of change on the gyro's axes, in world axes */
+  const qmb_imu *ri = qmb_root_imu(m);
+  if (d->gyro_lead > 0 && ri) {
+    qmb_real q[4], lb[3], lw[3];
+    for (int a = 0; a < 3; a++) lb[a] = d->gyro_lead * d->gyro_rate[a];
+    qmb_quat_mul(q, d->x[0].q, ri->quat);
+    qmb_quat_rotate(lw, q, lb);
+    for (int a = 0; a < 3; a++) out->x.w[a] += lw[a];
+  }
   qmb_quat_rotate(t, x->q, m->body[body].ipos);
   for (int i = 0; i < 3; i++) out->frame_pos[i] = x->p[i] - t[i];
   qmb_cm_marginal(d, body, P);
@@ -611,6 +643,15 @@ qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_bod
     qmb_real v = P[i * NX + i];
     out->std[i] = v > 0 ? QMB_SQRT(v) : 0;
   }
+  return QMB_OK;
+}
+
+qmb_status qmb_set_gyro_lead(const qmb_model *m, qmb_data *d, qmb_real seconds) {
+  if (!m || !d) return QMB_ERR_NULL;
+  qmb_status chk = data_check(m, d);
+  if (chk != QMB_OK) return chk;
+  if (!(seconds >= 0) || !(seconds <= QMB_GYRO_LEAD_MAX)) return QMB_ERR_RANGE;
+  d->gyro_lead = seconds;
   return QMB_OK;
 }
 

@@ -127,7 +127,15 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in);
 /* set an input to "nothing measured" with the given dt */
 void qmb_input_clear(qmb_input *in, qmb_real dt);
 
-/* outputs */
+/* the root gyro's latency (s, 0..QMB_GYRO_LEAD_MAX; qmb_reset sets
+ * opt.gyro_lead): the filter stays on its samples' time, the angular
+ * velocities qmb_get_body reports lead it by this, on the gyro's axes, from
+ * the gyro's rate of change (the joint rates unchanged: every body by the
+ * same vector). For a robot whose IMU sample is older than its encoders'
+ * time stamp says. QMB_ERR_RANGE for a value out of range (nothing changed). */
+qmb_status qmb_set_gyro_lead(const qmb_model *m, qmb_data *d, qmb_real seconds);
+
+/* outputs; x.w leads by the gyro lead (qmb_set_gyro_lead) */
 qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_body_out *out);
 /* a body's whole 12 x 12 error covariance (dp, dtheta, dv, domega): the
  * common mode transported to the body plus its own part */

@@ -144,6 +144,13 @@ typedef struct qmb_data_ {
   qmb_real Pc[QMB_NC * QMB_NC];
   qmb_real gyro_bias[3];
   qmb_real acc_bias[3];
+  /* the root gyro's rate of change (sensor axes, rad/s^2: the difference of
+   * its last two accepted readings, 0 on an axis without them) and the lead
+   * of the reported angular velocities (qmb_set_gyro_lead) */
+  qmb_real gyro_prev[3];
+  qmb_real gyro_rate[3];
+  unsigned gyro_prev_ok; /* bit a: gyro_prev[a] is the last step's reading */
+  qmb_real gyro_lead;    /* s */
 
   /* encoders: the angles and rates used in the last step */
   qmb_real enc[QMB_MAX_ENCODERS];      /* rad, last valid value held */

@@ -167,7 +167,12 @@ typedef struct qmb_options_ {
   qmb_real floor_tilt_std;      /* rad: a new foothold's tilt against the other foot's (0: free) */
   qmb_real floor_height_std;    /* m: its height against the other foot's (0: free) */
   qmb_real slip_gate;           /* chi^2 (3 dof) of a contact block above which it slipped */
+  qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
+                         angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body) */
 } qmb_options;
+
+/* the largest gyro lead (s) */
+#define QMB_GYRO_LEAD_MAX ((qmb_real)0.1)
 
 /* the whole model */
 typedef struct qmb_model_ {

@@ -89,13 +89,15 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   UKF 196 m
   set(_mis_limits "--max qmb.com_pos_err_final_m=0.035 --max qmb.tilt_err_rms_rad=0.044 --max qmb.com_vel_err_rms_mps=0.035 --max leg_odometry.com_pos_err_final_m=0.046 --max leg_odometry.tilt_err_rms_rad=0.0203 --max ukf.com_pos_err_final_m=294 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
   #   realistic walk: QMB 144 mm end, 72 mm RMS, yaw 4.7 deg, tilt 0.75 deg RMS,
-  #   22.0 mm/s, 0.119 rad/s, on the gyro axes 1.03 / 1.03 x the raw gyro;
+  #   22.0 mm/s, 0.114 rad/s, on the gyro axes 0.67 / 0.77 x the raw gyro (the
+  #   gyro lead of the simulator's declared 5 ms IMU latency; 1.03 / 1.03 without);
   #   NEES position 36, orientation 47 (over-confident: held, not endorsed);
   #   leg odometry 45 mm (26 mm RMS), yaw 4.2 deg, tilt 1.23 deg, 45 mm/s; UKF 72 m
-  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=1.06 --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=51 --max qmb.nees.orientation.mean=64 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
-  #   realistic collision: QMB 90 mm end, tilt 0.68 deg RMS, 20 mm/s;
+  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=0.85 --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=51 --max qmb.nees.orientation.mean=64 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  #   realistic collision: QMB 90 mm end, tilt 0.68 deg RMS, 20 mm/s, on the gyro
+  #   axes 0.68 / 0.76 x the raw gyro;
   #   yaw 3.5 deg; leg odometry 42 mm, yaw 3.1 deg, tilt 1.25 deg, 46 mm/s; UKF 81 m
-  set(_rcoll_limits "--max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=1.06 --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
+  set(_rcoll_limits "--max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=0.85 --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
   # experiment 1: walk 20 s at 0.07 m/s (these bounds are for the estimator's twin, qmb-sim
   # --profile ideal; the realistic robot is the scenario suite's)
   add_test(NAME hil_walk
@@ -230,6 +232,11 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND TARGET hil_log_mangle)
             $<TARGET_FILE:qmb-estimator> $<TARGET_FILE:hil_log_mangle>
             ${CMAKE_CURRENT_BINARY_DIR}/bursts)
   set_tests_properties(hil_estimator_bursts PROPERTIES LABELS integration TIMEOUT 180)
+  add_test(NAME hil_estimator_latency
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/est_latency.sh $<TARGET_FILE:qmb-sim>
+            $<TARGET_FILE:qmb-estimator> $<TARGET_FILE:hil_log_mangle> $<TARGET_FILE:qmb-eval>
+            ${CMAKE_CURRENT_BINARY_DIR}/latency)
+  set_tests_properties(hil_estimator_latency PROPERTIES LABELS integration TIMEOUT 180)
 endif()
 if(TARGET qmb-estimator)
   add_test(NAME cli_estimator

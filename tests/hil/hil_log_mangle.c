@@ -17,6 +17,7 @@
  *   --restart K          after the sample of seq K the whole log starts again
  *                        from its first event (a restarted simulator)
  *   --seed N             seed of the offsets (default 1)
+ *   --meta-options STR   every meta_t's options text replaced by STR
  *
  * Prints "dropped N late M" and what else it did, for the test to compare
  * with the node's counters. Encoded with the generated codecs. */
@@ -31,6 +32,7 @@
 #include <lcm/eventlog.h>
 
 #include "qmb_lcm_check.h"
+#include "qmb_meta_t.h"
 #include "qmb_tool.h"
 
 #define MAX_FSR 64
@@ -55,6 +57,27 @@ static void put_sensor(const lcm_eventlog_event_t *ev, const qmb_sensor_t *s) {
   put(&e);
 }
 
+/* a meta_t with its options text replaced (one that does not decode passes
+ * unchanged) */
+static void put_meta(lcm_eventlog_event_t *ev, const char *options) {
+  static uint8_t buf[1 << 16];
+  qmb_meta_t m;
+  if (qmb_meta_t_decode(ev->data, 0, (int)ev->datalen, &m) < 0) {
+    put(ev);
+    return;
+  }
+  char *keep = m.options;
+  m.options = (char *)options;
+  int len = qmb_meta_t_encode(buf, 0, (int)sizeof buf, &m);
+  m.options = keep;
+  qmb_meta_t_decode_cleanup(&m);
+  if (len < 0) qt_die("encoding a meta_t failed");
+  lcm_eventlog_event_t e = *ev;
+  e.data = buf;
+  e.datalen = len;
+  put(&e);
+}
+
 static uint64_t g_rng = 0x2545f4914f6cdd1dull;
 static double gauss(void) { /* Box-Muller on xorshift64* */
   double u[2];
@@ -71,6 +94,7 @@ typedef struct opts_ {
   long drop, late, burst_period, burst_len;
   double fsr_offset;
   long seq_max, seq_neg, utime_min, restart;
+  const char *meta_options;
 } opts;
 
 static void parse(int argc, char **argv, opts *o) {
@@ -78,7 +102,8 @@ static void parse(int argc, char **argv, opts *o) {
       {"burst", required_argument, 0, 'b'},     {"fsr-offset", required_argument, 0, 'f'},
       {"seq-max", required_argument, 0, 'm'},   {"seq-negative", required_argument, 0, 'n'},
       {"utime-min", required_argument, 0, 'u'}, {"restart", required_argument, 0, 'r'},
-      {"seed", required_argument, 0, 's'},      {0, 0, 0, 0}};
+      {"seed", required_argument, 0, 's'},      {"meta-options", required_argument, 0, 'o'},
+      {0, 0, 0, 0}};
   memset(o, 0, sizeof *o);
   o->seq_max = o->seq_neg = o->utime_min = o->restart = -1;
   opterr = 0;
@@ -104,6 +129,7 @@ static void parse(int argc, char **argv, opts *o) {
       case 's':
         g_rng ^= (uint64_t)qt_opt_long("--seed", optarg, 0, 1000000000) * 0x9e3779b97f4a7c15ull;
         break;
+      case 'o': o->meta_options = optarg; break;
       default: qt_option_error(c, argv);
     }
   }
@@ -175,6 +201,10 @@ static int mangle_pass(const opts *o, const char *inpath, int pass, const double
     int keep = 1, hold = 0;
     if (ok) judge(o, &s, offset, n, &keep, &hold);
     if (ok && keep) put_corrupt_copies(o, ev, &s, n);
+    if (keep && o->meta_options && strcmp(ev->channel, "QMB_META") == 0) {
+      put_meta(ev, o->meta_options);
+      keep = 0;
+    }
     if (keep) {
       if (ok && o->fsr_offset > 0)
         put_sensor(ev, &s);

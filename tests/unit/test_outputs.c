@@ -3,7 +3,8 @@
  * its body, the centre-of-mass velocity of kinematic links, position fixes,
  * the noise densities and the bias random walk in the covariances, the
  * variance floor and ceiling, hinge offsets, the motion rows as derivatives
- * of the position rows, the projection's iteration bound, the twist range.
+ * of the position rows, the projection's iteration bound, the twist range,
+ * the gyro lead.
  * Each test kills a mutant of tests/mutation that the other suites let
  * live (tests/mutation/README.md). */
 #include "test_util.h"
@@ -645,6 +646,79 @@ START_TEST(test_twist_range) {
 }
 END_TEST
 
+/* the gyro lead: the reported angular velocities lead by lead x the gyro's
+ * rate of change on its axes, every body by the same vector; none without
+ * two accepted readings; over a step shorter than half the lead, no more
+ * than twice the last change; out of range refused, nothing changed */
+static void lead_diff(const qmb_model *m, qmb_real lead, qmb_real w[QMB_MAX_BODIES][3]) {
+  qmb_body_out a, b;
+  for (int k = 0; k < m->nbody; k++) {
+    ck_assert_int_eq(qmb_set_gyro_lead(m, &d, 0), QMB_OK);
+    ck_assert_int_eq(qmb_get_body(m, &d, k, &a), QMB_OK);
+    ck_assert_int_eq(qmb_set_gyro_lead(m, &d, lead), QMB_OK);
+    ck_assert_int_eq(qmb_get_body(m, &d, k, &b), QMB_OK);
+    for (int i = 0; i < 3; i++) w[k][i] = b.x.w[i] - a.x.w[i];
+  }
+}
+
+START_TEST(test_gyro_lead) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  ck_assert(d.gyro_lead == 0);
+  const qmb_real c = 2, lead = (qmb_real)0.01, dt = (qmb_real)0.005;
+  qmb_real w[QMB_MAX_BODIES][3];
+  for (int k = 0; k < 40; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].gyro[0] = c * dt * (qmb_real)k;
+    in.imu[0].gyro[1] = -c * dt * (qmb_real)k / 2;
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  lead_diff(&m, lead, w);
+  /* lead x rate in world axes (the IMU is mounted straight) */
+  qmb_real want[3];
+  const qmb_real rb[3] = {lead * c, -lead * c / 2, 0};
+  qmb_quat_rotate(want, d.x[0].q, rb);
+  for (int b = 0; b < m.nbody; b++) {
+    for (int i = 0; i < 3; i++)
+      ck_assert_msg(fabs((double)(w[b][i] - want[i])) < TOL(1e-12, 1e-6),
+                    "body %d axis %d: %g, want %g", b, i, (double)w[b][i], (double)want[i]);
+  }
+  ck_assert(fabs((double)want[0]) > 0.019);
+  /* a step of 1 ms: the change over half the lead, not over 1 ms */
+  tm_biped_input(&in, enc, 30, 30);
+  in.dt = (qmb_real)0.001;
+  in.imu[0].gyro[0] = c * dt * 40 + (qmb_real)0.002;
+  in.imu[0].gyro[1] = -c * dt * 20;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  lead_diff(&m, lead, w);
+  const qmb_real rb2[3] = {2 * (c * dt + (qmb_real)0.002), -c * dt, 0};
+  qmb_quat_rotate(want, d.x[0].q, rb2);
+  for (int i = 0; i < 3; i++) ck_assert(fabs((double)(w[0][i] - want[i])) < TOL(1e-12, 1e-6));
+  /* an axis not read this step: no lead on it, nor on the next step */
+  for (int k = 0; k < 2; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].gyro_valid = k == 0 ? 2 : 3;
+    in.imu[0].gyro[0] = (qmb_real)(0.5 + k);
+    (void)qmb_step(&m, &d, &in);
+  }
+  ck_assert(d.gyro_rate[0] == 0);
+  /* out of range: refused, the lead kept */
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, lead), QMB_OK);
+  const qmb_real bad[] = {(qmb_real)-1e-3, (qmb_real)NAN, (qmb_real)INFINITY,
+                          QMB_GYRO_LEAD_MAX * (qmb_real)1.01};
+  for (unsigned i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, bad[i]), QMB_ERR_RANGE);
+    ck_assert(d.gyro_lead == lead);
+  }
+  ck_assert_int_eq(qmb_set_gyro_lead(NULL, &d, lead), QMB_ERR_NULL);
+  /* the option sets it at reset; beyond the maximum the model is refused */
+  m.opt.gyro_lead = (qmb_real)0.02;
+  tm_biped_stand(&m, &d, enc);
+  ck_assert(d.gyro_lead == (qmb_real)0.02);
+  m.opt.gyro_lead = QMB_GYRO_LEAD_MAX * 2;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_ERR_MODEL);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_fsr_out_of_range, 1},
                               {test_acc_mount_rotation, 1},
@@ -662,6 +736,7 @@ int main(void) {
                               {test_max_iter_used, 1},
                               {test_velocity_row_compliance, 1},
                               {test_contact_angvel_compliance, 1},
-                              {test_twist_range, 1}};
+                              {test_twist_range, 1},
+                              {test_gyro_lead, 1}};
   return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }

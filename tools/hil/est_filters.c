@@ -191,7 +191,7 @@ static void legodo_states(const est_filter *f, est_states *x, qmb_estimate_t *e)
     memcpy(x->pos[b], o.body[b].pos, sizeof x->pos[b]);
     memcpy(x->quat[b], o.body[b].quat, sizeof x->quat[b]);
     memcpy(x->vel[b], o.body[b].vel, sizeof x->vel[b]);
-    memcpy(x->angvel[b], o.body[b].w, sizeof x->angvel[b]);
+    for (int k = 0; k < 3; k++) x->angvel[b][k] = o.body[b].w[k] + o.w_lead[k];
   }
   memcpy(e->com, o.com, sizeof e->com);
   memcpy(e->com_vel, o.com_vel, sizeof e->com_vel);
@@ -307,6 +307,12 @@ int est_filters_start(est_node *n, const est_sample *s, const est_truth *t) {
   for (int k = 0; k < EST_NFILT; k++) {
     uint64_t t0 = qmb_port_now_ns();
     if (start_one(&n->f[k], s, t, p, q) != 0) return -1;
+    /* the gyro's latency, as the source declares it (meta_t) */
+    est_filter *f = &n->f[k];
+    if (f->kind == EST_KIND_QMB)
+      (void)qmb_set_gyro_lead(f->t->m, f->d, (qmb_real)n->imu_latency);
+    else
+      f->lo->p.gyro_lead = n->imu_latency;
     ns[k] = qmb_port_now_ns() - t0;
   }
   /* the first estimate is the start state; its time is that of the start */

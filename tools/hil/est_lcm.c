@@ -4,6 +4,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "est_node.h"
@@ -52,6 +53,28 @@ static int copy_names(char (*dst)[EST_NAME_LEN], int cap, char *const *src, int 
   return 1;
 }
 
+/* meta_t.options' "imu_latency=S": how old the IMU samples are at their
+ * time stamp (s), the filters' gyro lead; 0 without the key. A value that
+ * is not a number within 0..QMB_GYRO_LEAD_MAX is refused (0) with a
+ * warning. */
+static double options_imu_latency(const char *opt) {
+  static const char key[] = "imu_latency=";
+  const size_t kl = sizeof key - 1;
+  for (const char *p = opt; p && (p = strstr(p, key)) != NULL; p += kl) {
+    if (p != opt && p[-1] != ' ') continue;
+    char *end;
+    const double v = strtod(p + kl, &end);
+    if (end == p + kl || (*end && *end != ' ') || !isfinite(v) || v < 0 ||
+        v > (double)QMB_GYRO_LEAD_MAX) {
+      qt_warn("meta_t: imu_latency not a number of seconds in 0..%g: ignored (no gyro lead)",
+              (double)QMB_GYRO_LEAD_MAX);
+      return 0;
+    }
+    return v;
+  }
+  return 0;
+}
+
 static void on_meta(const lcm_recv_buf_t *rb, const char *ch, void *user) {
   (void)ch;
   est_node *n = user;
@@ -83,9 +106,11 @@ static void on_meta(const lcm_recv_buf_t *rb, const char *ch, void *user) {
       n->names = nm;
       n->duration = m.duration;
       n->dt = m.dt;
+      n->imu_latency = options_imu_latency(m.options);
       est_seq_init(&n->seq, m.dt);
-      fprintf(stderr, "%s: run: model %.*s, scenario %.*s, seed %lld, dt %g s, %g s\n", qt_prog(),
-              EST_NAME_LEN, m.model, EST_NAME_LEN, m.scenario, (long long)m.seed, m.dt, m.duration);
+      fprintf(stderr, "%s: run: model %.*s, scenario %.*s, seed %lld, dt %g s, %g s, gyro lead %g s\n",
+              qt_prog(), EST_NAME_LEN, m.model, EST_NAME_LEN, m.scenario, (long long)m.seed, m.dt,
+              m.duration, n->imu_latency);
       est_filters_map(n);
     } else if (memcmp(&nm, &n->names, sizeof nm) != 0) {
       /* the names stay those of the run; a restart of the source adopts these */

@@ -111,7 +111,8 @@ typedef struct est_node_ {
   int names_pending;
   double next_duration, next_dt;
   int64_t last_meta_utime;
-  int restart_hint; /* a meta_t from before the last sample taken */
+  double imu_latency; /* s: the first meta_t's "imu_latency=" (the filters' gyro lead) */
+  int restart_hint;   /* a meta_t from before the last sample taken */
   long metas, meta_refused;
 
   /* samples not yet processed; truths by seq */

@@ -28,17 +28,18 @@ void legodo_default_params(legodo_params *p) {
   p->vel_cutoff = 15.0;
   p->angvel_cutoff = 5.0;
   p->level_anchor = 1;
+  p->gyro_lead = 0;
 }
 
 static int params_ok(const legodo_params *p) {
   const double v[] = {p->switch_margin, p->unloaded_frac, p->zero_tau,       p->zero_max,
                       p->acc_gain,      p->acc_gate,      p->acc_bias_gain,  p->bias_tau,
                       p->still_time,    p->still_gyro,    p->still_kin_rate, p->still_cutoff,
-                      p->still_acc,     p->vel_cutoff,    p->angvel_cutoff};
+                      p->still_acc,     p->vel_cutoff,    p->angvel_cutoff,  p->gyro_lead};
   for (size_t i = 0; i < sizeof v / sizeof v[0]; i++)
     if (!isfinite(v[i]) || v[i] < 0) return 0;
   return p->zero_tau > 0 && p->acc_comp_cutoff > 0 && p->still_cutoff > 0 && p->bias_tau > 0 &&
-         p->vel_cutoff > 0 && p->angvel_cutoff > 0 && p->unloaded_frac < 1;
+         p->vel_cutoff > 0 && p->angvel_cutoff > 0 && p->unloaded_frac < 1 && p->gyro_lead <= 0.1;
 }
 
 /* ---- small helpers ------------------------------------------------------------ */
@@ -428,6 +429,37 @@ static void attitude(legodo *lo, const qmb_input *in, double dt, double w_world[
   bias_at_rest(lo, imu, u, wkin_i, still, dt);
 }
 
+/* the gyro lead (p.gyro_lead), as qmb's: the gyro's rate of change from its
+ * last two accepted readings (over at least half the lead) leads every
+ * body's angular velocity on the gyro's axes */
+static void gyro_lead(legodo *lo, const qmb_input *in, double dt) {
+  unsigned ok = 0;
+  double lb[3] = {0, 0, 0};
+  if (lo->imu_body >= 0) {
+    const qmb_imu *imu = &lo->m->imu[0];
+    const qmb_imu_sample *u = &in->imu[0];
+    const double h = dt > lo->p.gyro_lead / 2 ? dt : lo->p.gyro_lead / 2;
+    for (int k = 0; k < 3; k++) {
+      const unsigned bit = 1u << k;
+      const double g = (double)u->gyro[k];
+      if (!(imu->gyro_axes & bit) || !(u->gyro_valid & bit) || !isfinite(g) ||
+          (imu->gyro_range > 0 && fabs(g) >= (double)imu->gyro_range))
+        continue;
+      if (lo->gyro_prev_ok & bit) lb[k] = lo->p.gyro_lead * (g - lo->gyro_prev[k]) / h;
+      lo->gyro_prev[k] = g;
+      ok |= bit;
+    }
+  }
+  lo->gyro_prev_ok = ok;
+  memset(lo->w_lead, 0, sizeof lo->w_lead);
+  if (!(lo->p.gyro_lead > 0) || lo->imu_body < 0) return;
+  double mq[4], q[4];
+  for (int k = 0; k < 4; k++) mq[k] = (double)lo->m->imu[0].quat[k];
+  qt_quat_normalize(mq);
+  qt_quat_mul(q, lo->quat, mq);
+  qt_quat_rotate(lo->w_lead, q, lb);
+}
+
 qmb_status legodo_step(legodo *lo, const qmb_input *in) {
   if (!lo || !in) return QMB_ERR_NULL;
   if (!lo->initialised) return QMB_ERR_NOT_INIT;
@@ -476,6 +508,7 @@ qmb_status legodo_step(legodo *lo, const qmb_input *in) {
 
   st = outputs(lo, dt, shift, w_world);
   if (st < 0) return st;
+  gyro_lead(lo, in, dt);
   double aa = lp_gain(lo->p.acc_comp_cutoff, dt);
   for (int k = 0; k < 3; k++) {
     lo->acc_kin[k] += aa * ((lo->body[0].vel[k] - lo->vel_prev[k]) / dt - lo->acc_kin[k]);
@@ -497,4 +530,5 @@ void legodo_get(const legodo *lo, legodo_out *out) {
   out->support = lo->support;
   memcpy(out->load, lo->load, sizeof out->load);
   memcpy(out->gyro_bias, lo->gyro_bias, sizeof out->gyro_bias);
+  memcpy(out->w_lead, lo->w_lead, sizeof out->w_lead);
 }

@@ -56,6 +56,8 @@ typedef struct legodo_params_ {
   double angvel_cutoff;   /* Hz, low-pass of the differenced kinematic angular velocities */
   int level_anchor;       /* 1: a new support foot's anchor is put on the floor (the first
                             support's height) and levelled, heading kept */
+  double gyro_lead;       /* s, 0..0.1: the gyro's latency; every body's angular velocity
+                             leads by it on the gyro's axes (as qmb_set_gyro_lead) */
 } legodo_params;
 
 void legodo_default_params(legodo_params *p);
@@ -85,6 +87,9 @@ typedef struct legodo_ {
   /* support */
   int support;                          /* contact index, -1 before the first step */
   double anchor_pos[3], anchor_quat[4]; /* world pose of the support's sole */
+  double gyro_prev[3]; /* the gyro's last accepted reading per axis (gyro_prev_ok) */
+  unsigned gyro_prev_ok;
+  double w_lead[3]; /* world, rad/s: the gyro lead of every body's angular velocity */
   double floor_z;
   int have_floor;
 
@@ -134,6 +139,7 @@ typedef struct legodo_out_ {
   int support; /* contact index of the support foot, -1 none */
   double load[QMB_MAX_CONTACTS];
   double gyro_bias[3];
+  double w_lead[3]; /* add to every body's w: the gyro lead (p.gyro_lead; world, rad/s) */
 } legodo_out;
 void legodo_get(const legodo *lo, legodo_out *out);
 

@@ -537,6 +537,9 @@ void sim_options_string(const sim_options *o, double physics_dt, char *buf, int 
   put(&k, "delay_imu=%d delay_enc=%d delay_fsr=%d time_jitter=%g drop=%g drop_burst=%d",
       o->timing.delay_imu, o->timing.delay_enc, o->timing.delay_fsr, o->timing.jitter,
       o->timing.drop, o->timing.burst);
+  /* the one key an estimator reads (qmb-estimator: the filters' gyro lead):
+   * how old an IMU sample is at its time stamp, in seconds */
+  put(&k, "imu_latency=%g", o->timing.delay_imu * o->dt);
   put(&k, "friction=%g contact=%s contact_timeconst=%g", o->floor.friction,
       o->floor.contact ? "soft_sliding" : "model", o->floor.timeconst);
   put(&k,
