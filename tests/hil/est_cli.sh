@@ -50,9 +50,12 @@ qmb-replay)
   bad --dt 0 x.csv
   bad --dt -0.005 x.csv
   bad --format pdf x.csv
+  bad --imu-latency -0.001 x.csv
+  bad --imu-latency 0.2 x.csv
+  bad --imu-latency nan x.csv
   common_bad x.csv
   help=$("$prog" --help) || fail "--help exit $?"
-  for o in --out --model --start-pose --format --dt --no-plots --keep --help nao nao_full \
+  for o in --out --model --start-pose --format --dt --imu-latency --no-plots --keep --help nao nao_full \
     "qmb-csv 1" errors.csv report.json estimates.csv; do
     echo "$help" | grep -q -- "$o" || fail "--help does not mention $o"
   done

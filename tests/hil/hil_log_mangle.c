@@ -98,12 +98,15 @@ typedef struct opts_ {
 } opts;
 
 static void parse(int argc, char **argv, opts *o) {
-  static const struct option lo[] = {
-      {"burst", required_argument, 0, 'b'},     {"fsr-offset", required_argument, 0, 'f'},
-      {"seq-max", required_argument, 0, 'm'},   {"seq-negative", required_argument, 0, 'n'},
-      {"utime-min", required_argument, 0, 'u'}, {"restart", required_argument, 0, 'r'},
-      {"seed", required_argument, 0, 's'},      {"meta-options", required_argument, 0, 'o'},
-      {0, 0, 0, 0}};
+  static const struct option lo[] = {{"burst", required_argument, 0, 'b'},
+                                     {"fsr-offset", required_argument, 0, 'f'},
+                                     {"seq-max", required_argument, 0, 'm'},
+                                     {"seq-negative", required_argument, 0, 'n'},
+                                     {"utime-min", required_argument, 0, 'u'},
+                                     {"restart", required_argument, 0, 'r'},
+                                     {"seed", required_argument, 0, 's'},
+                                     {"meta-options", required_argument, 0, 'o'},
+                                     {0, 0, 0, 0}};
   memset(o, 0, sizeof *o);
   o->seq_max = o->seq_neg = o->utime_min = o->restart = -1;
   opterr = 0;

@@ -90,4 +90,12 @@ steps = {k: f[k]['steps'] for k in f}
 print('estimates:', steps)
 sys.exit(1 if bad or any(v != 976 for v in steps.values()) else 0)
 PY
+# a CSV log's IMU latency (--imu-latency): the filters' gyro lead; an LCM log declares its own
+"$replay" --out "$out/lat" --no-plots --imu-latency 0.005 "$out/plain.csv" >/dev/null 2>"$out/lat.err" ||
+  { cat "$out/lat.err"; fail "--imu-latency: exit $?"; }
+grep -q "gyro lead 0.005 s" "$out/lat/estimator.log" || fail "--imu-latency is not the filters' gyro lead"
+grep -q "gyro lead 0 s" "$out/plain/estimator.log" || fail "a gyro lead without --imu-latency"
+"$replay" --out "$out/lat2" --no-plots --imu-latency 0.005 "$out/sim.lcmlog" >/dev/null 2>"$out/lat2.err" &&
+  fail "--imu-latency with an LCM log was accepted"
+grep -q "meta_t declares it" "$out/lat2.err" || fail "no reason given for refusing --imu-latency"
 echo "replay_csv: ok"

@@ -108,7 +108,8 @@ static void on_meta(const lcm_recv_buf_t *rb, const char *ch, void *user) {
       n->dt = m.dt;
       n->imu_latency = options_imu_latency(m.options);
       est_seq_init(&n->seq, m.dt);
-      fprintf(stderr, "%s: run: model %.*s, scenario %.*s, seed %lld, dt %g s, %g s, gyro lead %g s\n",
+      fprintf(stderr,
+              "%s: run: model %.*s, scenario %.*s, seed %lld, dt %g s, %g s, gyro lead %g s\n",
               qt_prog(), EST_NAME_LEN, m.model, EST_NAME_LEN, m.scenario, (long long)m.seed, m.dt,
               m.duration, n->imu_latency);
       est_filters_map(n);

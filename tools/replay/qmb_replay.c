@@ -42,7 +42,7 @@
 
 typedef struct options_ {
   const char *input, *out, *model, *format, *pose_arg;
-  double dt;
+  double dt, imu_latency;
   int plots, keep;
   double pos[3], quat[4];
 } options;
@@ -74,6 +74,9 @@ static void usage(FILE *fp) {
       "  --format F           auto (default: by content), csv or lcm\n"
       "  --dt S               CSV: the nominal sample interval when the file has no\n"
       "                       \"# dt=\" line (default: the median interval)\n"
+      "  --imu-latency S      CSV: how old the IMU samples are at their time stamp\n"
+      "                       (s, 0..0.1; default 0): the filters' gyro lead (an LCM\n"
+      "                       log's meta_t declares its own)\n"
       "  --no-plots           no figures\n"
       "  --keep               keep DIR/input.lcmlog (the CSV as LCM events)\n"
       "  --help               this text\n"
@@ -83,12 +86,13 @@ static void usage(FILE *fp) {
 }
 
 static void parse_options(int argc, char **argv, options *o) {
-  enum { O_OUT = 1, O_MODEL, O_POSE, O_FORMAT, O_DT, O_NOPLOTS, O_KEEP };
+  enum { O_OUT = 1, O_MODEL, O_POSE, O_FORMAT, O_DT, O_NOPLOTS, O_KEEP, O_LATENCY };
   static const struct option opts[] = {{"out", required_argument, 0, O_OUT},
                                        {"model", required_argument, 0, O_MODEL},
                                        {"start-pose", required_argument, 0, O_POSE},
                                        {"format", required_argument, 0, O_FORMAT},
                                        {"dt", required_argument, 0, O_DT},
+                                       {"imu-latency", required_argument, 0, O_LATENCY},
                                        {"no-plots", no_argument, 0, O_NOPLOTS},
                                        {"keep", no_argument, 0, O_KEEP},
                                        {"help", no_argument, 0, 'h'},
@@ -111,6 +115,7 @@ static void parse_options(int argc, char **argv, options *o) {
         o->format = optarg;
         break;
       case O_DT: o->dt = qt_opt_double("--dt", optarg, 1e-6, 10); break;
+      case O_LATENCY: o->imu_latency = qt_opt_double("--imu-latency", optarg, 0, 0.1); break;
       case O_NOPLOTS: o->plots = 0; break;
       case O_KEEP: o->keep = 1; break;
     }
@@ -234,6 +239,12 @@ static const char *prepare_input(const options *o, const est_model_set *set, con
   st->first_truth_seq = -1;
   *lcm = strcmp(o->format, "lcm") == 0 ||
          (strcmp(o->format, "auto") == 0 && replay_is_lcm_log(o->input));
+  if (*lcm && o->imu_latency > 0) {
+    fprintf(stderr, "%s: --imu-latency is for CSV input: an LCM log's meta_t declares it\n",
+            qt_prog());
+    return NULL;
+  }
+  st->imu_latency = o->imu_latency;
   if (*lcm) {
     st->format = "lcm";
     if (replay_lcm_scan(o->input, st) != 0) return NULL;

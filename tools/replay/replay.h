@@ -34,6 +34,7 @@ typedef struct replay_stats_ {
   int comvel_differenced;  /* the true CoM velocity differenced */
   int rootvel_missing;     /* truth_v / truth_w absent: the start is at rest */
   double t0;               /* time of the first sample (s) */
+  double imu_latency;      /* CSV: the IMU's latency (s, --imu-latency), in meta_t.options */
   int64_t first_truth_seq; /* -1 none */
   int nnotes;
   char notes[REPLAY_MAX_NOTES][160];

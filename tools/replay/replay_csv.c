@@ -564,7 +564,9 @@ static int write_meta(conv *cv, double duration, int have_truth) {
   mt.fsr_name = fsr;
   mt.nbody = have_truth ? 1 : 0;
   mt.body_name = body;
-  mt.options = "source=csv";
+  char options[64];
+  snprintf(options, sizeof options, "source=csv imu_latency=%.9g", cv->st->imu_latency);
+  mt.options = options;
   int len = qmb_meta_t_encode(buf, 0, (int)sizeof buf, &mt);
   return len < 0 ? -1 : put(&cv->w, "QMB_META", buf, len, 0);
 }
