@@ -34,7 +34,7 @@ set(QMB_BUDGET_FULL_BOUND_MS 6.2 CACHE STRING "nao_full: forced-iteration bound 
 set(QMB_BUDGET_FULL_COLD_MS 6.4 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
 # worst 4.49 / 4.50 ms, bound 4.49 / 4.50, with slips 4.92 / 4.92 and cold
-# 4.98 / 5.00 (met: the 5 ms target; the collision's cold figure 4.996)
+# 4.99 / 5.00 (met: the 5 ms target; the collision's cold figure 4.998)
 set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
 set(QMB_BUDGET_REAL_BOUND_SLIP_MS 5.0 CACHE STRING "nao, realistic walk and collision: with slips")
