@@ -150,7 +150,7 @@ ${_check} walk '${_hil}/replay' --filters ${QMB_HIL_FILTERS}")
     COMMAND sh -c "rm -rf '${_hil}/suite_short' && '${QMB_HIL_RUNNER}' --suite short \
 --out '${_hil}/suite_short' --scenarios ${QMB_HIL_SUITE_SCENARIOS} && \
 '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_short' \
---scenarios ${QMB_HIL_SUITE_SCENARIOS} --seeds 1 --filters ${QMB_HIL_FILTERS}")
+--scenarios ${QMB_HIL_SUITE_SCENARIOS} --seeds 1 --filters ${QMB_HIL_FILTERS} --max-gyro-ratio qmb=1.0")
   set_tests_properties(hil_suite_short PROPERTIES LABELS suite TIMEOUT 600 RUN_SERIAL TRUE)
   # the README's twelve-seed comparison (five scenarios x seeds 1-12, 60 runs,
   # about 2 min): QMB-UKF ahead of leg odometry in every scenario's mean CoM
@@ -161,7 +161,7 @@ ${_check} walk '${_hil}/replay' --filters ${QMB_HIL_FILTERS}")
   set(_seeds "1,2,3,4,5,6,7,8,9,10,11,12")
   set(_seed_scen "walk,collision,friction_0.4,hip_play_0.5deg,slope_1deg")
   add_test(NAME hil_suite_seeds
-    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --ahead yaw_err_final_rad --ahead com_vel_err_rms_mps --ahead ang_vel_err_rms_radps --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140 --max-mean walk:qmb.com_pos_err_rms_m=0.072 --max-mean collision:qmb.com_pos_err_rms_m=0.095 --max-mean friction_0.4:qmb.com_pos_err_rms_m=0.158 --max-mean hip_play_0.5deg:qmb.com_pos_err_rms_m=0.092 --max-mean slope_1deg:qmb.com_pos_err_rms_m=0.068")
+    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --ahead yaw_err_final_rad --ahead com_vel_err_rms_mps --ahead ang_vel_err_rms_radps --max-gyro-ratio qmb=1.0 --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140 --max-mean walk:qmb.com_pos_err_rms_m=0.072 --max-mean collision:qmb.com_pos_err_rms_m=0.095 --max-mean friction_0.4:qmb.com_pos_err_rms_m=0.158 --max-mean hip_play_0.5deg:qmb.com_pos_err_rms_m=0.092 --max-mean slope_1deg:qmb.com_pos_err_rms_m=0.068")
   set_tests_properties(hil_suite_seeds PROPERTIES LABELS suite TIMEOUT 900 RUN_SERIAL TRUE)
 else()
   message(STATUS "hil: qmb-sim or qmb-estimator not built; no host-in-the-loop tests")

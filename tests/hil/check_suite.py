@@ -3,6 +3,7 @@
 
     check_suite.py DIR --scenarios A,B,.. [--seeds N] [--filters qmb,leg_odometry,ukf]
                    [--ahead METRIC]... [--max-mean SCENARIO:FILTER.METRIC=V]...
+                   [--max-gyro-ratio FILTER=V]...
 
   - summary.md, summary.json and summary.png written;
   - every scenario of --scenarios ran with N seeds, every run exited 0 and
@@ -14,7 +15,8 @@
     std of the key metrics (the NEES only for a filter with a covariance);
   - --ahead METRIC: in every scenario QMB-UKF's mean over the seeds is below
     leg odometry's; --max-mean: a scenario's mean at most V (the README's
-    figures with their margins).
+    figures with their margins); --max-gyro-ratio: in every run, FILTER's
+    angular velocity error on each gyro axis at most V times the raw gyro's.
 """
 import argparse
 import json
@@ -62,6 +64,33 @@ def mean_problems(summ, ahead, max_mean):
     return fails
 
 
+def gyro_problems(d, summ, specs):
+    """--max-gyro-ratio FILTER=V on every run's report"""
+    fails, worst = [], {}
+    for spec in specs:
+        try:
+            filt, lim = spec.split("=", 1)
+            lim = float(lim)
+        except ValueError:
+            fails.append("--max-gyro-ratio %r: not FILTER=V" % spec)
+            continue
+        for s in summ["scenarios"]:
+            for r in s["runs"]:
+                if not r["ok"]:
+                    continue
+                rep = json.load(open(os.path.join(d, r["dir"], "report.json")))
+                ref = rep["sensor_reference"]["gyro_vs_filters"].get(filt) or {}
+                ratios = ref.get("ratio_to_gyro") or {}
+                for ax in rep["sensor_reference"]["gyro_axes"]:
+                    v = ratios.get(ax)
+                    worst[filt] = max(worst.get(filt, 0), v if isinstance(v, float) else 0)
+                    if not (isinstance(v, float) and v <= lim):
+                        fails.append("%s seed %d: %s gyro ratio %s %r, limit %g" %
+                                     (s["name"], r["seed"], filt, ax, v, lim))
+        print("  gyro ratio, %s: worst %.3f of the runs (limit %g)" % (filt, worst.get(filt, 0), lim))
+    return fails
+
+
 def main(argv):
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
@@ -70,6 +99,7 @@ def main(argv):
     ap.add_argument("--filters", default=",".join(hil_report.FILTERS))
     ap.add_argument("--ahead", action="append", default=[])
     ap.add_argument("--max-mean", action="append", default=[])
+    ap.add_argument("--max-gyro-ratio", action="append", default=[])
     a = ap.parse_args(argv[1:])
     want = [s for s in a.scenarios.split(",") if s]
     filters = [f for f in a.filters.split(",") if f]
@@ -114,6 +144,7 @@ def main(argv):
                 if not st or set(st.keys()) != {"mean", "min", "max", "std", "n"} or st["n"] != a.seeds:
                     fails.append("summary.json: %s %s %s: %r" % (s["name"], f, k, st))
     fails += mean_problems(summ, a.ahead, a.max_mean)
+    fails += gyro_problems(a.dir, summ, a.max_gyro_ratio)
     if fails:
         print("FAIL:\n  " + "\n  ".join(fails))
         return 1
