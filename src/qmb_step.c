@@ -490,14 +490,15 @@ static void shock_hold(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb
 }
 
 /* the root gyro's rate of change on the axes accepted this step and the
- * last (the gyro lead's extrapolation). Over a step shorter than half the
- * lead (time-stamp jitter) the difference is taken over half the lead: the
- * lead never extrapolates more than twice the last change, so a short
+ * last (the gyro lead's extrapolation; without a lead nothing is kept, and
+ * a lead set later starts one reading after). Over a step shorter than half
+ * the lead (time-stamp jitter) the difference is taken over half the lead:
+ * the lead never extrapolates more than twice the last change, so a short
  * step's noise does not become a spike. */
 static void gyro_rate(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt) {
   const qmb_imu *ri = qmb_root_imu(m);
   unsigned ok = 0;
-  if (ri) {
+  if (ri && d->gyro_lead > 0) {
     const qmb_imu_sample *s = &in->imu[ri - m->imu];
     const qmb_real h = dt > d->gyro_lead / 2 ? dt : d->gyro_lead / 2;
     ok = gyro_mask(ri, s);

@@ -665,6 +665,7 @@ START_TEST(test_gyro_lead) {
   TM_BIPED_STANDING(m, d, enc, in);
   ck_assert(d.gyro_lead == 0);
   const qmb_real c = 2, lead = (qmb_real)0.01, dt = (qmb_real)0.005;
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, lead), QMB_OK);
   qmb_real w[QMB_MAX_BODIES][3];
   for (int k = 0; k < 40; k++) {
     tm_biped_input(&in, enc, 30, 30);

@@ -435,7 +435,8 @@ static void attitude(legodo *lo, const qmb_input *in, double dt, double w_world[
 static void gyro_lead(legodo *lo, const qmb_input *in, double dt) {
   unsigned ok = 0;
   double lb[3] = {0, 0, 0};
-  if (lo->imu_body >= 0) {
+  memset(lo->w_lead, 0, sizeof lo->w_lead);
+  if (lo->imu_body >= 0 && lo->p.gyro_lead > 0) {
     const qmb_imu *imu = &lo->m->imu[0];
     const qmb_imu_sample *u = &in->imu[0];
     const double h = dt > lo->p.gyro_lead / 2 ? dt : lo->p.gyro_lead / 2;
@@ -451,8 +452,7 @@ static void gyro_lead(legodo *lo, const qmb_input *in, double dt) {
     }
   }
   lo->gyro_prev_ok = ok;
-  memset(lo->w_lead, 0, sizeof lo->w_lead);
-  if (!(lo->p.gyro_lead > 0) || lo->imu_body < 0) return;
+  if (!ok) return;
   double mq[4], q[4];
   for (int k = 0; k < 4; k++) mq[k] = (double)lo->m->imu[0].quat[k];
   qt_quat_normalize(mq);
