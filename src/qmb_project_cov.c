@@ -126,7 +126,7 @@ static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]
  * rows of a position block depend on nothing else; J of the last
  * linearisation, as G and A). Over the blocks that
  * touch b (they couple through b, so their entries of A^-1 are in the
- * envelope):
+ * envelope; a slipped contact's are out, zero rows of the identity):
  *   M = sum_k J_k^T (sum_l Z_kl J_l)   (6 x 6),   N_b -= (N6 M) N6^T,
  * a quarter fewer products than G Z G^T and no limit on the number of
  * blocks at a body. A body whose result is not positive definite keeps its
@@ -138,7 +138,8 @@ void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n)
     int kb[QMB_MAX_BLOCKS], sb[QMB_MAX_BLOCKS], nk = 0;
     for (int k = 0; k < nblk; k++) {
       for (int side = 0; side < 2; side++) {
-        if (s->blk[k].body[side] == b) kb[nk] = k, sb[nk++] = side;
+        if (s->blk[k].body[side] == b && !qmb_prj_is_dropped(s, &s->blk[k]))
+          kb[nk] = k, sb[nk++] = side;
       }
     }
     if (nk == 0) continue; /* body not constrained */
@@ -165,6 +166,7 @@ void qmb_prj_cov_update_common(const qmb_model *m, qmb_data *d, int n) {
   for (int k = 0; k < s->ncblk; k++) {
     const qmb_cblock *cb = &s->cblk[k];
     const qmb_block *bk = &s->blk[cb->blk];
+    if (qmb_prj_is_dropped(s, bk)) continue; /* Gc = 0, decoupled rows */
     if (bk->row0 < r0) r0 = bk->row0;
     for (int j = 0; j < bk->nrow; j++) {
       rows[nr] = bk->row0 + j;
