@@ -131,6 +131,16 @@ static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]
  * a quarter fewer products than G Z G^T and no limit on the number of
  * blocks at a body. A body whose result is not positive definite keeps its
  * covariance (flagged). */
+/* the blocks of kb, sb that are not a slipped contact's (theirs are zero
+ * rows of the identity); returns how many */
+static int kept(const qmb_scratch *s, int *kb, int *sb, int nk) {
+  int j = 0;
+  for (int a = 0; a < nk; a++) {
+    if (!qmb_prj_is_dropped(s, &s->blk[kb[a]])) kb[j] = kb[a], sb[j++] = sb[a];
+  }
+  return j;
+}
+
 void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
   inverse(d, n, 0);
@@ -138,10 +148,10 @@ void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n)
     int kb[QMB_MAX_BLOCKS], sb[QMB_MAX_BLOCKS], nk = 0;
     for (int k = 0; k < nblk; k++) {
       for (int side = 0; side < 2; side++) {
-        if (s->blk[k].body[side] == b && !qmb_prj_is_dropped(s, &s->blk[k]))
-          kb[nk] = k, sb[nk++] = side;
+        if (s->blk[k].body[side] == b) kb[nk] = k, sb[nk++] = side;
       }
     }
+    if (s->drop) nk = kept(s, kb, sb, nk);
     if (nk == 0) continue; /* body not constrained */
     unsigned char pc[QMB_MAX_BLOCKS];
     position_forms(s, kb, sb, nk, pc);
