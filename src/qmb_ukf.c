@@ -305,8 +305,10 @@ qmb_status qmb_ekf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt) 
   qmb_quat_to_mat(Rw, qw);
   qmb_so3_jl(Jw, dth);
   for (int i = 0; i < 9; i++) Jw[i] *= dt;
-  /* T = F P (rows), then Pn = T F^T (columns); F acts on the p rows (+dt v)
-   * and the theta rows (R dtheta + dt dw) */
+  /* T = F P (rows), then Pn = T F^T (columns) with the same F: it acts on
+   * the p rows (+dt v) and the theta rows (R dtheta + dt Jl dw; F on one
+   * side and dt I for dt Jl on the other is not a covariance: with dt |w|
+   * of a radian it has negative variances) */
   qmb_real T[NX * NX];
   for (int c = 0; c < NX; c++) {
     for (int i = 0; i < 3; i++) {
@@ -324,8 +326,8 @@ qmb_status qmb_ekf_predict(const qmb_model *m, qmb_data *d, int b, qmb_real dt) 
     for (int i = 0; i < 3; i++) {
       if (i >= r) Pn[r * NX + i] = t[i] + dt * t[6 + i];
       if (3 + i < r) continue;
-      Pn[r * NX + 3 + i] =
-          Rw[i * 3] * t[3] + Rw[i * 3 + 1] * t[4] + Rw[i * 3 + 2] * t[5] + dt * t[9 + i];
+      Pn[r * NX + 3 + i] = Rw[i * 3] * t[3] + Rw[i * 3 + 1] * t[4] + Rw[i * 3 + 2] * t[5] +
+                           Jw[i * 3] * t[9] + Jw[i * 3 + 1] * t[10] + Jw[i * 3 + 2] * t[11];
     }
     for (int i = 0; i < 3; i++) {
       if (6 + i >= r) Pn[r * NX + 6 + i] = t[6 + i];

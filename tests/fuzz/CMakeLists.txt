@@ -38,6 +38,7 @@ set(fuzz_regress_tiny_dt step)
 set(fuzz_regress_absurd_state reset)
 set(fuzz_regress_fk_index model)
 set(fuzz_regress_model_absurd_real model)
+set(fuzz_regress_ekf_fast_turn step)
 
 foreach(h ${QMB_FUZZ_HARNESSES})
   foreach(v replay strict)

@@ -128,6 +128,71 @@ START_TEST(test_first_order_matches_ukf) {
 }
 END_TEST
 
+/* the first-order prediction is F N F^T + Q with one F on both sides,
+ * also when a body turns by a radian in a step (an encoder jump, a long
+ * step): the rotation rows of F are [0, R(dt w), 0, dt Jl(dt w)], and F N F^T
+ * is a covariance (case 0: 60 rad/s about a tilted axis over 20 ms; case 1:
+ * 2 rad/s over 5 ms) */
+START_TEST(test_first_order_fast_turn) {
+  rng_t r = {99 + (uint64_t)_i};
+  qmb_model m;
+  two_bodies(&m, &r);
+  const qmb_real p0[3] = {0.1, 0.2, 0.3}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  qmb_real P[144];
+  rng_spd(&r, P, 12, 0.01, 1e-6);
+  qmb_state x = d.x[1];
+  const double wn = _i == 0 ? 60 : 2, dt = _i == 0 ? 0.02 : 0.005;
+  const double ax[3] = {0.48, -0.6, 0.64}; /* unit */
+  for (int i = 0; i < 3; i++) x.w[i] = (qmb_real)(wn * ax[i]);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 1, &x, P), QMB_OK);
+  qmb_real N0[144];
+  qmb_la_copy(N0, d.N[1], 144);
+  ck_assert_int_eq(qmb_ekf_predict(&m, &d, 1, (qmb_real)dt), QMB_OK);
+  /* the reference: F built whole, F N0 F^T in double, Q as the library adds it */
+  qmb_real dth[3], qw[4], Rw[9], Jl[9];
+  for (int i = 0; i < 3; i++) dth[i] = (qmb_real)dt * x.w[i];
+  qmb_quat_exp(qw, dth);
+  qmb_quat_to_mat(Rw, qw);
+  qmb_so3_jl(Jl, dth);
+  double F[144] = {0}, FN[144], ref[144];
+  for (int i = 0; i < 12; i++) F[i * 13] = 1;
+  for (int i = 0; i < 3; i++) {
+    F[i * 12 + 6 + i] = dt;
+    for (int j = 0; j < 3; j++) {
+      F[(3 + i) * 12 + 3 + j] = Rw[i * 3 + j];
+      F[(3 + i) * 12 + 9 + j] = dt * Jl[i * 3 + j];
+    }
+  }
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      double t = 0;
+      for (int k = 0; k < 12; k++) t += F[i * 12 + k] * N0[k * 12 + j];
+      FN[i * 12 + j] = t;
+    }
+  }
+  qmb_real Q[144] = {0};
+  qmb_add_input_noise(&m.body[1], NULL, 0, (qmb_real)dt, Q, 12);
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      double t = Q[i * 12 + j];
+      for (int k = 0; k < 12; k++) t += FN[i * 12 + k] * F[j * 12 + k];
+      ref[i * 12 + j] = t;
+    }
+  }
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      const double a = d.N[1][i * 12 + j], b = ref[i * 12 + j];
+      const double sc = sqrt(ref[i * 13] * ref[j * 13]);
+      ck_assert_msg(fabs(a - b) < TOL(1e-12, 1e-5) * sc, "N'[%d][%d] %g vs %g", i, j, a, b);
+    }
+  }
+  qmb_real L[144];
+  qmb_la_copy(L, d.N[1], 144);
+  ck_assert_int_eq(qmb_la_chol(L, 12, 12, NULL), 0);
+}
+END_TEST
+
 /* a refused prediction leaves the body as it was and says so */
 START_TEST(test_predict_refuses_broken_covariance) {
   rng_t r = {5};
@@ -232,9 +297,12 @@ START_TEST(test_accept_cov) {
 END_TEST
 
 int main(void) {
-  const check_test tests[] = {
-      {test_partitioned_matches_full, 4},          {test_first_order_matches_ukf, 2},
-      {test_predict_refuses_broken_covariance, 1}, {test_state_finite, 1},
-      {test_predict_refuses_overflow, 2},          {test_accept_cov, 3}};
+  const check_test tests[] = {{test_partitioned_matches_full, 4},
+                              {test_first_order_matches_ukf, 2},
+                              {test_first_order_fast_turn, 2},
+                              {test_predict_refuses_broken_covariance, 1},
+                              {test_state_finite, 1},
+                              {test_predict_refuses_overflow, 2},
+                              {test_accept_cov, 3}};
   return CHECK_RUN_TABLE("ukf", "core", 0, tests);
 }
