@@ -217,6 +217,33 @@ static int finite_n(const qmb_real *v, int n, qmb_real bound) {
 
 #define FAIL_AT(what, i) fz_fail("after %s: body %d: %s", call, i, what)
 
+/* the most negative pivot of a Cholesky factorisation of the correlation
+ * matrix of the n x n covariance P (states with a zero variance left out):
+ * >= 0 for a covariance, a few 1e-13 below for one that is singular to
+ * rounding */
+static double min_corr_pivot(const qmb_real *P, int n) {
+  double A[QMB_NX][QMB_NX], sd[QMB_NX], worst = 1;
+  for (int i = 0; i < n; i++) sd[i] = P[i * n + i] > 0 ? sqrt((double)P[i * n + i]) : 0;
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++)
+      A[i][j] = sd[i] > 0 && sd[j] > 0 ? (double)P[i * n + j] / (sd[i] * sd[j]) : 0;
+  }
+  for (int k = 0; k < n; k++) {
+    if (!(sd[k] > 0)) continue;
+    double p = A[k][k];
+    for (int j = 0; j < k; j++) p -= A[k][j] * A[k][j];
+    if (p < worst) worst = p;
+    const double l = p > 1e-12 ? sqrt(p) : 0;
+    A[k][k] = l;
+    for (int i = k + 1; i < n; i++) {
+      double t = A[i][k];
+      for (int j = 0; j < k; j++) t -= A[i][j] * A[k][j];
+      A[i][k] = l > 0 ? t / l : 0;
+    }
+  }
+  return worst;
+}
+
 void fz_check_data(const qmb_model *m, const qmb_data *d, const char *call) {
   static qmb_real cov[QMB_NX * QMB_NX];
   for (int b = 0; b < m->nbody; b++) {
@@ -244,6 +271,12 @@ void fz_check_data(const qmb_model *m, const qmb_data *d, const char *call) {
                   a, c);
       }
     }
+    /* a covariance, not only its diagonal: positive semi-definite (to
+     * rounding of the scalar type) */
+    const double piv = min_corr_pivot(cov, QMB_NX);
+    if (piv < (sizeof(qmb_real) == sizeof(float) ? -1e-3 : -1e-7))
+      fz_fail("after %s: body %d: covariance not positive semi-definite (correlation pivot %g)",
+              call, b, piv);
   }
   qmb_real com[3], com_vel[3];
   qmb_get_com(d, com, com_vel);
