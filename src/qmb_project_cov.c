@@ -121,16 +121,6 @@ static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]
   qmb_accept_cov(m, d, b, Pn);
 }
 
-/* Simon & Chia on every body's own part: N_b -= G_b A^-1 G_b^T, G_b =
- * N6 J_b^T with N6 = N_b's columns of the position and rotation error (the
- * rows of a position block depend on nothing else; J of the last
- * linearisation, as G and A). Over the blocks that
- * touch b (they couple through b, so their entries of A^-1 are in the
- * envelope; a slipped contact's are out, zero rows of the identity):
- *   M = sum_k J_k^T (sum_l Z_kl J_l)   (6 x 6),   N_b -= (N6 M) N6^T,
- * a quarter fewer products than G Z G^T and no limit on the number of
- * blocks at a body. A body whose result is not positive definite keeps its
- * covariance (flagged). */
 /* the blocks of kb, sb that are not a slipped contact's (theirs are zero
  * rows of the identity); returns how many */
 static int kept(const qmb_scratch *s, int *kb, int *sb, int nk) {
@@ -141,6 +131,16 @@ static int kept(const qmb_scratch *s, int *kb, int *sb, int nk) {
   return j;
 }
 
+/* Simon & Chia on every body's own part: N_b -= G_b A^-1 G_b^T, G_b =
+ * N6 J_b^T with N6 = N_b's columns of the position and rotation error (the
+ * rows of a position block depend on nothing else; J of the last
+ * linearisation, as G and A). Over the blocks that
+ * touch b (they couple through b, so their entries of A^-1 are in the
+ * envelope; a slipped contact's are out, zero rows of the identity):
+ *   M = sum_k J_k^T (sum_l Z_kl J_l)   (6 x 6),   N_b -= (N6 M) N6^T,
+ * a quarter fewer products than G Z G^T and no limit on the number of
+ * blocks at a body. A body whose result is not positive definite keeps its
+ * covariance (flagged). */
 void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
   inverse(d, n, 0);
@@ -176,7 +176,7 @@ void qmb_prj_cov_update_common(const qmb_model *m, qmb_data *d, int n) {
   for (int k = 0; k < s->ncblk; k++) {
     const qmb_cblock *cb = &s->cblk[k];
     const qmb_block *bk = &s->blk[cb->blk];
-    if (qmb_prj_is_dropped(s, bk)) continue; /* Gc = 0, decoupled rows */
+    if (qmb_prj_is_dropped(s, bk)) continue; /* decoupled rows */
     if (bk->row0 < r0) r0 = bk->row0;
     for (int j = 0; j < bk->nrow; j++) {
       rows[nr] = bk->row0 + j;

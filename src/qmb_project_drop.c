@@ -31,9 +31,10 @@ void qmb_prj_drop_zero(qmb_data *d, int nblk) {
 /* take contact mask's rows out of the factored, solved system: they
  * become decoupled rows of the identity with a zero right-hand side, the
  * factor is made again from their first row on (the rows before do not
- * depend on them), then the solve again for lambda and the displacements;
- * the linearisation's copies of their Jacobians (Jlin, Gc) zeroed for the
- * covariance updates. 0 on success. */
+ * depend on them), then the solve again for lambda and the displacements
+ * (their multipliers are exactly 0, so their Jlin and Gc move nothing; the
+ * assembly and the covariance updates leave their blocks out). 0 on
+ * success. */
 int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask) {
   qmb_scratch *s = &d->scratch;
   int from = n;
@@ -44,16 +45,10 @@ int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask
     if (!qmb_prj_is_dropped(s, bk)) continue;
     if (bk->row0 < from) from = bk->row0;
     s->ndrop += bk->nrow;
-    memset(bk->Jlin, 0, sizeof bk->Jlin);
     for (int i = 0; i < bk->nrow; i++) {
       bk->comp[i] = 1;
       bk->rhs[i] = 0;
     }
-  }
-  for (int k = 0; k < s->ncblk; k++) {
-    qmb_cblock *cb = &s->cblk[k];
-    if (!qmb_prj_is_dropped(s, &s->blk[cb->blk])) continue;
-    qmb_la_zero(&cb->Gc[0][0], QMB_NC * 3);
   }
   if (qmb_prj_refactor(m, d, nblk, n, from) != 0) return -1;
   return qmb_prj_solve(m, d, nblk, n, s->delta, s->dc);

@@ -136,9 +136,7 @@ END_TEST
 START_TEST(test_first_order_fast_turn) {
   rng_t r = {99 + (uint64_t)_i};
   qmb_model m;
-  two_bodies(&m, &r);
-  const qmb_real p0[3] = {0.1, 0.2, 0.3}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  two_bodies_reset(&m, &r);
   qmb_real P[144];
   rng_spd(&r, P, 12, 0.01, 1e-6);
   qmb_state x = d.x[1];
@@ -149,37 +147,24 @@ START_TEST(test_first_order_fast_turn) {
   qmb_real N0[144];
   qmb_la_copy(N0, d.N[1], 144);
   ck_assert_int_eq(qmb_ekf_predict(&m, &d, 1, (qmb_real)dt), QMB_OK);
-  /* the reference: F built whole, F N0 F^T in double, Q as the library adds it */
+  /* the reference: F built whole, F N0 F^T + Q with Q as the library adds it */
   qmb_real dth[3], qw[4], Rw[9], Jl[9];
   for (int i = 0; i < 3; i++) dth[i] = (qmb_real)dt * x.w[i];
   qmb_quat_exp(qw, dth);
   qmb_quat_to_mat(Rw, qw);
   qmb_so3_jl(Jl, dth);
-  double F[144] = {0}, FN[144], ref[144];
+  qmb_real F[144] = {0}, FN[144], ref[144];
   for (int i = 0; i < 12; i++) F[i * 13] = 1;
   for (int i = 0; i < 3; i++) {
-    F[i * 12 + 6 + i] = dt;
+    F[i * 12 + 6 + i] = (qmb_real)dt;
     for (int j = 0; j < 3; j++) {
       F[(3 + i) * 12 + 3 + j] = Rw[i * 3 + j];
-      F[(3 + i) * 12 + 9 + j] = dt * Jl[i * 3 + j];
+      F[(3 + i) * 12 + 9 + j] = (qmb_real)dt * Jl[i * 3 + j];
     }
   }
-  for (int i = 0; i < 12; i++) {
-    for (int j = 0; j < 12; j++) {
-      double t = 0;
-      for (int k = 0; k < 12; k++) t += F[i * 12 + k] * N0[k * 12 + j];
-      FN[i * 12 + j] = t;
-    }
-  }
-  qmb_real Q[144] = {0};
-  qmb_add_input_noise(&m.body[1], NULL, 0, (qmb_real)dt, Q, 12);
-  for (int i = 0; i < 12; i++) {
-    for (int j = 0; j < 12; j++) {
-      double t = Q[i * 12 + j];
-      for (int k = 0; k < 12; k++) t += FN[i * 12 + k] * F[j * 12 + k];
-      ref[i * 12 + j] = t;
-    }
-  }
+  qmb_la_mul(FN, F, N0, 12, 12, 12);
+  qmb_la_mul_bt(ref, FN, F, 12, 12, 12);
+  qmb_add_input_noise(&m.body[1], NULL, 0, (qmb_real)dt, ref, 12);
   for (int i = 0; i < 12; i++) {
     for (int j = 0; j < 12; j++) {
       const double a = d.N[1][i * 12 + j], b = ref[i * 12 + j];
