@@ -426,6 +426,65 @@ START_TEST(test_gyro_update_matches_ukf) {
 }
 END_TEST
 
+/* the root's prediction with its accelerometer as the input (eq. 2: a
+ * rotated mount off the centre of mass, the biases known) agrees with the
+ * full 12-D unscented prediction; iterations 2 and 3 give the centre point
+ * a weight (ukf_kappa 2) */
+START_TEST(test_root_predict_matches_ukf) {
+  qmb_model m;
+  one_body(&m);
+  add_imu(&m, 0, 0.02, 0.01);
+  m.opt.gyro_bias_std0 = m.opt.acc_bias_std0 = 0;
+  m.opt.gyro_bias_walk = m.opt.acc_bias_walk = 0;
+  m.opt.project_pos = m.opt.project_vel = 0;
+  /* the rotation's spread small enough that the two sigma sets' different
+   * fourth moments do not show (with 50 rad/s^2 they differ by 3-8 % in a
+   * cross term after 20 steps, at kappa 2) */
+  m.body[0].angacc_std = 5;
+  if (_i >= 2) m.opt.ukf_kappa = 2;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  rng_t r = {950 + (uint64_t)_i};
+  const qmb_real p0[3] = {0.1, 0.2, 0.3}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  qmb_real P[144];
+  rng_spd(&r, P, 12, 0.02, 1e-6);
+  qmb_state x = d.x[0];
+  rng_quat(&r, x.q, 3.0);
+  for (int i = 0; i < 3; i++) {
+    x.v[i] = (qmb_real)rng_s(&r);
+    x.w[i] = (qmb_real)(2 * rng_s(&r));
+  }
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_OK);
+  qmb_state xr = d.x[0];
+  qmb_real Pr[144];
+  root_cov(Pr);
+  /* a specific force far from gravity's, so that the rotation's spread
+   * moves the velocity */
+  const qmb_real acc[3] = {_i & 1 ? 3.0 : 0.3, -1.2, 9.0};
+  for (int k = 0; k < 20; k++) {
+    ck_assert_int_eq(qmb_cm_predict(&m, &d, (qmb_real)0.005, &m.imu[0], acc), QMB_OK);
+    ck_assert(ref_predict(&m, &m.body[0], &xr, Pr, 0.005, &m.imu[0], acc));
+  }
+  qmb_real dx[12], Pq[144];
+  tm_boxminus(dx, &d.x[0], &xr);
+  root_cov(Pq);
+  /* the two sigma sets differ in their spread (6 + kappa vs 12 + kappa):
+   * the means in the fourth moments */
+  for (int i = 0; i < 12; i++)
+    ck_assert_msg(fabs(dx[i]) < TOL(1e-5, 1e-4), "mean %d: %g", i, dx[i]);
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      const double sc = sqrt(Pr[i * 13] * Pr[j * 13]);
+      ck_assert_msg(fabs(Pq[i * 12 + j] - Pr[i * 12 + j]) < TOL(5e-3, 8e-3) * sc,
+                    "P[%d][%d] %g vs %g", i, j, Pq[i * 12 + j], Pr[i * 12 + j]);
+    }
+  }
+  /* the velocity's variance grew by more than the input noise alone: the
+   * rotation's uncertainty went through the accelerometer */
+  ck_assert(Pq[6 * 13] > P[6 * 13] + 20 * 0.005 * 0.02 * 0.02);
+}
+END_TEST
+
 /* the whole robot displaced rigidly by the root error e (relative
  * configuration fixed in the root's frame): body b's error is T_b e to
  * first order; and the bodies' covariances T Pc T^T + N_b are those of
@@ -935,6 +994,7 @@ int main(void) {
       {test_gyro_subset, 1},
       {test_bias_converges, 1},
       {test_gyro_update_matches_ukf, 4},
+      {test_root_predict_matches_ukf, 4},
       {test_transport_rigid_motion, 4},
       {test_own_update_dense, 2},
       {test_update_refused, 4},

@@ -46,6 +46,14 @@ START_TEST(test_chol_spd) {
     qmb_real mr;
     ck_assert_int_eq(qmb_la_chol(L, n, n, &mr), 0);
     ck_assert(mr > 0 && mr <= 1);
+    /* the smallest pivot relative to its diagonal: min_i L_ii^2 / A_ii */
+    double want = 1;
+    for (int i = 0; i < n; i++) {
+      const double t = (double)L[i * n + i] * L[i * n + i] / A[i * n + i];
+      if (t < want) want = t;
+    }
+    ck_assert_msg(fabs(mr - want) <= TOL(1e-12, 1e-5) * want, "min_rel %g, want %g", (double)mr,
+                  want);
     double amax = 0, emax = 0;
     for (int i = 0; i < n; i++) {
       for (int j = 0; j < n; j++) {

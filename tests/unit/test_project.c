@@ -409,11 +409,25 @@ START_TEST(test_worse_refused) {
   d.contact_active[0] = 1;
   qmb_cm_anchor_set(&m, &d, 0, 1, NULL, NULL);
   d.x[1].p[1] += (qmb_real)0.001; /* the joint 1 mm off, across the link */
+  /* biases the projection must give back as well */
+  for (int i = 0; i < 3; i++) {
+    d.gyro_bias[i] = (qmb_real)(0.01 * (i + 1));
+    d.acc_bias[i] = (qmb_real)(-0.02 * (i + 1));
+  }
+  static qmb_data before;
+  before = d;
   const qmb_state prior = d.x[1];
   const qmb_status st = qmb_project_pos(&m, &d);
   ck_assert_int_eq(st, QMB_WARN_PROJECTION);
   ck_assert(d.faults & QMB_FAULT_POS_PROJ);
   ck_assert(memcmp(&d.x[1], &prior, sizeof prior) == 0);
+  /* the whole estimate is the step's start: every pose, the biases, the
+   * anchor */
+  ck_assert(memcmp(d.x, before.x, sizeof(qmb_state) * (size_t)m.nbody) == 0);
+  ck_assert(memcmp(d.gyro_bias, before.gyro_bias, sizeof d.gyro_bias) == 0);
+  ck_assert(memcmp(d.acc_bias, before.acc_bias, sizeof d.acc_bias) == 0);
+  ck_assert(memcmp(d.anchor_pos, before.anchor_pos, sizeof d.anchor_pos) == 0);
+  ck_assert(memcmp(d.anchor_quat, before.anchor_quat, sizeof d.anchor_quat) == 0);
   ck_assert(d.res_pos_after == d.res_pos_before);
   /* the same with the link's position uncertain (1 cm) and its rotation
    * known (1 mrad): moved, not turned, and taken */

@@ -36,11 +36,13 @@ static void two_bodies_reset(qmb_model *m, rng_t *r) {
 
 /* the partitioned transform agrees with the unscented transform over all 12
  * error states, for a free limb and for one driven by an accelerometer
- * mounted off its centre of mass with a rotated mount */
+ * mounted off its centre of mass with a rotated mount; iterations 4 and 5
+ * give the centre point a weight (ukf_kappa 2: every w0 term counts) */
 START_TEST(test_partitioned_matches_full) {
   rng_t r = {77 + (uint64_t)_i};
   qmb_model m;
   two_bodies(&m, &r);
+  if (_i >= 4) m.opt.ukf_kappa = 2;
   const int driven = _i & 1;
   if (driven) {
     m.nimu = 1;
@@ -282,7 +284,7 @@ START_TEST(test_accept_cov) {
 END_TEST
 
 int main(void) {
-  const check_test tests[] = {{test_partitioned_matches_full, 4},
+  const check_test tests[] = {{test_partitioned_matches_full, 6},
                               {test_first_order_matches_ukf, 2},
                               {test_first_order_fast_turn, 2},
                               {test_predict_refuses_broken_covariance, 1},
