@@ -47,6 +47,10 @@ void qmb_prj_drop_zero(qmb_data *d, int nblk);
  * system (the factor from their first row on made again), and solve
  * again; 0 on success */
 int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask);
+/* block bk's leave-one-out chi^2 lambda_k^T (A^-1)_kk^-1 lambda_k from the
+ * factor in s->A, or the one-pass bound |L_k^T lambda_k|^2 (>= it) when
+ * that is at most gate */
+qmb_real qmb_prj_contact_chi2(const qmb_data *d, const qmb_block *bk, int n, qmb_real gate);
 /* the contact whose blocks of kind `kind` fail the slip gate worst, as a
  * bit mask (0: none) */
 unsigned qmb_prj_slipped(const qmb_model *m, qmb_data *d, int nblk, int n, int kind);

@@ -67,7 +67,7 @@ int qmb_prj_drop(const qmb_model *m, qmb_data *d, int nblk, int n, unsigned mask
  * with Y = L^-1 E_k (forward substitutions from the block's first row).
  * The factor stays, for the chord iterations and for taking the rows out
  * (drop). Returns t, or the bound when that is at most `gate`. */
-static qmb_real contact_chi2(qmb_data *d, const qmb_block *bk, int n, qmb_real gate) {
+qmb_real qmb_prj_contact_chi2(const qmb_data *d, const qmb_block *bk, int n, qmb_real gate) {
   const qmb_scratch *s = &d->scratch;
   qmb_real M[9], l[3], Y[3][QMB_MAX_ROWS];
   const int r0 = bk->row0, f0 = s->first[r0];
@@ -109,7 +109,7 @@ unsigned qmb_prj_slipped(const qmb_model *m, qmb_data *d, int nblk, int n, int k
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &d->scratch.blk[k];
     if (bk->contact < 0 || bk->kind != kind) continue;
-    qmb_real t = contact_chi2(d, bk, n, m->opt.slip_gate);
+    qmb_real t = qmb_prj_contact_chi2(d, bk, n, m->opt.slip_gate);
     if (t > worst) {
       worst = t;
       c = bk->contact;

@@ -1,6 +1,7 @@
 /* test_contact.c - stance detection, anchors as uncertain states, zero
  * tracking of the force sensors, stuck contacts, slip detection, double
  * support, force-sensor readings. */
+#include "qmb_project.h"
 #include "test_util.h"
 
 static qmb_data d;
@@ -204,6 +205,90 @@ START_TEST(test_slip_detected) {
     ck_assert_msg(fabs(d.x[0].p[i] - torso0.p[i]) < 0.001, "torso moved %g",
                   (double)(d.x[0].p[i] - torso0.p[i]));
   ck_assert(fabs(d.anchor_pos[0][1] - 0.05) < 0.001);
+}
+END_TEST
+
+/* the slip gate's statistic from the factor: the one-pass bound is
+ * |L_k^T lambda_k|^2 and at least the exact leave-one-out chi^2
+ * lambda_k^T ((A^-1)_kk)^-1 lambda_k, which the gate gets when the bound
+ * exceeds it; both against a dense inverse of L L^T, with the right anchor
+ * 0, 2 and 6 mm off its foot */
+START_TEST(test_slip_chi2_exact) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  for (int k = 0; k < 50; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  d.anchor_pos[1][1] += (qmb_real)(_i == 0 ? 0 : _i == 1 ? 0.002 : 0.006);
+  int nrow = 0;
+  const int nblk = qmb_constraint_pos(&m, &d, &nrow);
+  d.scratch.drop = 0;
+  ck_assert_int_eq(qmb_prj_linearize(&m, &d, nblk, nrow), 0);
+  const qmb_scratch *s = &d.scratch;
+  static double L[QMB_MAX_ROWS][QMB_MAX_ROWS], Ai[QMB_MAX_ROWS][QMB_MAX_ROWS];
+  for (int i = 0; i < nrow; i++) {
+    for (int j = 0; j < nrow; j++) L[i][j] = (j >= s->first[i] && j <= i) ? s->A[AT(i, j)] : 0;
+  }
+  for (int c = 0; c < nrow; c++) {
+    double y[QMB_MAX_ROWS];
+    for (int i = 0; i < nrow; i++) {
+      double t = i == c;
+      for (int k = 0; k < i; k++) t -= L[i][k] * y[k];
+      y[i] = t / L[i][i];
+    }
+    for (int i = nrow - 1; i >= 0; i--) {
+      double t = y[i];
+      for (int k = i + 1; k < nrow; k++) t -= L[k][i] * Ai[k][c];
+      Ai[i][c] = t / L[i][i];
+    }
+  }
+  int ncb = 0;
+  double worst = 0;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &s->blk[k];
+    if (bk->contact < 0 || bk->kind != QMB_KIND_CPOS) continue;
+    const int r0 = bk->row0, nr = bk->nrow;
+    double bound = 0;
+    for (int col = 0; col < nrow; col++) {
+      double v = 0;
+      for (int i = 0; i < nr; i++) v += L[r0 + i][col] * s->lam[r0 + i];
+      bound += v * v;
+    }
+    /* (A^-1)_kk^-1 lambda_k by Gaussian elimination of the small block */
+    double M[3][4];
+    for (int i = 0; i < nr; i++) {
+      for (int j = 0; j < nr; j++) M[i][j] = Ai[r0 + i][r0 + j];
+      M[i][3] = s->lam[r0 + i];
+    }
+    for (int p = 0; p < nr; p++) {
+      for (int i = p + 1; i < nr; i++) {
+        const double f = M[i][p] / M[p][p];
+        for (int j = p; j < 4; j++) M[i][j] -= f * M[p][j];
+      }
+    }
+    double z[3], exact = 0;
+    for (int i = nr - 1; i >= 0; i--) {
+      double t = M[i][3];
+      for (int j = i + 1; j < nr; j++) t -= M[i][j] * z[j];
+      z[i] = t / M[i][i];
+    }
+    for (int i = 0; i < nr; i++) exact += s->lam[r0 + i] * z[i];
+    const double tb = (double)qmb_prj_contact_chi2(&d, bk, nrow, (qmb_real)1e30);
+    const double te = (double)qmb_prj_contact_chi2(&d, bk, nrow, 0);
+    ck_assert_msg(fabs(tb - bound) <= TOL(1e-9, 1e-3) * bound + 1e-12, "block %d bound %g vs %g", k,
+                  tb, bound);
+    ck_assert_msg(fabs(te - exact) <= TOL(1e-7, 1e-2) * exact + 1e-12, "block %d chi2 %g vs %g", k,
+                  te, exact);
+    ck_assert(bound >= exact * (1 - TOL(1e-9, 1e-3)));
+    if (bk->contact == 1 && exact > worst) worst = exact;
+    ncb++;
+  }
+  ck_assert_int_ge(ncb, 2);
+  /* the displaced anchor's statistic grows with its displacement (past the
+   * gate at 6 mm) */
+  if (_i == 2) ck_assert_msg(worst > m.opt.slip_gate, "chi2 %g", worst);
+  if (_i == 0) ck_assert_msg(worst < m.opt.slip_gate, "chi2 %g", worst);
 }
 END_TEST
 
@@ -443,6 +528,7 @@ int main(void) {
                               {test_zero_tracking_converges, 1},
                               {test_stuck_contact_flagged, 1},
                               {test_slip_detected, 1},
+                              {test_slip_chi2_exact, 3},
                               {test_slip_drop_exact, 1},
                               {test_double_support, 1},
                               {test_fsr_readings, 1},
