@@ -485,6 +485,43 @@ START_TEST(test_root_predict_matches_ukf) {
 }
 END_TEST
 
+/* the biases' random walks: a prediction adds gyro_bias_walk^2 dt to the
+ * variance of each measured gyro axis' bias and acc_bias_walk^2 dt to each
+ * accelerometer bias' (F keeps the biases), and nothing between axes */
+START_TEST(test_bias_walk) {
+  qmb_model m;
+  one_body(&m);
+  add_imu(&m, 3, 0.02, 0.01); /* gyro x and y */
+  m.opt.gyro_bias_walk = (qmb_real)0.003;
+  m.opt.acc_bias_walk = (qmb_real)0.005;
+  m.opt.project_pos = m.opt.project_vel = 0;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  static qmb_real P0[QMB_NC * QMB_NC];
+  qmb_la_copy(P0, d.Pc, QMB_NC * QMB_NC);
+  const qmb_real acc[3] = {0.1, -0.2, 9.8}, dt = (qmb_real)0.005;
+  const int n = 40;
+  for (int k = 0; k < n; k++) ck_assert_int_eq(qmb_cm_predict(&m, &d, dt, &m.imu[0], acc), QMB_OK);
+  for (int i = 0; i < 3; i++) {
+    const int g = QMB_CM_BG + i, a = QMB_CM_BA + i;
+    const double wg = i < 2 ? n * 0.003 * 0.003 * (double)dt : 0;
+    const double wa = n * 0.005 * 0.005 * (double)dt;
+    ck_assert_msg(fabs(d.Pc[g * QMB_NC + g] - P0[g * QMB_NC + g] - wg) <=
+                      TOL(1e-12, 1e-6) * (wg + P0[g * QMB_NC + g]),
+                  "gyro bias %d: %g", i, d.Pc[g * QMB_NC + g] - P0[g * QMB_NC + g]);
+    ck_assert_msg(fabs(d.Pc[a * QMB_NC + a] - P0[a * QMB_NC + a] - wa) <=
+                      TOL(1e-12, 1e-6) * (wa + P0[a * QMB_NC + a]),
+                  "acc bias %d: %g", i, d.Pc[a * QMB_NC + a] - P0[a * QMB_NC + a]);
+    for (int j = 0; j < 3; j++) {
+      if (j == i) continue;
+      ck_assert(d.Pc[a * QMB_NC + QMB_CM_BA + j] == P0[a * QMB_NC + QMB_CM_BA + j]);
+      ck_assert(d.Pc[g * QMB_NC + QMB_CM_BG + j] == P0[g * QMB_NC + QMB_CM_BG + j]);
+    }
+  }
+}
+END_TEST
+
 /* the whole robot displaced rigidly by the root error e (relative
  * configuration fixed in the root's frame): body b's error is T_b e to
  * first order; and the bodies' covariances T Pc T^T + N_b are those of
@@ -995,6 +1032,7 @@ int main(void) {
       {test_bias_converges, 1},
       {test_gyro_update_matches_ukf, 4},
       {test_root_predict_matches_ukf, 4},
+      {test_bias_walk, 1},
       {test_transport_rigid_motion, 4},
       {test_own_update_dense, 2},
       {test_update_refused, 4},

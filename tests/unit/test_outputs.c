@@ -711,10 +711,17 @@ START_TEST(test_gyro_lead) {
     ck_assert(d.gyro_lead == lead);
   }
   ck_assert_int_eq(qmb_set_gyro_lead(NULL, &d, lead), QMB_ERR_NULL);
+  /* the range's ends are in it */
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, QMB_GYRO_LEAD_MAX), QMB_OK);
+  ck_assert(d.gyro_lead == QMB_GYRO_LEAD_MAX);
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, 0), QMB_OK);
+  ck_assert(d.gyro_lead == 0);
   /* the option sets it at reset; beyond the maximum the model is refused */
   m.opt.gyro_lead = (qmb_real)0.02;
   tm_biped_stand(&m, &d, enc);
   ck_assert(d.gyro_lead == (qmb_real)0.02);
+  m.opt.gyro_lead = QMB_GYRO_LEAD_MAX;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   m.opt.gyro_lead = QMB_GYRO_LEAD_MAX * 2;
   ck_assert_int_eq(qmb_model_check(&m), QMB_ERR_MODEL);
 }
