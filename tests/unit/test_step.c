@@ -380,12 +380,15 @@ START_TEST(test_absurd_state_repaired) {
 }
 END_TEST
 
-/* random garbage in: the estimator never produces NaN */
+/* random garbage in: the estimator never produces NaN, and its counters
+ * count what each step reports (status, fault bits, contact changes) */
 START_TEST(test_fuzz_never_nan) {
   TM_BIPED_STAND(m, d, enc);
   rng_t r = {(uint64_t)0xC0FFEE + (uint64_t)_i};
   const qmb_real junk[] = {NAN, INFINITY, -INFINITY, 1e30, -1e30, 0};
   qmb_input in;
+  const unsigned long steps0 = d.count.steps;
+  unsigned long nsteps = 0;
   for (int k = 0; k < 1500; k++) {
     tm_biped_input(&in, enc, (qmb_real)(40 * rng_u(&r)), (qmb_real)(40 * rng_u(&r)));
     for (int i = 0; i < 3; i++) {
@@ -404,10 +407,49 @@ START_TEST(test_fuzz_never_nan) {
         default: in.dt = v; break;
       }
     }
+    qmb_counters c0 = d.count;
+    int act0[QMB_MAX_CONTACTS];
+    memcpy(act0, d.contact_active, sizeof act0);
     qmb_status st = qmb_step(&m, &d, &in);
     ck_assert(st == QMB_ERR_DT || st >= 0);
     ck_assert_msg(all_finite(&m, &d), "non-finite after step %d", k);
+    /* the counters count what the step reports */
+    const qmb_counters *c1 = &d.count;
+    if (st < 0) {
+      ck_assert(c1->rejected == c0.rejected + 1);
+      c0.rejected++;
+      ck_assert(memcmp(c1, &c0, sizeof c0) == 0);
+      continue;
+    }
+    ck_assert(c1->steps == c0.steps + 1 && c1->rejected == c0.rejected);
+    ck_assert(c1->iter_total == c0.iter_total + (unsigned long)d.iter);
+    ck_assert(c1->input_faults - c0.input_faults == ((d.faults & QMB_FAULT_INPUT_MASK) != 0));
+    ck_assert(c1->numeric_faults - c0.numeric_faults == (st == QMB_WARN_NUMERIC));
+    ck_assert(c1->proj_fail - c0.proj_fail ==
+              ((d.faults & (QMB_FAULT_POS_PROJ | QMB_FAULT_VEL_PROJ)) != 0));
+    ck_assert(c1->not_converged - c0.not_converged == ((d.faults & QMB_FAULT_NOT_CONV) != 0));
+    ck_assert((c1->slips > c0.slips) == ((d.faults & QMB_FAULT_SLIP) != 0));
+    ck_assert((c1->stuck > c0.stuck) == ((d.faults & QMB_FAULT_CONTACT) != 0) ||
+              !(d.faults & QMB_FAULT_CONTACT));
+    ck_assert(c1->ba_frozen - c0.ba_frozen == (d.ba_hold > 0));
+    unsigned long on = 0, off = 0, re = 0;
+    for (int c = 0; c < m.ncontact; c++) {
+      on += !act0[c] && d.contact_active[c];
+      off += act0[c] && !d.contact_active[c];
+    }
+    for (int b = 0; b < m.nbody; b++) re += (d.body_faults[b] & QMB_FAULT_REINIT) != 0;
+    ck_assert_msg(c1->touchdowns - c0.touchdowns >= on && c1->liftoffs - c0.liftoffs >= off,
+                  "step %d: %lu touchdowns for %lu, %lu liftoffs for %lu", k,
+                  c1->touchdowns - c0.touchdowns, on, c1->liftoffs - c0.liftoffs, off);
+    ck_assert((c1->touchdowns - c0.touchdowns) - on == (c1->liftoffs - c0.liftoffs) - off);
+    ck_assert(c1->reinit - c0.reinit == re);
+    nsteps++;
   }
+  ck_assert_uint_eq(d.count.steps, nsteps + steps0);
+  /* the sequence exercised them */
+  ck_assert(d.count.input_faults > 0 && d.count.rejected > 0 && d.count.iter_total > 0);
+  ck_assert(d.count.touchdowns > 0 && d.count.liftoffs > 0);
+  ck_assert(d.count.not_converged > 0 && d.count.slips > 0 && d.count.ba_frozen > 0);
 }
 END_TEST
 
