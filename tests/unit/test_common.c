@@ -790,9 +790,29 @@ START_TEST(test_floor_rule) {
   m.opt.floor_tilt_std = m.opt.floor_height_std = 0;
   qmb_cm_floor(&m, &d, 1);
   ck_assert(same_anchors(&d, &base));
+  ck_assert(memcmp(d.Pc, base.Pc, sizeof d.Pc) == 0);
   m.opt = opt;
   qmb_cm_floor(&m, &d, 1);
   ck_assert(d.anchor_pos[1][2] == d.anchor_pos[0][2]);
+  /* the covariance is that of (height, tilt) = the loaded anchor's + an
+   * independent unevenness: row i of the new anchor's height and tilt is
+   * the loaded one's row sigma(i), plus the unevenness' variance on the
+   * diagonal; every other entry as before */
+  {
+    const int an = QMB_CM_ANCHOR(1), ar = QMB_CM_ANCHOR(0);
+    int sg[QMB_NC];
+    for (int i = 0; i < QMB_NC; i++) sg[i] = (i >= an + 2 && i <= an + 4) ? ar + (i - an) : i;
+    for (int i = 0; i < QMB_NC; i++) {
+      for (int j = 0; j < QMB_NC; j++) {
+        double want = base.Pc[sg[i] * QMB_NC + sg[j]];
+        if (i == j && i == an + 2) want += (double)opt.floor_height_std * opt.floor_height_std;
+        if (i == j && (i == an + 3 || i == an + 4))
+          want += (double)opt.floor_tilt_std * opt.floor_tilt_std;
+        ck_assert_msg(fabs(d.Pc[i * QMB_NC + j] - want) <= TOL(1e-15, 1e-6) * fabs(want),
+                      "Pc[%d][%d] %g, want %g", i, j, (double)d.Pc[i * QMB_NC + j], want);
+      }
+    }
+  }
   qmb_quat_rotate(n0, d.anchor_quat[0], ez);
   qmb_quat_rotate(n1, d.anchor_quat[1], ez);
   for (int i = 0; i < 3; i++) ck_assert(fabs(n1[i] - n0[i]) < TOL(1e-12, 1e-6));
