@@ -104,6 +104,10 @@ START_TEST(test_normalize_twist) {
   qmb_quat_mul(c, a, b);
   /* swing about z after the twist about x: the twist is recovered */
   ck_assert(fabs(qmb_quat_twist(c, ex) + 2.9) < TOL(1e-13, 1e-5));
+  /* a half turn is +pi either way round: the range is (-pi, pi] */
+  const qmb_real h1[4] = {0, 1, 0, 0}, h2[4] = {0, -1, 0, 0};
+  ck_assert(fabs(qmb_quat_twist(h1, ex) - 3.14159265358979) < TOL(1e-12, 1e-6));
+  ck_assert(fabs(qmb_quat_twist(h2, ex) - 3.14159265358979) < TOL(1e-12, 1e-6));
 }
 END_TEST
 
