@@ -872,28 +872,38 @@ static void kf_two(qmb_model *m, rng_t *r) {
  * S = Hc Pc Hc^T + H N H^T + R, Pc -= Pc Hc^T S^-1 Hc Pc and
  * N -= N H^T S^-1 H N (Hc = H T, the transport at the body); with a floor
  * above the posterior's smallest own variance the variances below it (of
- * both parts) are raised to it, flagged QMB_FAULT_COV_CLAMP (variant 1) */
+ * both parts) are raised to it, flagged QMB_FAULT_COV_CLAMP (variant 1);
+ * variant 2 measures a dense combination of all 12 error states */
 START_TEST(test_own_update_dense) {
   rng_t r = {101};
   qmb_model m;
   kf_two(&m, &r);
   qmb_real H[3][QMB_NX] = {{0}}, T[144], nu[3] = {0.01, -0.02, 0.005}, rv[3] = {1e-3, 2e-3, 1e-3};
-  for (int i = 0; i < 3; i++) H[i][i] = 1;
+  /* 0, 1: the position rows; 2: a dense H over all 12 error states */
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < QMB_NX; j++) H[i][j] = (qmb_real)(_i == 2 ? 0.5 * rng_s(&r) : i == j);
+  }
   qmb_cm_transport(&d, 1, T);
   double Hc[3][QMB_NC] = {{0}}, PH[QMB_NC][3], NH[12][3], S[9], Pc1[QMB_NC * QMB_NC], N1[144];
   for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 12; j++) Hc[i][j] = T[i * 12 + j];
+    for (int j = 0; j < 12; j++) {
+      for (int k = 0; k < 12; k++) Hc[i][j] += H[i][k] * T[k * 12 + j];
+    }
   }
   for (int k = 0; k < QMB_NC; k++) {
     for (int i = 0; i < 3; i++) {
       PH[k][i] = 0;
       for (int j = 0; j < QMB_NC; j++) PH[k][i] += d.Pc[k * QMB_NC + j] * Hc[i][j];
-      if (k < 12) NH[k][i] = d.N[1][k * 12 + i];
+      if (k < 12) {
+        NH[k][i] = 0;
+        for (int j = 0; j < 12; j++) NH[k][i] += d.N[1][k * 12 + j] * H[i][j];
+      }
     }
   }
   for (int i = 0; i < 3; i++) {
     for (int j = 0; j < 3; j++) {
-      S[i * 3 + j] = NH[i][j] + (i == j ? rv[i] : 0);
+      S[i * 3 + j] = i == j ? rv[i] : 0;
+      for (int k = 0; k < 12; k++) S[i * 3 + j] += H[i][k] * NH[k][j];
       for (int k = 0; k < QMB_NC; k++) S[i * 3 + j] += Hc[i][k] * PH[k][j];
     }
   }
@@ -1054,7 +1064,7 @@ int main(void) {
       {test_root_predict_matches_ukf, 4},
       {test_bias_walk, 1},
       {test_transport_rigid_motion, 4},
-      {test_own_update_dense, 2},
+      {test_own_update_dense, 3},
       {test_update_refused, 4},
       {test_root_predict_overflow, 1},
       {test_anchor_set_given_pose, 1},
