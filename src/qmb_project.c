@@ -295,9 +295,11 @@ qmb_status qmb_project_vel(const qmb_model *m, qmb_data *d) {
   apply_delta(m, d, s->delta, s->dc);
   qmb_prj_cov_update_common(m, d, nrow);
   qmb_prj_reanchor(m, d, s->drop);
-  /* residual after the solve: the rows are linear in (v, w), so
-   * C + J delta = C + J Sigma J^T lambda = -alpha lambda exactly (no second
-   * evaluation of the constraints); the dropped rows are out */
+  /* residual after the solve: the rows are linear in (v, w) at the prior's
+   * poses, so C + J delta = C + J Sigma J^T lambda = -alpha lambda exactly
+   * (no second evaluation of the constraints; the poses the update moves
+   * through their correlations with the velocities change the rows' lever
+   * arms, which this figure leaves out); the dropped rows are out */
   qmb_real r = 0;
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];

@@ -185,7 +185,7 @@ typedef struct qmb_data_ {
   qmb_real res_pos_before; /* max |position constraint| before projection (m, rad) */
   qmb_real res_pos_after;  /* ... after */
   qmb_real res_vel_before; /* max |motion constraint| before (m/s, rad/s) */
-  qmb_real res_vel_after;  /* ... after */
+  qmb_real res_vel_after;  /* ... after (linearised at the prior: C + J delta) */
   int nrow_pos;            /* position rows of the last step */
   int nrow_vel;            /* motion rows of the last step */
   int iter;                /* position-projection solves of the last step */

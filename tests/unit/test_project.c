@@ -479,6 +479,11 @@ START_TEST(test_motion_kalman) {
   d.enc_rate_var = (qmb_real)1e-3;
   ck_assert_int_eq(qmb_project_vel(&m, &d), QMB_OK);
   ck_assert(d.res_vel_before > 0.01);
+  /* the residual after, as reported: the rows' linearised residual at the
+   * result, C + J delta = -alpha lambda (checked against the reference's
+   * lambda below) */
+  const double res_after = (double)d.res_vel_after;
+  (void)res_after; /* (the float build has no dense reference) */
 #ifndef QMB_USE_FLOAT
   /* dense reference in xi: the same rows at x0 (linear in the velocities) */
   static qmb_state xs[QMB_MAX_BODIES];
@@ -519,12 +524,16 @@ START_TEST(test_motion_kalman) {
   qmb_real lam[QMB_MAX_ROWS];
   for (int a = 0; a < nrow; a++) lam[a] = (qmb_real)-c[a];
   qmb_la_chol_solve(A, nrow, nrow, lam);
-  double xi[12 * QMB_MAX_BODIES + QMB_NC];
+  double xi[12 * QMB_MAX_BODIES + QMB_NC], rmax = 0;
   for (int k = 0; k < D; k++) {
     double s = 0;
     for (int a = 0; a < nrow; a++) s += SJ[k][a] * lam[a];
     xi[k] = s;
   }
+  for (int a = 0; a < nrow; a++)
+    rmax = fabs(alpha[a] * lam[a]) > rmax ? fabs(alpha[a] * lam[a]) : rmax;
+  ck_assert_msg(fabs(res_after - rmax) < 1e-9 * (1 + rmax), "residual after %g, want %g", res_after,
+                rmax);
   eval(&m, xi, c, NULL);
   for (int b = 0; b < m.nbody; b++) {
     qmb_real dx[12];
