@@ -360,6 +360,10 @@ START_TEST(test_absurd_state_repaired) {
   ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
   qmb_state shin = d.x[5];
   d.x[5].w[1] = (qmb_real)1e6;
+  /* the torso turning and moving: the placed shin moves with it rigidly */
+  const qmb_real w0[3] = {0.3, -0.2, 0.5}, v0[3] = {0.1, 0.05, -0.02};
+  qmb_la_copy(d.x[0].w, w0, 3);
+  qmb_la_copy(d.x[0].v, v0, 3);
   m.opt.project_pos = m.opt.project_vel = 0; /* nothing would pull it back */
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_NUMERIC);
@@ -368,7 +372,16 @@ START_TEST(test_absurd_state_repaired) {
   ck_assert_uint_eq(d.count.reinit, 1);
   ck_assert(all_finite(&m, &d));
   for (int i = 0; i < 3; i++) ck_assert(fabs(d.x[5].p[i] - shin.p[i]) < 1e-3);
-  ck_assert(qmb_v3_norm(d.x[5].w) < 1);
+  {
+    qmb_real r[3], wr[3];
+    for (int i = 0; i < 3; i++) r[i] = d.x[5].p[i] - d.x[0].p[i];
+    qmb_v3_cross(wr, d.x[0].w, r);
+    ck_assert(qmb_v3_norm(d.x[0].w) > 0.1);
+    for (int i = 0; i < 3; i++) {
+      ck_assert(fabs(d.x[5].w[i] - d.x[0].w[i]) < TOL(1e-12, 1e-6));
+      ck_assert(fabs(d.x[5].v[i] - d.x[0].v[i] - wr[i]) < TOL(1e-12, 1e-6));
+    }
+  }
   /* the root */
   const qmb_state torso = d.x[0];
   d.x[0].p[2] = (qmb_real)NAN;

@@ -37,7 +37,8 @@ static void two_bodies_reset(qmb_model *m, rng_t *r) {
 /* the partitioned transform agrees with the unscented transform over all 12
  * error states, for a free limb and for one driven by an accelerometer
  * mounted off its centre of mass with a rotated mount; iterations 4 and 5
- * give the centre point a weight (ukf_kappa 2: every w0 term counts) */
+ * give the centre point a weight (ukf_kappa 2: every w0 term counts), 6
+ * and 7 make both transforms linear (below) */
 START_TEST(test_partitioned_matches_full) {
   rng_t r = {77 + (uint64_t)_i};
   qmb_model m;
@@ -60,6 +61,20 @@ START_TEST(test_partitioned_matches_full) {
   ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
   qmb_real P[144];
   random_body1(&r, &m, P, 0.03, 1e-6);
+  /* 6, 7: the rotation and angular velocity nearly known (std / 1000, no
+   * angular acceleration spread), where both transforms are linear and
+   * must agree to rounding, every dt^2 term included */
+  const int lin = _i >= 6;
+  if (lin) {
+    m.body[1].angacc_std = (qmb_real)1e-3;
+    for (int i = 0; i < 12; i++) {
+      for (int j = 0; j < 12; j++) {
+        const int ri = (i >= 3 && i < 6) || i >= 9, rj = (j >= 3 && j < 6) || j >= 9;
+        P[i * 12 + j] *= (qmb_real)((ri ? 1e-3 : 1) * (rj ? 1e-3 : 1));
+      }
+    }
+    ck_assert_int_eq(qmb_set_body(&m, &d, 1, &d.x[1], P), QMB_OK);
+  }
   /* the library's own copy after hygiene is the reference's start */
   qmb_state xr = d.x[1];
   qmb_real Pr[144];
@@ -77,12 +92,16 @@ START_TEST(test_partitioned_matches_full) {
   /* the two sigma sets differ in their spread (n + kappa = 6 vs 12), so the
    * means differ in the fourth moments: ~1e-6 here after 20 steps */
   for (int i = 0; i < 12; i++)
-    ck_assert_msg(fabs(dx[i]) < TOL(1e-5, 1e-4), "mean %d: %g", i, dx[i]);
+    ck_assert_msg(fabs(dx[i]) < (lin ? TOL(1e-11, 1e-5) : TOL(1e-5, 1e-4)), "mean %d: %g", i,
+                  dx[i]);
   for (int i = 0; i < 12; i++) {
     for (int j = 0; j < 12; j++) {
       double a = d.N[1][i * 12 + j], b = Pr[i * 12 + j];
       double sc = sqrt(Pr[i * 13] * Pr[j * 13]);
-      ck_assert_msg(fabs(a - b) < TOL(5e-3, 8e-3) * sc, "P[%d][%d] %g vs %g", i, j, a, b);
+      /* (float: the nearly known states' small entries are rounding) */
+      ck_assert_msg(
+          fabs(a - b) < (lin ? TOL(1e-8, 1e-3) : TOL(5e-3, 8e-3)) * sc + (lin ? TOL(0, 1e-7) : 0),
+          "P[%d][%d] %g vs %g", i, j, a, b);
     }
   }
   /* and the prediction did something: the covariance grew */
@@ -284,7 +303,7 @@ START_TEST(test_accept_cov) {
 END_TEST
 
 int main(void) {
-  const check_test tests[] = {{test_partitioned_matches_full, 6},
+  const check_test tests[] = {{test_partitioned_matches_full, 8},
                               {test_first_order_matches_ukf, 2},
                               {test_first_order_fast_turn, 2},
                               {test_predict_refuses_broken_covariance, 1},
