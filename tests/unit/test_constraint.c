@@ -221,6 +221,25 @@ START_TEST(test_vel_skip_contact) {
 }
 END_TEST
 
+/* the blocks' order (qmb_constraint_order): the first contact subtree from
+ * the root down ending with its contact, then the last one from its
+ * contact up to the root (A block-tridiagonal for the legs); a subtree
+ * without a contact first (1: the right foot's contact taken away). Joint
+ * j is j, contact c is -1 - c. */
+START_TEST(test_block_order) {
+  qmb_model m;
+  tm_biped(&m);
+  if (_i == 1) m.ncontact = 1;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  const qmb_real p0[3] = {0, 0, 0.3}, q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
+  static const int both[8] = {0, 1, 2, -1, -2, 5, 4, 3}, left[7] = {3, 4, 5, 0, 1, 2, -1};
+  const int *want = _i == 0 ? both : left;
+  ck_assert_int_eq(d.norder, _i == 0 ? 8 : 7);
+  for (int i = 0; i < d.norder; i++) ck_assert_int_eq(d.order[i], want[i]);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
       {test_fk_feasible, 4},
@@ -230,6 +249,7 @@ int main(void) {
 #endif
       {test_offset_after_unmeasured_refused, 1},
       {test_vel_skip_contact, 2},
+      {test_block_order, 2},
   };
   return CHECK_RUN_TABLE("constraint", "core", 0, tests);
 }
