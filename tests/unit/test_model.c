@@ -196,6 +196,11 @@ START_TEST(test_options) {
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_off_frac = bad.opt.contact_on_frac); /* no hysteresis */
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_on_frac = 2);
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_off_frac = -1);
+  EXPECT(QMB_OK, bad.opt.contact_off_frac = 0); /* lift-off only at no load */
+  EXPECT(QMB_OK, bad.opt.contact_on_frac = 1);  /* touchdown at the whole weight */
+  EXPECT(QMB_OK, bad.opt.gyro_lead = QMB_GYRO_LEAD_MAX);
+  EXPECT(QMB_OK, bad.body[0].mass = (qmb_real)1e4); /* the largest plausible mass */
+  EXPECT(QMB_ERR_MODEL, bad.body[0].mass = (qmb_real)1.001e4);
   EXPECT(QMB_ERR_MODEL, bad.opt.imu_hold = (qmb_real)INFINITY);
   EXPECT(QMB_ERR_MODEL, bad.opt.fsr_cell_max = 0);
   EXPECT(QMB_ERR_MODEL, bad.opt.fsr_zero_tau = 0);
