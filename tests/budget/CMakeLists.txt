@@ -17,7 +17,7 @@ set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step 
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
 # the bound of the iteration limit (opt.max_iter = 2, opt.max_lin = 1: one
 # linearised solve and one chord step), a target: 4.17 ms measured (met), and
-# 4.48 with the slip path on every step (met; also held at that + 5 %, 4.7,
+# 4.47 with the slip path on every step (met; also held at that + 5 %, 4.7,
 # so that the slip path's work cannot grow back unseen: 4.91 when the
 # covariance updates still ran over a slipped contact's rows); missed
 # targets, held at the measured value + 10 % (recorded walk unless named;
