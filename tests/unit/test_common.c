@@ -767,6 +767,29 @@ static int same_anchors(const qmb_data *a, const qmb_data *b) {
          memcmp(a->Pc, b->Pc, sizeof a->Pc) == 0;
 }
 
+/* the floor rule's covariance: that of (height, tilt) = the loaded anchor's
+ * (0) + an independent unevenness, for the new anchor (1): row i of its
+ * height (if height) and tilt is the loaded one's row sigma(i), plus the
+ * unevenness' variance on the diagonal; every other entry as before */
+static void check_floor_cov(const qmb_data *base, const qmb_data *e, const qmb_options *o,
+                            int height) {
+  const int an = QMB_CM_ANCHOR(1), ar = QMB_CM_ANCHOR(0);
+  int sg[QMB_NC];
+  for (int i = 0; i < QMB_NC; i++)
+    sg[i] = (i >= an + 3 - height && i <= an + 4) ? ar + (i - an) : i;
+  for (int i = 0; i < QMB_NC; i++) {
+    for (int j = 0; j < QMB_NC; j++) {
+      double want = base->Pc[sg[i] * QMB_NC + sg[j]];
+      if (i == j && i == an + 2 && height)
+        want += (double)o->floor_height_std * o->floor_height_std;
+      if (i == j && (i == an + 3 || i == an + 4))
+        want += (double)o->floor_tilt_std * o->floor_tilt_std;
+      ck_assert_msg(fabs(e->Pc[i * QMB_NC + j] - want) <= TOL(1e-15, 1e-6) * fabs(want),
+                    "Pc[%d][%d] %g, want %g", i, j, (double)e->Pc[i * QMB_NC + j], want);
+    }
+  }
+}
+
 /* the floor rule at a touchdown (qmb_cm_floor): the new anchor takes the
  * height and the normal of the other active anchor, each only when its std
  * is > 0; a normal opposite to the other's has no defined turn: kept;
@@ -785,6 +808,20 @@ START_TEST(test_floor_rule) {
   qmb_quat_axis_angle(qy, ez, (qmb_real)0.3);
   qmb_quat_mul(d.anchor_quat[1], qt, qy); /* tilted by 0.1 rad, turned */
   d.anchor_pos[1][2] = d.anchor_pos[0][2] + (qmb_real)0.005;
+  /* a dense common-mode covariance (after 3 steps most cross terms are
+   * still 0, which hides a term on a wrong entry) */
+  rng_t r = {4242};
+  static double B[QMB_NC][QMB_NC];
+  for (int i = 0; i < QMB_NC; i++) {
+    for (int j = 0; j < QMB_NC; j++) B[i][j] = 1e-3 * rng_s(&r);
+  }
+  for (int i = 0; i < QMB_NC; i++) {
+    for (int j = 0; j < QMB_NC; j++) {
+      double t = i == j ? 1e-8 : 0;
+      for (int k = 0; k < QMB_NC; k++) t += B[i][k] * B[j][k];
+      d.Pc[i * QMB_NC + j] = (qmb_real)t;
+    }
+  }
   base = d;
   const qmb_options opt = m.opt;
   m.opt.floor_tilt_std = m.opt.floor_height_std = 0;
@@ -794,25 +831,15 @@ START_TEST(test_floor_rule) {
   m.opt = opt;
   qmb_cm_floor(&m, &d, 1);
   ck_assert(d.anchor_pos[1][2] == d.anchor_pos[0][2]);
-  /* the covariance is that of (height, tilt) = the loaded anchor's + an
-   * independent unevenness: row i of the new anchor's height and tilt is
-   * the loaded one's row sigma(i), plus the unevenness' variance on the
-   * diagonal; every other entry as before */
-  {
-    const int an = QMB_CM_ANCHOR(1), ar = QMB_CM_ANCHOR(0);
-    int sg[QMB_NC];
-    for (int i = 0; i < QMB_NC; i++) sg[i] = (i >= an + 2 && i <= an + 4) ? ar + (i - an) : i;
-    for (int i = 0; i < QMB_NC; i++) {
-      for (int j = 0; j < QMB_NC; j++) {
-        double want = base.Pc[sg[i] * QMB_NC + sg[j]];
-        if (i == j && i == an + 2) want += (double)opt.floor_height_std * opt.floor_height_std;
-        if (i == j && (i == an + 3 || i == an + 4))
-          want += (double)opt.floor_tilt_std * opt.floor_tilt_std;
-        ck_assert_msg(fabs(d.Pc[i * QMB_NC + j] - want) <= TOL(1e-15, 1e-6) * fabs(want),
-                      "Pc[%d][%d] %g, want %g", i, j, (double)d.Pc[i * QMB_NC + j], want);
-      }
-    }
-  }
+  check_floor_cov(&base, &d, &opt, 1);
+  /* the tilt alone (the height's copy comes last and would hide a stray
+   * entry in the height's row) */
+  static qmb_data tilt_only;
+  tilt_only = base;
+  m.opt.floor_height_std = 0;
+  qmb_cm_floor(&m, &tilt_only, 1);
+  check_floor_cov(&base, &tilt_only, &m.opt, 0);
+  m.opt = opt;
   qmb_quat_rotate(n0, d.anchor_quat[0], ez);
   qmb_quat_rotate(n1, d.anchor_quat[1], ez);
   for (int i = 0; i < 3; i++) ck_assert(fabs(n1[i] - n0[i]) < TOL(1e-12, 1e-6));
