@@ -103,7 +103,10 @@ START_TEST(test_bodies_and_joints) {
   EXPECT(QMB_ERR_MODEL, bad.joint[0].hinge[0].offset = (qmb_real)NAN);
   EXPECT(QMB_ERR_MODEL, bad.joint[0].hinge[0].offset = 200); /* finite, beyond 100 rad */
   EXPECT(QMB_OK, bad.joint[0].hinge[0].offset = -100);
-  EXPECT(QMB_OK, bad.joint[0].hinge[0].scale = -1); /* a reversed encoder */
+  EXPECT(QMB_OK, bad.joint[0].hinge[0].scale = -1);             /* a reversed encoder */
+  EXPECT(QMB_OK, bad.joint[0].hinge[0].scale = (qmb_real)1e-3); /* the range's ends */
+  EXPECT(QMB_OK, bad.joint[0].hinge[0].scale = (qmb_real)-1e3);
+  EXPECT(QMB_ERR_MODEL, bad.joint[0].hinge[0].scale = (qmb_real)1.01e3);
   EXPECT(QMB_ERR_MODEL, bad.joint[0].hinge[0].encoder = bad.joint[0].hinge[1].encoder = -1);
   EXPECT(QMB_ERR_MODEL, bad.joint[0].hinge[1].pos[0] = (qmb_real)NAN);
   /* an offset after an unmeasured hinge; before it is fine */
