@@ -107,12 +107,18 @@ void qmb_quat_axis_angle(qmb_real q[4], const qmb_real axis[3], qmb_real angle) 
 }
 
 qmb_real qmb_quat_twist(const qmb_real q[4], const qmb_real axis[3]) {
-  qmb_real p = q[1] * axis[0] + q[2] * axis[1] + q[3] * axis[2];
-  qmb_real a = 2 * QMB_ATAN2(p, q[0]);
-  /* wrap into (-pi, pi] */
-  const qmb_real pi = QMB_R(3.14159265358979323846);
-  if (a > pi) a -= 2 * pi;
-  if (a <= -pi) a += 2 * pi;
+  qmb_real p = q[1] * axis[0] + q[2] * axis[1] + q[3] * axis[2], w = q[0];
+  /* q and -q are one rotation: with w >= 0, 2 atan2(p, w) is in [-pi, pi]
+   * without a wrap (a comparison with a rounded pi is not reliable where
+   * intermediates keep more precision, as x87 registers do: a half turn
+   * came out as -pi on the Geode build) */
+  if (w < 0) {
+    w = -w;
+    p = -p;
+  }
+  qmb_real a = 2 * QMB_ATAN2(p, w);
+  /* -pi (w = 0, p < 0) is the half turn of the range (-pi, pi]: +pi */
+  if (w == 0 && a < 0) a = -a;
   return a;
 }
 
