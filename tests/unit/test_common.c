@@ -373,6 +373,26 @@ START_TEST(test_bias_converges) {
 }
 END_TEST
 
+/* the root reset at p0, then at a random state (turned by up to 3 rad;
+ * velocity in [-1, 1) per axis if vel; angular velocity in [-ws, ws)) with a
+ * random covariance P (rng_spd with scale); xr, Pr: the library's copy after
+ * hygiene (a reference's start) */
+static void random_root(rng_t *r, const qmb_model *m, const qmb_real p0[3], double scale, int vel,
+                        double ws, qmb_real P[144], qmb_state *xr, qmb_real Pr[144]) {
+  const qmb_real q0[4] = {1, 0, 0, 0};
+  ck_assert_int_eq(qmb_reset(m, &d, p0, q0, NULL), QMB_OK);
+  rng_spd(r, P, 12, scale, 1e-6);
+  qmb_state x = d.x[0];
+  rng_quat(r, x.q, 3.0);
+  for (int i = 0; i < 3; i++) {
+    if (vel) x.v[i] = (qmb_real)rng_s(r);
+    x.w[i] = (qmb_real)(ws * rng_s(r));
+  }
+  ck_assert_int_eq(qmb_set_body(m, &d, 0, &x, P), QMB_OK);
+  *xr = d.x[0];
+  root_cov(Pr);
+}
+
 /* the gyro update (a Kalman update, linear to second order) agrees with an
  * unscented update of the root's whole error state */
 START_TEST(test_gyro_update_matches_ukf) {
@@ -382,16 +402,9 @@ START_TEST(test_gyro_update_matches_ukf) {
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   rng_t r = {900 + (uint64_t)_i};
   const qmb_real p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
-  qmb_real P[144];
-  rng_spd(&r, P, 12, 0.005, 1e-6);
-  qmb_state x = d.x[0];
-  rng_quat(&r, x.q, 3.0);
-  for (int i = 0; i < 3; i++) x.w[i] = (qmb_real)rng_s(&r);
-  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_OK);
-  qmb_state xr = d.x[0];
-  qmb_real Pr[144];
-  root_cov(Pr);
+  qmb_real P[144], Pr[144];
+  qmb_state xr;
+  random_root(&r, &m, p0, 0.005, 0, 1, P, &xr, Pr);
   /* one step: the filter's prediction first; the reference starts from it */
   m.body[0].angacc_std = 0;
   m.body[0].acc_std = 0;
@@ -444,20 +457,10 @@ START_TEST(test_root_predict_matches_ukf) {
   if (_i >= 2) m.opt.ukf_kappa = 2;
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   rng_t r = {950 + (uint64_t)_i};
-  const qmb_real p0[3] = {0.1, 0.2, 0.3}, q0[4] = {1, 0, 0, 0};
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, NULL), QMB_OK);
-  qmb_real P[144];
-  rng_spd(&r, P, 12, 0.02, 1e-6);
-  qmb_state x = d.x[0];
-  rng_quat(&r, x.q, 3.0);
-  for (int i = 0; i < 3; i++) {
-    x.v[i] = (qmb_real)rng_s(&r);
-    x.w[i] = (qmb_real)(2 * rng_s(&r));
-  }
-  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_OK);
-  qmb_state xr = d.x[0];
-  qmb_real Pr[144];
-  root_cov(Pr);
+  const qmb_real p0[3] = {0.1, 0.2, 0.3};
+  qmb_real P[144], Pr[144];
+  qmb_state xr;
+  random_root(&r, &m, p0, 0.02, 1, 2, P, &xr, Pr);
   /* a specific force far from gravity's, so that the rotation's spread
    * moves the velocity */
   const qmb_real acc[3] = {_i & 1 ? 3.0 : 0.3, -1.2, 9.0};

@@ -208,6 +208,15 @@ START_TEST(test_slip_detected) {
 }
 END_TEST
 
+/* 50 steps standing on both loaded feet: both anchored */
+static void stand_loaded(const qmb_model *m, const qmb_real enc[12], qmb_input *in) {
+  for (int k = 0; k < 50; k++) {
+    tm_biped_input(in, enc, 30, 30);
+    ck_assert_int_ge(qmb_step(m, &d, in), 0);
+  }
+  ck_assert(d.contact_active[0] && d.contact_active[1]);
+}
+
 /* the slip gate's statistic from the factor: the one-pass bound is
  * |L_k^T lambda_k|^2 and at least the exact leave-one-out chi^2
  * lambda_k^T ((A^-1)_kk)^-1 lambda_k, which the gate gets when the bound
@@ -215,11 +224,7 @@ END_TEST
  * 0, 2 and 6 mm off its foot */
 START_TEST(test_slip_chi2_exact) {
   TM_BIPED_STANDING(m, d, enc, in);
-  for (int k = 0; k < 50; k++) {
-    tm_biped_input(&in, enc, 30, 30);
-    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
-  }
-  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  stand_loaded(&m, enc, &in);
   d.anchor_pos[1][1] += (qmb_real)(_i == 0 ? 0 : _i == 1 ? 0.002 : 0.006);
   int nrow = 0;
   const int nblk = qmb_constraint_pos(&m, &d, &nrow);
@@ -327,11 +332,7 @@ static void expect_same_projection(const qmb_data *a, const qmb_data *b, int nbo
 
 START_TEST(test_slip_drop_exact) {
   TM_BIPED_STANDING(m, d, enc, in);
-  for (int k = 0; k < 50; k++) {
-    tm_biped_input(&in, enc, 30, 30);
-    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
-  }
-  ck_assert(d.contact_active[0] && d.contact_active[1]);
+  stand_loaded(&m, enc, &in);
   qmb_model m0 = m;
   m0.opt.slip_gate = 0;
   const double tol = TOL(1e-9, 2e-4);
