@@ -83,11 +83,147 @@ static void mul_bt(qmb_real *C, const qmb_real *A, const qmb_real *T, int n) {
   }
 }
 
+/* --- the frame drift ------------------------------------------------------ */
+/* Leg odometry's systematic errors (link lengths off their tables, feet that
+ * twist on the floor) move the whole estimate, the robot and its footholds
+ * together, against the world. Such a move is a symmetry of everything qmb
+ * measures (the constraints are relative, gravity is vertical, a level floor
+ * is level everywhere), so no sensor sees it; the per-step noises of the
+ * anchors cannot stand for it either, as the feet's zero-velocity rows take
+ * them back step by step. It is kept as the covariance Z of
+ *   z = (dx, dy, dpsi, eps):
+ * the estimate's horizontal offset and heading error at the root, and the
+ * relative scale error of the distance walked (a constant, drift_scale_std),
+ * and of (dz, gamma): the height offset and the height error per distance
+ * walked (a constant, drift_grade_std: footholds that each sink or rise a
+ * little against the last). Over a step in which the root moves by u
+ * (horizontal) and turns by dyaw:
+ *   dx += eps ux - dpsi uy,   dy += eps uy + dpsi ux,   dpsi += w,
+ *   dz += gamma ds,   Var(w) = drift_yaw_walk^2 ds,   ds = |u| + drift_turn |dyaw|.
+ * z enters no measurement, so its mean stays 0: as states it would change no
+ * estimate, and it is kept apart and added to the reported covariances (as a
+ * rigid error of the root: qmb_cm_marginal). Growth stops at Var(dx), Var(dy)
+ * of (1 km)^2 or Var(dpsi) of pi^2. */
+#define DRIFT_VAR_POS QMB_R(1e6)
+#define DRIFT_VAR_YAW QMB_R(9.8696)
+
+static qmb_real heading(const qmb_real q[4]) {
+  return QMB_ATAN2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] * q[2] + q[3] * q[3]));
+}
+
+void qmb_drift_restart(qmb_data *d, int forget) {
+  d->drift_prev[0] = d->x[0].p[0];
+  d->drift_prev[1] = d->x[0].p[1];
+  d->drift_prev[2] = heading(d->x[0].q);
+  if (!forget) return;
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 4; j++) d->drift_P[i * 4 + j] = d->drift_P[j * 4 + i] = 0;
+  }
+  d->drift_Pz[0] = d->drift_Pz[1] = d->drift_Pz[2] = 0;
+}
+
+void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
+  qmb_la_zero(d->drift_P, 16);
+  d->drift_P[15] = m->opt.drift_scale_std * m->opt.drift_scale_std;
+  qmb_la_zero(d->drift_Pz, 4);
+  d->drift_Pz[3] = m->opt.drift_grade_std * m->opt.drift_grade_std;
+  qmb_drift_restart(d, 0);
+  /* a turn moves the feet on a circle of half the stance width */
+  d->drift_turn = 0;
+  if (m->ncontact >= 2) {
+    qmb_real s[2][3];
+    for (int c = 0; c < 2; c++) {
+      const qmb_contact *ct = &m->contact[c];
+      const qmb_state *x = &d->x[ct->body];
+      qmb_real r[3], t[3];
+      for (int i = 0; i < 3; i++) r[i] = ct->pos[i] - m->body[ct->body].ipos[i];
+      qmb_quat_rotate(t, x->q, r);
+      for (int i = 0; i < 3; i++) s[c][i] = x->p[i] + t[i];
+    }
+    const qmb_real ux = s[1][0] - s[0][0], uy = s[1][1] - s[0][1];
+    d->drift_turn = QMB_R(0.5) * QMB_SQRT(ux * ux + uy * uy);
+  }
+}
+
+
+void qmb_drift_step(const qmb_model *m, qmb_data *d) {
+  const qmb_real h = heading(d->x[0].q);
+  const qmb_real ux = d->x[0].p[0] - d->drift_prev[0], uy = d->x[0].p[1] - d->drift_prev[1];
+  qmb_real dyaw = h - d->drift_prev[2];
+  if (dyaw > QMB_R(3.14159265358979)) dyaw -= QMB_R(6.28318530717959);
+  if (dyaw < QMB_R(-3.14159265358979)) dyaw += QMB_R(6.28318530717959);
+  d->drift_prev[0] = d->x[0].p[0];
+  d->drift_prev[1] = d->x[0].p[1];
+  d->drift_prev[2] = h;
+  if (m->ncontact == 0) return; /* no odometry */
+  const qmb_real ds = QMB_SQRT(ux * ux + uy * uy) + d->drift_turn * QMB_FABS(dyaw);
+  if (!(ds > 0) || !qmb_finite(ds)) return;
+  /* Z = F Z F^T + Q, F = I + E; E's non-zeros: rows dx, dy, columns dpsi, eps */
+  const qmb_real *Z = d->drift_P;
+  qmb_real E[4][4] = {{0, 0, -uy, ux}, {0, 0, ux, uy}, {0}, {0}}, FZ[16], Zn[16];
+  for (int i = 0; i < 4; i++) {
+    for (int j = 0; j < 4; j++) {
+      qmb_real t = Z[i * 4 + j];
+      for (int k = 2; k < 4; k++) t += E[i][k] * Z[k * 4 + j];
+      FZ[i * 4 + j] = t;
+    }
+  }
+  for (int i = 0; i < 4; i++) {
+    for (int j = 0; j < 4; j++) {
+      qmb_real t = FZ[i * 4 + j];
+      for (int k = 2; k < 4; k++) t += FZ[i * 4 + k] * E[j][k];
+      Zn[i * 4 + j] = t;
+    }
+  }
+  Zn[10] += m->opt.drift_yaw_walk * m->opt.drift_yaw_walk * ds;
+  qmb_la_symmetrize(Zn, 4);
+  if (qmb_la_finite(Zn, 16) && Zn[0] <= DRIFT_VAR_POS && Zn[5] <= DRIFT_VAR_POS &&
+      Zn[10] <= DRIFT_VAR_YAW)
+    qmb_la_copy(d->drift_P, Zn, 16);
+  /* (dz, gamma): F = [1 ds; 0 1] */
+  qmb_real *Pz = d->drift_Pz;
+  const qmb_real z01 = Pz[1] + ds * Pz[3], z00 = Pz[0] + ds * (Pz[1] + z01);
+  if (qmb_finite(z00) && z00 <= DRIFT_VAR_POS) {
+    Pz[0] = z00;
+    Pz[1] = Pz[2] = z01;
+  }
+}
+
+/* Prr += G Z G^T: z's (dx, dy, dpsi) as an error of the root (position,
+ * the world-frame rotation about the vertical, and what that rotation does
+ * to the root's velocities), and dz */
+static void drift_add(const qmb_data *d, qmb_real Prr[NX * NX]) {
+  Prr[2 * NX + 2] += d->drift_Pz[0];
+  const qmb_state *x = &d->x[0];
+  qmb_real G[NX][3] = {{0}};
+  G[0][0] = G[1][1] = G[5][2] = 1;
+  G[6][2] = -x->v[1];
+  G[7][2] = x->v[0];
+  G[9][2] = -x->w[1];
+  G[10][2] = x->w[0];
+  qmb_real GZ[NX][3];
+  for (int i = 0; i < NX; i++) {
+    for (int j = 0; j < 3; j++) {
+      qmb_real t = 0;
+      for (int k = 0; k < 3; k++) t += G[i][k] * d->drift_P[k * 4 + j];
+      GZ[i][j] = t;
+    }
+  }
+  for (int i = 0; i < NX; i++) {
+    for (int j = 0; j < NX; j++) {
+      qmb_real t = 0;
+      for (int k = 0; k < 3; k++) t += GZ[i][k] * G[j][k];
+      Prr[i * NX + j] += t;
+    }
+  }
+}
+
 void qmb_cm_marginal(const qmb_data *d, int b, qmb_real P[NX * NX]) {
   qmb_real T[NX * NX], Prr[NX * NX], M[NX * NX];
   for (int i = 0; i < NX; i++) {
     for (int j = 0; j < NX; j++) Prr[i * NX + j] = d->Pc[i * NC + j];
   }
+  drift_add(d, Prr);
   qmb_cm_transport(d, b, T);
   /* M = T Prr, P = M T^T + N_b */
   for (int i = 0; i < NX; i++) {
@@ -101,6 +237,7 @@ void qmb_cm_marginal(const qmb_data *d, int b, qmb_real P[NX * NX]) {
   for (int i = 0; i < NX * NX; i++) P[i] += d->N[b][i];
   qmb_la_symmetrize(P, NX);
 }
+
 
 const qmb_imu *qmb_root_imu(const qmb_model *m) {
   for (int i = 0; i < m->nimu; i++) {

@@ -91,8 +91,16 @@ const qmb_imu *qmb_root_imu(const qmb_model *m);
  * states x[] (qmb_cm_transport: at d->x) */
 void qmb_cm_transport_x(const qmb_state *x, int b, qmb_real T[QMB_NX * QMB_NX]);
 void qmb_cm_transport(const qmb_data *d, int b, qmb_real T[QMB_NX * QMB_NX]);
-/* body b's whole covariance T Pc_rr T^T + N_b */
+/* body b's whole covariance T (Pc_rr + the frame drift) T^T + N_b (what
+ * qmb_get_cov and qmb_get_body report) */
 void qmb_cm_marginal(const qmb_data *d, int b, qmb_real P[QMB_NX * QMB_NX]);
+/* the frame drift (d->drift_*): set up at qmb_reset; grown by the root's
+ * motion at the end of every step */
+void qmb_drift_reset(const qmb_model *m, qmb_data *d);
+/* the root was set (qmb_set_body): its motion from here on; forget: its
+ * covariance too, so the offset and heading drift start again at 0 */
+void qmb_drift_restart(qmb_data *d, int forget);
+void qmb_drift_step(const qmb_model *m, qmb_data *d);
 /* initial common mode (root: pos_std0 / vel_std0; biases; no anchors) */
 void qmb_cm_init(const qmb_model *m, qmb_data *d);
 /* anchor c at the sole pose (pos, quat), or NULL: the sole of the current

@@ -141,6 +141,11 @@ void qmb_default_options(qmb_options *o) {
   o->slip_tilt = QMB_R(5e-3);
   o->slip_yaw = QMB_R(3e-3);
   o->slip_gate = QMB_R(25);
+  /* the frame drift: measured on the realistic profile (link lengths within
+   * 1.5 %, feet that twist on the carpet; README "Consistency") */
+  o->drift_scale_std = QMB_R(0.03);
+  o->drift_yaw_walk = QMB_R(0.045);
+  o->drift_grade_std = QMB_R(0.005);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
    * above what walking gives (measured: 2.4 on the twin, 6.3 peak on the
@@ -331,6 +336,9 @@ static qmb_status check_options(const qmb_options *o) {
                              o->slip_tilt,
                              o->slip_yaw,
                              o->slip_gate,
+                             o->drift_scale_std,
+                             o->drift_yaw_walk,
+                             o->drift_grade_std,
                              o->floor_tilt_std,
                              o->floor_height_std,
                              o->acc_bias_learn_acc,

@@ -111,6 +111,7 @@ qmb_status qmb_reset_(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3
   }
   place_by_kinematics(m, d, ~0u);
   qmb_cm_init(m, d);
+  qmb_drift_reset(m, d);
   qmb_constraint_order(m, d);
   qmb_kin_update(m, d, d->enc, 0, 0);
   qmb_com_update(m, d);
@@ -174,6 +175,7 @@ qmb_status qmb_set_body(const qmb_model *m, qmb_data *d, int body, const qmb_sta
     }
   }
   d->x[body] = n;
+  if (body == 0) qmb_drift_restart(d, cov != NULL);
   qmb_com_update(m, d);
   return QMB_OK;
 }
@@ -617,6 +619,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   /* 8. outputs */
   qmb_kin_update(m, d, d->enc, dt, 1);
   qmb_com_update(m, d);
+  qmb_drift_step(m, d);
   return step_end(m, d, st, f, dt);
 }
 

@@ -172,6 +172,14 @@ typedef struct qmb_data_ {
   qmb_real up_root[3];  /* the world's up in root axes at qmb_reset ("upright") */
   qmb_real sole_rel[QMB_MAX_CONTACTS][3]; /* kinematic sole relative to the lowest other */
   int sole_rel_valid;
+  /* the frame drift (opt.drift_*, qmb_common.c): the covariance of (dx, dy,
+   * dpsi, eps), the whole estimate's horizontal offset and heading against
+   * the world and the scale error of the distance walked, and of (dz,
+   * gamma), its height offset and the height error per distance walked */
+  qmb_real drift_P[16];
+  qmb_real drift_Pz[4];
+  qmb_real drift_prev[3]; /* the root's x, y and heading at the last step */
+  qmb_real drift_turn;    /* m: the distance a turn counts as per rad (half the stance width) */
 
   /* kinematic links: centre of mass relative to the host's centre of mass,
    * host body axes (m); and its rate of change (m/s) */

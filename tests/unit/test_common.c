@@ -658,6 +658,175 @@ START_TEST(test_marginal_is_rigid_plus_own) {
 }
 END_TEST
 
+/* the frame drift (qmb_drift_*): what qmb_get_cov adds for it is the
+ * covariance of a rigid move of the whole estimate, a turn about the
+ * vertical through the root and a shift, applied to every body's state as
+ * such a move does (positions about the root, orientations, velocities and
+ * angular velocities turned): Monte Carlo against the reported difference */
+START_TEST(test_drift_is_rigid) {
+  rng_t r = {53};
+  qmb_model m;
+  tm_tree(&r, &m, 5, tree5, 2);
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  qmb_real enc[QMB_MAX_ENCODERS], p0[3] = {0.3, -0.2, 0.4}, q0[4] = {1, 0, 0, 0};
+  for (int i = 0; i < m.nenc; i++) enc[i] = (qmb_real)rng_s(&r);
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, enc), QMB_OK);
+  for (int b = 0; b < m.nbody; b++) {
+    for (int i = 0; i < 3; i++) {
+      d.x[b].v[i] = (qmb_real)(0.5 * rng_s(&r));
+      d.x[b].w[i] = (qmb_real)(2 * rng_s(&r));
+    }
+  }
+  qmb_real Z[16];
+  rng_spd(&r, Z, 4, 1e-2, 1e-6);
+  qmb_la_copy(d.drift_P, Z, 16);
+  d.drift_Pz[0] = (qmb_real)4e-5;
+  qmb_real L[16];
+  qmb_la_copy(L, Z, 16);
+  ck_assert_int_eq(qmb_la_chol(L, 4, 4, NULL), 0);
+  static qmb_data d0;
+  d0 = d;
+  qmb_la_zero(d0.drift_P, 16);
+  qmb_la_zero(d0.drift_Pz, 4);
+  const int nmc = 20000;
+  for (int b = 0; b < m.nbody; b += 2) {
+    static double acc[144];
+    memset(acc, 0, sizeof acc);
+    for (int k = 0; k < nmc; k++) {
+      qmb_real u[4], z[4] = {0};
+      for (int i = 0; i < 4; i++) u[i] = (qmb_real)rng_n(&r);
+      for (int i = 0; i < 4; i++) {
+        for (int j = 0; j <= i; j++) z[i] += L[i * 4 + j] * u[j];
+      }
+      const qmb_real dz = (qmb_real)(sqrt(4e-5) * rng_n(&r));
+      /* the move: turn by z[2] about the vertical through the root, shift by
+       * (z[0], z[1], dz) */
+      qmb_real rz[4], axis[3] = {0, 0, 1}, t[3], dx[12];
+      qmb_quat_axis_angle(rz, axis, z[2]);
+      qmb_state y = d.x[b];
+      for (int i = 0; i < 3; i++) t[i] = d.x[b].p[i] - d.x[0].p[i];
+      qmb_quat_rotate(y.p, rz, t);
+      const qmb_real sh[3] = {z[0], z[1], dz};
+      for (int i = 0; i < 3; i++) y.p[i] += d.x[0].p[i] + sh[i];
+      qmb_quat_mul(y.q, rz, d.x[b].q);
+      qmb_quat_rotate(y.v, rz, d.x[b].v);
+      qmb_quat_rotate(y.w, rz, d.x[b].w);
+      tm_boxminus(dx, &y, &d.x[b]);
+      for (int i = 0; i < 12; i++) {
+        for (int j = 0; j < 12; j++) acc[i * 12 + j] += (double)dx[i] * dx[j];
+      }
+    }
+    qmb_real P[144], P0[144];
+    ck_assert_int_eq(qmb_get_cov(&m, &d, b, P), QMB_OK);
+    ck_assert_int_eq(qmb_get_cov(&m, &d0, b, P0), QMB_OK);
+    for (int i = 0; i < 12; i++) {
+      for (int j = 0; j < 12; j++) {
+        const double mc = acc[i * 12 + j] / nmc, rep = P[i * 12 + j] - P0[i * 12 + j];
+        const double sc = sqrt(acc[i * 13] / nmc * acc[j * 13] / nmc) + 1e-9;
+        ck_assert_msg(fabs(mc - rep) < 0.05 * sc, "body %d [%d][%d] mc %g vs %g", b, i, j, mc,
+                      rep);
+      }
+    }
+  }
+}
+END_TEST
+
+/* the drift's growth along a straight walk (closed forms of the discrete
+ * recursion) and over a turn on the spot; it stops at its ceilings */
+START_TEST(test_drift_growth) {
+  TM_BIPED_STAND(m, d, enc);
+  (void)enc;
+  const qmb_options *o = &m.opt;
+  const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
+                 sg = o->drift_grade_std;
+  ck_assert(ss > 0 && q > 0 && sg > 0);
+  ck_assert(d.drift_P[15] == ss * ss);
+  for (int i = 0; i < 15; i++) ck_assert(d.drift_P[i] == 0);
+  ck_assert(d.drift_Pz[3] == sg * sg && d.drift_Pz[0] == 0);
+  /* the biped's feet stand 2 x 0.05 m apart (tm_biped) */
+  ck_assert_msg(fabs(d.drift_turn - 0.05) < 1e-6, "%g", (double)d.drift_turn);
+  const int n = 400;
+  const double h = 0.0025, S = n * h; /* 1 m along x */
+  for (int k = 0; k < n; k++) {
+    d.x[0].p[0] += (qmb_real)h;
+    qmb_drift_step(&m, &d);
+  }
+  const double *Z = d.drift_P;
+  const double tol = TOL(1e-9, 1e-4);
+  ck_assert(fabs(Z[0] - ss * ss * S * S) < tol * ss * ss * S * S); /* dx = eps S */
+  ck_assert(fabs(Z[3] - ss * ss * S) < tol * ss * ss * S);         /* Cov(dx, eps) */
+  ck_assert(fabs(Z[10] - q * S) < tol * q * S);                     /* dpsi: q S */
+  const double vy = q * h * h * h * (n - 1.0) * n * (2.0 * n - 1) / 6; /* q h^3 sum i^2 */
+  ck_assert_msg(fabs(Z[5] - vy) < tol * vy, "%g vs %g", Z[5], vy);
+  const double cy = q * h * h * (n - 1.0) * n / 2; /* Cov(dy, dpsi) */
+  ck_assert_msg(fabs(Z[6] - cy) < tol * cy, "%g vs %g", Z[6], cy);
+  ck_assert(Z[1] == 0 && Z[2] == 0 && Z[7] == 0 && Z[15] == ss * ss);
+  ck_assert(fabs(d.drift_Pz[0] - sg * sg * S * S) < tol * sg * sg * S * S);
+  ck_assert(fabs(d.drift_Pz[1] - sg * sg * S) < tol * sg * sg * S);
+  /* a turn on the spot: the feet walk on a circle of half the stance width */
+  const qmb_real z22 = d.drift_P[10];
+  qmb_real axis[3] = {0, 0, 1}, rq[4];
+  qmb_quat_axis_angle(rq, axis, (qmb_real)0.01);
+  for (int k = 0; k < 100; k++) {
+    qmb_quat_mul(d.x[0].q, rq, d.x[0].q);
+    qmb_drift_step(&m, &d);
+  }
+  const double turn = q * 0.05 * 1.0;
+  ck_assert_msg(fabs(d.drift_P[10] - z22 - turn) < TOL(1e-9, 1e-3) * turn, "%g", d.drift_P[10]);
+  /* a jump of 10 km: the ceilings keep the drift where it was, finite */
+  qmb_real keep[16];
+  qmb_la_copy(keep, d.drift_P, 16);
+  d.x[0].p[0] += (qmb_real)1e4;
+  qmb_drift_step(&m, &d);
+  ck_assert(memcmp(keep, d.drift_P, sizeof keep) == 0);
+  ck_assert(qmb_la_finite(d.drift_Pz, 4) && d.drift_Pz[0] <= 1e6);
+}
+END_TEST
+
+/* the drift changes no estimate: a standing biped stepped with and without
+ * a large drift ends in the same states and covariances, bit for bit; and
+ * qmb_set_body with a covariance starts the offset and heading drift again
+ * (the scale's uncertainty stays) */
+START_TEST(test_drift_no_feedback) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  static qmb_data d1;
+  d1 = d;
+  const qmb_real Z[16] = {0.1, 0.01, 0.02, 0.01, 0.01, 0.1, 0.01, 0.01,
+                          0.02, 0.01, 0.05, 0,    0.01, 0.01, 0,    0.01};
+  qmb_la_copy(d1.drift_P, Z, 16);
+  d1.drift_Pz[0] = (qmb_real)0.2;
+  for (int k = 0; k < 40; k++) {
+    tm_biped_input(&in, enc, k < 20 ? 30 : 0, 30); /* the left foot lifts at 20 */
+    in.imu[0].gyro[0] = (qmb_real)(0.01 * k);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), qmb_step(&m, &d1, &in));
+  }
+  ck_assert(memcmp(d.x, d1.x, sizeof d.x) == 0);
+  ck_assert(memcmp(d.Pc, d1.Pc, sizeof d.Pc) == 0);
+  ck_assert(memcmp(d.N, d1.N, sizeof d.N) == 0);
+  ck_assert(memcmp(d.contact_active, d1.contact_active, sizeof d.contact_active) == 0);
+  qmb_real P[144], P1[144];
+  ck_assert_int_eq(qmb_get_cov(&m, &d1, 0, P1), QMB_OK);
+  ck_assert_int_eq(qmb_get_cov(&m, &d, 0, P), QMB_OK);
+  ck_assert(P1[0] > P[0] + 0.09 && P1[2 * 13] > P[2 * 13] + 0.19);
+  /* set the root with a covariance: the offset and heading drift go */
+  qmb_real C[144] = {0};
+  for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
+  const qmb_state x = d1.x[0];
+  ck_assert_int_eq(qmb_set_body(&m, &d1, 0, &x, C), QMB_OK);
+  for (int i = 0; i < 15; i++) ck_assert(d1.drift_P[i] == 0);
+  ck_assert(d1.drift_P[15] == Z[15]);
+  ck_assert(d1.drift_Pz[0] == 0 && d1.drift_Pz[3] == d.drift_Pz[3]);
+  ck_assert_int_eq(qmb_get_cov(&m, &d1, 0, P1), QMB_OK);
+  for (int i = 0; i < 144; i++) ck_assert(fabs(P1[i] - C[i]) < TOL(1e-12, 1e-7));
+  /* without one only the start of the motion moves: no jump counts */
+  qmb_state y = d1.x[0];
+  y.p[0] += 5;
+  ck_assert_int_eq(qmb_set_body(&m, &d1, 0, &y, NULL), QMB_OK);
+  qmb_drift_step(&m, &d1);
+  for (int i = 0; i < 15; i++) ck_assert(d1.drift_P[i] == 0);
+}
+END_TEST
+
 /* Consistency of the linear-Gaussian toy: a body moving with random
  * accelerations of the modelled std, position fixes of the modelled noise;
  * over many runs the NEES of the position and velocity blocks averages to
@@ -1102,6 +1271,9 @@ int main(void) {
       {test_hygiene_no_mask, 1},
 #ifndef QMB_USE_FLOAT
       {test_marginal_is_rigid_plus_own, 1},
+      {test_drift_is_rigid, 1},
+      {test_drift_growth, 1},
+      {test_drift_no_feedback, 1},
       {test_nees_linear_toy, 1},
 #endif
   };
