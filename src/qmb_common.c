@@ -145,7 +145,6 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
   }
 }
 
-
 void qmb_drift_step(const qmb_model *m, qmb_data *d) {
   const qmb_real h = heading(d->x[0].q);
   const qmb_real ux = d->x[0].p[0] - d->drift_prev[0], uy = d->x[0].p[1] - d->drift_prev[1];
@@ -237,7 +236,6 @@ void qmb_cm_marginal(const qmb_data *d, int b, qmb_real P[NX * NX]) {
   for (int i = 0; i < NX * NX; i++) P[i] += d->N[b][i];
   qmb_la_symmetrize(P, NX);
 }
-
 
 const qmb_imu *qmb_root_imu(const qmb_model *m) {
   for (int i = 0; i < m->nimu; i++) {

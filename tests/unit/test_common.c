@@ -723,8 +723,7 @@ START_TEST(test_drift_is_rigid) {
       for (int j = 0; j < 12; j++) {
         const double mc = acc[i * 12 + j] / nmc, rep = P[i * 12 + j] - P0[i * 12 + j];
         const double sc = sqrt(acc[i * 13] / nmc * acc[j * 13] / nmc) + 1e-9;
-        ck_assert_msg(fabs(mc - rep) < 0.05 * sc, "body %d [%d][%d] mc %g vs %g", b, i, j, mc,
-                      rep);
+        ck_assert_msg(fabs(mc - rep) < 0.05 * sc, "body %d [%d][%d] mc %g vs %g", b, i, j, mc, rep);
       }
     }
   }
@@ -740,9 +739,10 @@ START_TEST(test_drift_growth) {
   const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
                  sg = o->drift_grade_std;
   ck_assert(ss > 0 && q > 0 && sg > 0);
-  ck_assert(d.drift_P[15] == ss * ss);
+  /* (x87: ss * ss may be held in a register wider than drift_P's entries) */
+  ck_assert(fabs(d.drift_P[15] - ss * ss) <= 1e-15);
   for (int i = 0; i < 15; i++) ck_assert(d.drift_P[i] == 0);
-  ck_assert(d.drift_Pz[3] == sg * sg && d.drift_Pz[0] == 0);
+  ck_assert(fabs(d.drift_Pz[3] - sg * sg) <= 1e-15 && d.drift_Pz[0] == 0);
   /* the biped's feet stand 2 x 0.05 m apart (tm_biped) */
   ck_assert_msg(fabs(d.drift_turn - 0.05) < 1e-6, "%g", (double)d.drift_turn);
   const int n = 400;
@@ -753,14 +753,14 @@ START_TEST(test_drift_growth) {
   }
   const double *Z = d.drift_P;
   const double tol = TOL(1e-9, 1e-4);
-  ck_assert(fabs(Z[0] - ss * ss * S * S) < tol * ss * ss * S * S); /* dx = eps S */
-  ck_assert(fabs(Z[3] - ss * ss * S) < tol * ss * ss * S);         /* Cov(dx, eps) */
-  ck_assert(fabs(Z[10] - q * S) < tol * q * S);                     /* dpsi: q S */
+  ck_assert(fabs(Z[0] - ss * ss * S * S) < tol * ss * ss * S * S);     /* dx = eps S */
+  ck_assert(fabs(Z[3] - ss * ss * S) < tol * ss * ss * S);             /* Cov(dx, eps) */
+  ck_assert(fabs(Z[10] - q * S) < tol * q * S);                        /* dpsi: q S */
   const double vy = q * h * h * h * (n - 1.0) * n * (2.0 * n - 1) / 6; /* q h^3 sum i^2 */
   ck_assert_msg(fabs(Z[5] - vy) < tol * vy, "%g vs %g", Z[5], vy);
   const double cy = q * h * h * (n - 1.0) * n / 2; /* Cov(dy, dpsi) */
   ck_assert_msg(fabs(Z[6] - cy) < tol * cy, "%g vs %g", Z[6], cy);
-  ck_assert(Z[1] == 0 && Z[2] == 0 && Z[7] == 0 && Z[15] == ss * ss);
+  ck_assert(Z[1] == 0 && Z[2] == 0 && Z[7] == 0 && fabs(Z[15] - ss * ss) <= 1e-15);
   ck_assert(fabs(d.drift_Pz[0] - sg * sg * S * S) < tol * sg * sg * S * S);
   ck_assert(fabs(d.drift_Pz[1] - sg * sg * S) < tol * sg * sg * S);
   /* a turn on the spot: the feet walk on a circle of half the stance width */
@@ -791,7 +791,7 @@ START_TEST(test_drift_no_feedback) {
   TM_BIPED_STANDING(m, d, enc, in);
   static qmb_data d1;
   d1 = d;
-  const qmb_real Z[16] = {0.1, 0.01, 0.02, 0.01, 0.01, 0.1, 0.01, 0.01,
+  const qmb_real Z[16] = {0.1,  0.01, 0.02, 0.01, 0.01, 0.1,  0.01, 0.01,
                           0.02, 0.01, 0.05, 0,    0.01, 0.01, 0,    0.01};
   qmb_la_copy(d1.drift_P, Z, 16);
   d1.drift_Pz[0] = (qmb_real)0.2;
@@ -823,7 +823,7 @@ START_TEST(test_drift_no_feedback) {
   y.p[0] += 5;
   ck_assert_int_eq(qmb_set_body(&m, &d1, 0, &y, NULL), QMB_OK);
   qmb_drift_step(&m, &d1);
-  for (int i = 0; i < 15; i++) ck_assert(d1.drift_P[i] == 0);
+  for (int i = 0; i < 15; i++) ck_assert(fabs(d1.drift_P[i]) < 1e-12); /* x87: a rounding's turn */
 }
 END_TEST
 
