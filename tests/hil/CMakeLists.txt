@@ -77,7 +77,8 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   ideal twin walk: QMB 5.7 mm end, 3.2 mm RMS, yaw 0.50 deg, tilt 0.19 deg RMS,
   #   CoM velocity 9.1 mm/s, angular velocity 0.025 rad/s, on the gyro axes
   #   0.97 / 0.93 x the raw gyro (below 1: better than the sensor), NEES
-  #   orientation 0.50, velocity 3.15;
+  #   orientation 0.39, velocity 2.87 (position 0.01: the frame drift assumes
+  #   the link-length errors a twin does not have);
   #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m, tilt 13 deg
 #   RMS (its yaw, 149 deg, is not bounded: 1.5x is more than 180 deg)
   set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.0 --max qmb.nees.orientation.mean=1.5 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --max ukf.tilt_err_rms_rad=0.35 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
@@ -92,13 +93,17 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   22.0 mm/s, 0.114 rad/s, on the gyro axes 0.67 / 0.77 x the raw gyro (the
   #   gyro lead of the simulator's declared 5 ms IMU latency; 1.03 / 1.03 without;
   #   leg odometry 0.71 / 0.83, UKF 0.70 / 0.82, QMB below leg odometry on both axes);
-  #   NEES position 36, orientation 47 (over-confident: held, not endorsed);
+  #   NEES position 5.06 (the frame drift; 36 without it), all steps under
+  #   chi^2_3(0.95): asserted as the target, 1..6 and 90 %; orientation 11.7
+  #   (over-confident in tilt: held, not endorsed);
   #   leg odometry 45 mm (26 mm RMS), yaw 4.2 deg, tilt 1.23 deg, 45 mm/s; UKF 72 m
-  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --gyro-ratio ukf=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=51 --max qmb.nees.orientation.mean=64 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --gyro-ratio ukf=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=17.5 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
   #   realistic collision: QMB 90 mm end, tilt 0.68 deg RMS, 20 mm/s, on the gyro
   #   axes 0.68 / 0.76 x the raw gyro (leg odometry 0.72 / 0.82);
-  #   yaw 3.5 deg; leg odometry 42 mm, yaw 3.1 deg, tilt 1.25 deg, 46 mm/s; UKF 81 m
-  set(_rcoll_limits "--max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
+  #   yaw 3.5 deg; NEES position 3.22, all steps under chi^2_3(0.95) (asserted
+  #   as the target), orientation 8.6 (held); leg odometry 42 mm, yaw 3.1 deg,
+  #   tilt 1.25 deg, 46 mm/s; UKF 81 m
+  set(_rcoll_limits "--max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=13 --max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
   # experiment 1: walk 20 s at 0.07 m/s (these bounds are for the estimator's twin, qmb-sim
   # --profile ideal; the realistic robot is the scenario suite's)
   add_test(NAME hil_walk
