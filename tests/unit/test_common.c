@@ -780,6 +780,29 @@ START_TEST(test_drift_growth) {
   qmb_drift_step(&m, &d);
   ck_assert(memcmp(keep, d.drift_P, sizeof keep) == 0);
   ck_assert(qmb_la_finite(d.drift_Pz, 4) && d.drift_Pz[0] <= 1e6);
+  /* each ceiling and a non-finite product on its own: the drift stays as it was */
+  static const int at[5] = {0, 5, 10, 15, -1};
+  static const double put[5] = {1e6, 1e6, 9.87, INFINITY, 0};
+  for (int c = 0; c < 5; c++) {
+    qmb_la_copy(d.drift_P, keep, 16);
+    if (at[c] >= 0) d.drift_P[at[c]] = put[c];
+    qmb_real before[16], z[4];
+    qmb_la_copy(before, d.drift_P, 16);
+    qmb_la_copy(z, d.drift_Pz, 4);
+    d.drift_Pz[0] = c == 4 ? 1e6 : z[0]; /* the height's ceiling */
+    d.drift_Pz[3] = c == 3 ? INFINITY : z[3];
+    const qmb_real pz0 = d.drift_Pz[0];
+    d.x[0].p[1] += (qmb_real)0.01;
+    qmb_drift_step(&m, &d);
+    if (c < 4) ck_assert_msg(memcmp(before, d.drift_P, sizeof before) == 0, "case %d", c);
+    if (c >= 3) ck_assert_msg(d.drift_Pz[0] == pz0, "case %d", c);
+    d.drift_Pz[3] = z[3];
+  }
+  /* a non-finite motion counts nothing (and the next step starts from it) */
+  qmb_la_copy(d.drift_P, keep, 16);
+  d.x[0].p[0] = (qmb_real)INFINITY;
+  qmb_drift_step(&m, &d);
+  ck_assert(memcmp(keep, d.drift_P, sizeof keep) == 0);
 }
 END_TEST
 
