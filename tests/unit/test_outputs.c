@@ -724,6 +724,35 @@ START_TEST(test_gyro_lead) {
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   m.opt.gyro_lead = QMB_GYRO_LEAD_MAX * 2;
   ck_assert_int_eq(qmb_model_check(&m), QMB_ERR_MODEL);
+  m.opt.gyro_lead = 0;
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, NULL, lead), QMB_ERR_NULL);
+  static qmb_data fresh; /* never reset */
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &fresh, lead), QMB_ERR_NOT_INIT);
+}
+END_TEST
+
+/* a lead shorter than two steps: the rate of change over the step; a model
+ * without a root IMU: a lead changes no output */
+START_TEST(test_gyro_lead_short) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  const qmb_real lead = (qmb_real)0.004, dt = (qmb_real)0.005;
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, lead), QMB_OK);
+  for (int k = 0; k < 2; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].gyro[0] = (qmb_real)(0.01 * k);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  ck_assert_msg(fabs((double)d.gyro_rate[0] - 0.01 / dt) < TOL(1e-9, 1e-4), "%g",
+                (double)d.gyro_rate[0]);
+  m.nimu = 0;
+  tm_biped_stand(&m, &d, enc);
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, lead), QMB_OK);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  d.x[0].w[0] = (qmb_real)0.3;
+  qmb_body_out o;
+  ck_assert_int_eq(qmb_get_body(&m, &d, 0, &o), QMB_OK);
+  ck_assert(o.x.w[0] == d.x[0].w[0] && o.x.w[1] == d.x[0].w[1] && o.x.w[2] == d.x[0].w[2]);
 }
 END_TEST
 
@@ -745,6 +774,7 @@ int main(void) {
                               {test_velocity_row_compliance, 1},
                               {test_contact_angvel_compliance, 1},
                               {test_twist_range, 1},
-                              {test_gyro_lead, 1}};
+                              {test_gyro_lead, 1},
+                              {test_gyro_lead_short, 1}};
   return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }
