@@ -138,7 +138,9 @@ qmb_status qmb_set_gyro_lead(const qmb_model *m, qmb_data *d, qmb_real seconds);
 /* outputs; x.w leads by the gyro lead (qmb_set_gyro_lead) */
 qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_body_out *out);
 /* a body's whole 12 x 12 error covariance (dp, dtheta, dv, domega): the
- * common mode transported to the body plus its own part */
+ * common mode transported to the body plus its own part, and the frame
+ * drift (opt.drift_*: the odometry's drift with the distance walked, which
+ * no sensor observes; qmb_get_body's std include it too) */
 qmb_status qmb_get_cov(const qmb_model *m, const qmb_data *d, int body,
                        qmb_real cov[QMB_NX * QMB_NX]);
 /* whole-body centre of mass and its velocity, as of the last step or reset */
