@@ -96,10 +96,13 @@ static void mul_bt(qmb_real *C, const qmb_real *A, const qmb_real *T, int n) {
  * relative scale error of the distance walked (a constant, drift_scale_std),
  * and of (dz, gamma): the height offset and the height error per distance
  * walked (a constant, drift_grade_std: footholds that each sink or rise a
- * little against the last). Over a step in which the root moves by u
- * (horizontal) and turns by dyaw:
+ * little against the last). Once the root has moved by u (horizontal) and
+ * turned by dyaw since the last counted point, with
+ *   ds = |u| + drift_turn |dyaw| >= drift_stride
+ * (so that the torso's sway and the estimate's step-to-step noise do not add
+ * up to distance walked; a turn on the spot counts as the feet's arc):
  *   dx += eps ux - dpsi uy,   dy += eps uy + dpsi ux,   dpsi += w,
- *   dz += gamma ds,   Var(w) = drift_yaw_walk^2 ds,   ds = |u| + drift_turn |dyaw|.
+ *   dz += gamma ds,   Var(w) = drift_yaw_walk^2 ds.
  * z enters no measurement, so its mean stays 0: as states it would change no
  * estimate, and it is kept apart and added to the reported covariances (as a
  * rigid error of the root: qmb_cm_marginal). Growth stops at Var(dx), Var(dy)
@@ -146,17 +149,19 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
 }
 
 void qmb_drift_step(const qmb_model *m, qmb_data *d) {
+  if (m->ncontact == 0) { /* no odometry */
+    qmb_drift_restart(d, 0);
+    return;
+  }
   const qmb_real h = heading(d->x[0].q);
   const qmb_real ux = d->x[0].p[0] - d->drift_prev[0], uy = d->x[0].p[1] - d->drift_prev[1];
   qmb_real dyaw = h - d->drift_prev[2];
   if (dyaw > QMB_R(3.14159265358979)) dyaw -= QMB_R(6.28318530717959);
   if (dyaw < QMB_R(-3.14159265358979)) dyaw += QMB_R(6.28318530717959);
-  d->drift_prev[0] = d->x[0].p[0];
-  d->drift_prev[1] = d->x[0].p[1];
-  d->drift_prev[2] = h;
-  if (m->ncontact == 0) return; /* no odometry */
   const qmb_real ds = QMB_SQRT(ux * ux + uy * uy) + d->drift_turn * QMB_FABS(dyaw);
-  if (!(ds > 0) || !qmb_finite(ds)) return;
+  if (ds < m->opt.drift_stride) return; /* not a stride yet */
+  qmb_drift_restart(d, 0);
+  if (!qmb_finite(ds)) return;
   /* Z = F Z F^T + Q, F = I + E; E's non-zeros: rows dx, dy, columns dpsi, eps */
   const qmb_real *Z = d->drift_P;
   qmb_real E[4][4] = {{0, 0, -uy, ux}, {0, 0, ux, uy}, {0}, {0}}, FZ[16], Zn[16];

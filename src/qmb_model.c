@@ -144,8 +144,9 @@ void qmb_default_options(qmb_options *o) {
   /* the frame drift: measured on the realistic profile (link lengths within
    * 1.5 %, feet that twist on the carpet; README "Consistency") */
   o->drift_scale_std = QMB_R(0.03);
-  o->drift_yaw_walk = QMB_R(0.045);
-  o->drift_grade_std = QMB_R(0.005);
+  o->drift_yaw_walk = QMB_R(0.063);
+  o->drift_grade_std = QMB_R(0.01);
+  o->drift_stride = QMB_R(0.05);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
    * above what walking gives (measured: 2.4 on the twin, 6.3 peak on the
@@ -360,7 +361,8 @@ static qmb_status check_options(const qmb_options *o) {
       !(o->contact_on_frac <= 1))
     return QMB_ERR_MODEL;
   const qmb_real positive[] = {o->fsr_cell_max, o->fsr_zero_tau, o->swing_height,
-                               o->swing_speed,  o->stuck_time,   o->imu_hold};
+                               o->swing_speed,  o->stuck_time,   o->imu_hold,
+                               o->drift_stride};
   for (unsigned i = 0; i < sizeof positive / sizeof positive[0]; i++) {
     if (!(positive[i] > 0) || !qmb_finite(positive[i])) return QMB_ERR_MODEL;
   }

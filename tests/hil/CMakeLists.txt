@@ -93,14 +93,14 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   22.0 mm/s, 0.114 rad/s, on the gyro axes 0.67 / 0.77 x the raw gyro (the
   #   gyro lead of the simulator's declared 5 ms IMU latency; 1.03 / 1.03 without;
   #   leg odometry 0.71 / 0.83, UKF 0.70 / 0.82, QMB below leg odometry on both axes);
-  #   NEES position 5.06 (the frame drift; 36 without it), all steps under
-  #   chi^2_3(0.95): asserted as the target, 1..6 and 90 %; orientation 11.7
+  #   NEES position 5.2 (the frame drift; 36 without it), 99 % of the steps under
+  #   chi^2_3(0.95): asserted as the target, 1..6 and 90 %; orientation 11.6
   #   (over-confident in tilt: held, not endorsed);
   #   leg odometry 45 mm (26 mm RMS), yaw 4.2 deg, tilt 1.23 deg, 45 mm/s; UKF 72 m
   set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --gyro-ratio ukf=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=17.5 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
   #   realistic collision: QMB 90 mm end, tilt 0.68 deg RMS, 20 mm/s, on the gyro
   #   axes 0.68 / 0.76 x the raw gyro (leg odometry 0.72 / 0.82);
-  #   yaw 3.5 deg; NEES position 3.22, all steps under chi^2_3(0.95) (asserted
+  #   yaw 3.5 deg; NEES position 3.25, all steps under chi^2_3(0.95) (asserted
   #   as the target), orientation 8.6 (held); leg odometry 42 mm, yaw 3.1 deg,
   #   tilt 1.25 deg, 46 mm/s; UKF 81 m
   set(_rcoll_limits "--max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=13 --max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")

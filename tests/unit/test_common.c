@@ -734,7 +734,6 @@ END_TEST
  * recursion) and over a turn on the spot; it stops at its ceilings */
 START_TEST(test_drift_growth) {
   TM_BIPED_STAND(m, d, enc);
-  (void)enc;
   const qmb_options *o = &m.opt;
   const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
                  sg = o->drift_grade_std;
@@ -745,6 +744,24 @@ START_TEST(test_drift_growth) {
   ck_assert(fabs(d.drift_Pz[3] - sg * sg) <= 1e-15 && d.drift_Pz[0] == 0);
   /* the biped's feet stand 2 x 0.05 m apart (tm_biped) */
   ck_assert_msg(fabs(d.drift_turn - 0.05) < 1e-6, "%g", (double)d.drift_turn);
+  /* the stride: sway back and forth never counts; a slow walk counts in strides */
+  ck_assert(o->drift_stride > 0.02);
+  for (int k = 0; k < 200; k++) {
+    d.x[0].p[1] += (qmb_real)(k % 2 ? -0.02 : 0.02);
+    qmb_drift_step(&m, &d);
+  }
+  ck_assert(d.drift_P[0] == 0 && d.drift_P[10] == 0 && d.drift_Pz[0] == 0);
+  for (int k = 0; k < 1000; k++) {
+    d.x[0].p[0] += (qmb_real)0.001;
+    qmb_drift_step(&m, &d);
+  }
+  const double counted = d.drift_P[10] / q; /* Var(dpsi) = q x the distance counted */
+  ck_assert_msg(counted > 1 - o->drift_stride - 1e-9 && counted < 1 + 1e-9, "%g", counted);
+  ck_assert(fabs(d.drift_P[0] - ss * ss * (d.x[0].p[0] - d.drift_prev[0] - 1) *
+                                    (d.x[0].p[0] - d.drift_prev[0] - 1)) < 1e-12);
+  /* the closed forms, every step counted */
+  tm_biped_stand(&m, &d, enc);
+  m.opt.drift_stride = (qmb_real)1e-9;
   const int n = 400;
   const double h = 0.0025, S = n * h; /* 1 m along x */
   for (int k = 0; k < n; k++) {
