@@ -360,9 +360,8 @@ static qmb_status check_options(const qmb_options *o) {
   if (!(o->contact_off_frac >= 0) || !(o->contact_on_frac > o->contact_off_frac) ||
       !(o->contact_on_frac <= 1))
     return QMB_ERR_MODEL;
-  const qmb_real positive[] = {o->fsr_cell_max, o->fsr_zero_tau, o->swing_height,
-                               o->swing_speed,  o->stuck_time,   o->imu_hold,
-                               o->drift_stride};
+  const qmb_real positive[] = {o->fsr_cell_max, o->fsr_zero_tau, o->swing_height, o->swing_speed,
+                               o->stuck_time,   o->imu_hold,     o->drift_stride};
   for (unsigned i = 0; i < sizeof positive / sizeof positive[0]; i++) {
     if (!(positive[i] > 0) || !qmb_finite(positive[i])) return QMB_ERR_MODEL;
   }
