@@ -22,21 +22,21 @@ set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step"
 # covariance updates still ran over a slipped contact's rows); missed
 # targets, held at the measured value + 10 % (recorded walk unless named;
 # Geode build -O3, port/toolchain-geode.cmake): all branches mispredicted
-# 5.45, cold and all mispredicted at once 5.94; cold caches 4.39 and a
-# bimodal predictor's mispredictions 4.10 (met)
+# 5.44, cold and all mispredicted at once 5.93; cold caches 4.38 and a
+# bimodal predictor's mispredictions 4.09 (met)
 set(QMB_BUDGET_GEODE_BOUND_MS 5.0 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
 set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 4.7 CACHE STRING "nao: the same and every foot slipped (ms)")
 set(QMB_BUDGET_GEODE_BPRED_MS 5.0 CACHE STRING "nao: worst step, bimodal predictor's misses (ms)")
 set(QMB_BUDGET_GEODE_COLD_MS 5.0 CACHE STRING "nao: worst step, caches cold (ms)")
 set(QMB_BUDGET_GEODE_BRANCH_MS 6.0 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
 set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.55 CACHE STRING "nao: worst step, all of the above (ms)")
-# nao_full: worst 5.19 ms, bound 5.60, cold 5.80
+# nao_full: worst 5.18 ms, bound 5.60, cold 5.79
 set(QMB_BUDGET_FULL_WORST_MS 5.75 CACHE STRING "nao_full: worst step (ms)")
 set(QMB_BUDGET_FULL_BOUND_MS 6.2 CACHE STRING "nao_full: forced-iteration bound (ms)")
 set(QMB_BUDGET_FULL_COLD_MS 6.4 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
 # worst 4.27 / 4.31 ms, bound 4.28 / 4.31, with slips 4.48 / 4.48 (also held
-# at + 5 %, as above) and cold 4.78 / 4.82 (met: the 5 ms target; 4.49 / 4.50,
+# at + 5 %, as above) and cold 4.77 / 4.81 (met: the 5 ms target; 4.49 / 4.50,
 # 4.92 and 4.99 / 5.00 before the slipped rows left the covariance updates)
 set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
