@@ -77,7 +77,7 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   ideal twin walk: QMB 5.7 mm end, 3.2 mm RMS, yaw 0.50 deg, tilt 0.19 deg RMS,
   #   CoM velocity 9.1 mm/s, angular velocity 0.025 rad/s, on the gyro axes
   #   0.97 / 0.93 x the raw gyro (below 1: better than the sensor), NEES
-  #   orientation 0.39, velocity 2.87 (position 0.01: the frame drift assumes
+  #   orientation 0.39, velocity 2.86 (position 0.02: the frame drift assumes
   #   the link-length errors a twin does not have);
   #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m, tilt 13 deg
 #   RMS (its yaw, 149 deg, is not bounded: 1.5x is more than 180 deg)
