@@ -730,10 +730,10 @@ START_TEST(test_drift_is_rigid) {
 }
 END_TEST
 
-/* the drift's growth along a straight walk (closed forms of the discrete
- * recursion) and over a turn on the spot; it stops at its ceilings */
-START_TEST(test_drift_growth) {
+/* the drift at reset, and the distance walked counted in strides */
+START_TEST(test_drift_stride) {
   TM_BIPED_STAND(m, d, enc);
+  (void)enc;
   const qmb_options *o = &m.opt;
   const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
                  sg = o->drift_grade_std;
@@ -759,9 +759,19 @@ START_TEST(test_drift_growth) {
   ck_assert_msg(counted > 1 - o->drift_stride - 1e-9 && counted < 1 + 1e-9, "%g", counted);
   ck_assert(fabs(d.drift_P[0] - ss * ss * (d.x[0].p[0] - d.drift_prev[0] - 1) *
                                     (d.x[0].p[0] - d.drift_prev[0] - 1)) < 1e-12);
-  /* the closed forms, every step counted */
-  tm_biped_stand(&m, &d, enc);
+}
+END_TEST
+
+/* the drift's growth along a straight walk (closed forms of the discrete
+ * recursion, every step counted) and over a turn on the spot; it stops at
+ * its ceilings */
+START_TEST(test_drift_growth) {
+  TM_BIPED_STAND(m, d, enc);
+  (void)enc;
   m.opt.drift_stride = (qmb_real)1e-9;
+  const qmb_options *o = &m.opt;
+  const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
+                 sg = o->drift_grade_std;
   const int n = 400;
   const double h = 0.0025, S = n * h; /* 1 m along x */
   for (int k = 0; k < n; k++) {
@@ -1312,6 +1322,7 @@ int main(void) {
 #ifndef QMB_USE_FLOAT
       {test_marginal_is_rigid_plus_own, 1},
       {test_drift_is_rigid, 1},
+      {test_drift_stride, 1},
       {test_drift_growth, 1},
       {test_drift_no_feedback, 1},
       {test_nees_linear_toy, 1},
