@@ -134,15 +134,8 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
   /* a turn moves the feet on a circle of half the stance width */
   d->drift_turn = 0;
   if (m->ncontact >= 2) {
-    qmb_real s[2][3];
-    for (int c = 0; c < 2; c++) {
-      const qmb_contact *ct = &m->contact[c];
-      const qmb_state *x = &d->x[ct->body];
-      qmb_real r[3], t[3];
-      for (int i = 0; i < 3; i++) r[i] = ct->pos[i] - m->body[ct->body].ipos[i];
-      qmb_quat_rotate(t, x->q, r);
-      for (int i = 0; i < 3; i++) s[c][i] = x->p[i] + t[i];
-    }
+    qmb_real s[2][3], q[4];
+    for (int c = 0; c < 2; c++) qmb_contact_sole(m, d, c, s[c], q);
     const qmb_real ux = s[1][0] - s[0][0], uy = s[1][1] - s[0][1];
     d->drift_turn = QMB_R(0.5) * QMB_SQRT(ux * ux + uy * uy);
   }

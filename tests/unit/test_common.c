@@ -559,21 +559,29 @@ static void rigid_displace(const qmb_state *x, int n, const qmb_real e[12], qmb_
   }
 }
 
+/* the random five-body tree (tree5) reset at p0 with random encoder angles,
+ * turned by a random rotation (quat_spread > 0) or upright, every body
+ * moving and turning at random */
+static void tree5_moving(rng_t *r, qmb_model *m, const qmb_real p0[3], double quat_spread) {
+  tm_tree(r, m, 5, tree5, 2);
+  ck_assert_int_eq(qmb_model_check(m), QMB_OK);
+  qmb_real enc[QMB_MAX_ENCODERS], q0[4] = {1, 0, 0, 0};
+  for (int i = 0; i < m->nenc; i++) enc[i] = (qmb_real)rng_s(r);
+  if (quat_spread > 0) rng_quat(r, q0, quat_spread);
+  ck_assert_int_eq(qmb_reset(m, &d, p0, q0, enc), QMB_OK);
+  for (int b = 0; b < m->nbody; b++) {
+    for (int i = 0; i < 3; i++) {
+      d.x[b].v[i] = (qmb_real)(0.5 * rng_s(r));
+      d.x[b].w[i] = (qmb_real)(2 * rng_s(r));
+    }
+  }
+}
+
 START_TEST(test_transport_rigid_motion) {
   rng_t r = {31 + (uint64_t)_i};
   qmb_model m;
-  tm_tree(&r, &m, 5, tree5, 2);
-  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
-  qmb_real enc[QMB_MAX_ENCODERS], p0[3] = {0.2, -0.1, 0.4}, q0[4];
-  for (int i = 0; i < m.nenc; i++) enc[i] = (qmb_real)rng_s(&r);
-  rng_quat(&r, q0, 3.0);
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, enc), QMB_OK);
-  for (int b = 0; b < m.nbody; b++) {
-    for (int i = 0; i < 3; i++) {
-      d.x[b].v[i] = (qmb_real)(0.5 * rng_s(&r));
-      d.x[b].w[i] = (qmb_real)(2 * rng_s(&r));
-    }
-  }
+  const qmb_real p0[3] = {0.2, -0.1, 0.4};
+  tree5_moving(&r, &m, p0, 3.0);
   qmb_real e[12];
   const double h = TOL(1e-6, 1e-3);
   for (int i = 0; i < 12; i++) e[i] = (qmb_real)(h * rng_n(&r));
@@ -599,17 +607,8 @@ END_TEST
 START_TEST(test_marginal_is_rigid_plus_own) {
   rng_t r = {47};
   qmb_model m;
-  tm_tree(&r, &m, 5, tree5, 2);
-  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
-  qmb_real enc[QMB_MAX_ENCODERS], p0[3] = {0, 0, 0.4}, q0[4] = {1, 0, 0, 0};
-  for (int i = 0; i < m.nenc; i++) enc[i] = (qmb_real)rng_s(&r);
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, enc), QMB_OK);
-  for (int b = 0; b < m.nbody; b++) {
-    for (int i = 0; i < 3; i++) {
-      d.x[b].v[i] = (qmb_real)(0.5 * rng_s(&r));
-      d.x[b].w[i] = (qmb_real)(2 * rng_s(&r));
-    }
-  }
+  const qmb_real p0[3] = {0, 0, 0.4};
+  tree5_moving(&r, &m, p0, 0);
   /* a common mode and own parts, small enough for first order */
   qmb_real Pr[144], Lr[144], Lb[144];
   rng_spd(&r, Pr, 12, 1e-3, 1e-8);
@@ -666,17 +665,8 @@ END_TEST
 START_TEST(test_drift_is_rigid) {
   rng_t r = {53};
   qmb_model m;
-  tm_tree(&r, &m, 5, tree5, 2);
-  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
-  qmb_real enc[QMB_MAX_ENCODERS], p0[3] = {0.3, -0.2, 0.4}, q0[4] = {1, 0, 0, 0};
-  for (int i = 0; i < m.nenc; i++) enc[i] = (qmb_real)rng_s(&r);
-  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, enc), QMB_OK);
-  for (int b = 0; b < m.nbody; b++) {
-    for (int i = 0; i < 3; i++) {
-      d.x[b].v[i] = (qmb_real)(0.5 * rng_s(&r));
-      d.x[b].w[i] = (qmb_real)(2 * rng_s(&r));
-    }
-  }
+  const qmb_real p0[3] = {0.3, -0.2, 0.4};
+  tree5_moving(&r, &m, p0, 0);
   qmb_real Z[16];
   rng_spd(&r, Z, 4, 1e-2, 1e-6);
   qmb_la_copy(d.drift_P, Z, 16);
