@@ -123,6 +123,7 @@ void qmb_drift_restart(qmb_data *d, int forget) {
     for (int j = 0; j < 4; j++) d->drift_P[i * 4 + j] = d->drift_P[j * 4 + i] = 0;
   }
   d->drift_Pz[0] = d->drift_Pz[1] = d->drift_Pz[2] = 0;
+  d->drift_tilt = 0;
 }
 
 void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
@@ -130,6 +131,7 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
   d->drift_P[15] = m->opt.drift_scale_std * m->opt.drift_scale_std;
   qmb_la_zero(d->drift_Pz, 4);
   d->drift_Pz[3] = m->opt.drift_grade_std * m->opt.drift_grade_std;
+  d->drift_tilt = m->opt.tilt_bias_std * m->opt.tilt_bias_std;
   qmb_drift_restart(d, 0);
   /* a turn moves the feet on a circle of half the stance width */
   d->drift_turn = 0;
@@ -142,6 +144,7 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
 }
 
 void qmb_drift_step(const qmb_model *m, qmb_data *d) {
+  d->drift_tilt = m->opt.tilt_bias_std * m->opt.tilt_bias_std;
   if (m->ncontact == 0) { /* no odometry */
     qmb_drift_restart(d, 0);
     return;
@@ -188,28 +191,50 @@ void qmb_drift_step(const qmb_model *m, qmb_data *d) {
 
 /* Prr += G Z G^T: z's (dx, dy, dpsi) as an error of the root (position,
  * the world-frame rotation about the vertical, and what that rotation does
- * to the root's velocities), and dz */
+ * to the root's velocities), and dz; and the tilt bias: a rotation (a, b)
+ * about the horizontal axes, Var(a) = Var(b) = opt.tilt_bias_std^2, from
+ * what no sensor resolves: the IMU's mount against the body's axes, the
+ * encoders' offsets. The accelerometer sees gravity through the mount, and
+ * the kinematics from the flat foot through the offsets; they disagree by a
+ * constant, and the fused tilt carries some of it (measured on the
+ * realistic profile, seeds 1-3: a nearly constant error of 0.47 deg RMS in
+ * roll and 0.37 in pitch, against a filter std of 0.22 and 0.32). It is
+ * the robot's, not the walk's, so it does not grow. qmb_set_body with a
+ * covariance forgets it until the next step (what is reported then is
+ * what was set; from then on the filter pulls the tilt back to its
+ * sensors', conservatively counted in full). */
 static void drift_add(const qmb_data *d, qmb_real Prr[NX * NX]) {
   Prr[2 * NX + 2] += d->drift_Pz[0];
   const qmb_state *x = &d->x[0];
-  qmb_real G[NX][3] = {{0}};
-  G[0][0] = G[1][1] = G[5][2] = 1;
-  G[6][2] = -x->v[1];
-  G[7][2] = x->v[0];
-  G[9][2] = -x->w[1];
-  G[10][2] = x->w[0];
-  qmb_real GZ[NX][3];
+  qmb_real G[NX][5] = {{0}}, Z[5][5] = {{0}};
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) Z[i][j] = d->drift_P[i * 4 + j];
+  }
+  Z[3][3] = Z[4][4] = d->drift_tilt;
+  G[0][0] = G[1][1] = G[5][2] = G[3][3] = G[4][4] = 1;
+  /* a world rotation e turns the velocities: dv = e x v, dw = e x w */
+  for (int k = 0; k < 2; k++) {
+    const qmb_real *u = k ? x->w : x->v;
+    const int r = k ? 9 : 6;
+    G[r + 0][2] = -u[1]; /* e_z x u */
+    G[r + 1][2] = u[0];
+    G[r + 1][3] = -u[2]; /* e_x x u */
+    G[r + 2][3] = u[1];
+    G[r + 0][4] = u[2]; /* e_y x u */
+    G[r + 2][4] = -u[0];
+  }
+  qmb_real GZ[NX][5];
   for (int i = 0; i < NX; i++) {
-    for (int j = 0; j < 3; j++) {
+    for (int j = 0; j < 5; j++) {
       qmb_real t = 0;
-      for (int k = 0; k < 3; k++) t += G[i][k] * d->drift_P[k * 4 + j];
+      for (int k = 0; k < 5; k++) t += G[i][k] * Z[k][j];
       GZ[i][j] = t;
     }
   }
   for (int i = 0; i < NX; i++) {
     for (int j = 0; j < NX; j++) {
       qmb_real t = 0;
-      for (int k = 0; k < 3; k++) t += GZ[i][k] * G[j][k];
+      for (int k = 0; k < 5; k++) t += GZ[i][k] * G[j][k];
       Prr[i * NX + j] += t;
     }
   }

@@ -147,6 +147,10 @@ void qmb_default_options(qmb_options *o) {
   o->drift_yaw_walk = QMB_R(0.063);
   o->drift_grade_std = QMB_R(0.01);
   o->drift_stride = QMB_R(0.05);
+  /* 0.5 degree: the realistic profile's measured tilt bias (roll 0.47, pitch
+   * 0.37 degree RMS over seeds 1-3 of the walk, the collision and the slope;
+   * its IMU is mounted within 1 degree, 0.58 per axis) */
+  o->tilt_bias_std = QMB_R(0.0087);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
    * above what walking gives (measured: 2.4 on the twin, 6.3 peak on the
@@ -340,6 +344,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->drift_scale_std,
                              o->drift_yaw_walk,
                              o->drift_grade_std,
+                             o->tilt_bias_std,
                              o->floor_tilt_std,
                              o->floor_height_std,
                              o->acc_bias_learn_acc,

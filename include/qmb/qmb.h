@@ -117,7 +117,9 @@ qmb_status qmb_reset_(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3
              (unsigned long)sizeof(qmb_data))
 
 /* overwrite one body's state (e.g. from ground truth); cov = NULL keeps the
- * covariance, else a 12x12 SPD matrix in the error-state layout */
+ * covariance, else a 12x12 SPD matrix in the error-state layout (on the
+ * root: what qmb_get_cov reports until the next step; the frame drift's
+ * offset and heading start again from 0) */
 qmb_status qmb_set_body(const qmb_model *m, qmb_data *d, int body, const qmb_state *x,
                         const qmb_real *cov);
 
@@ -140,7 +142,9 @@ qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_bod
 /* a body's whole 12 x 12 error covariance (dp, dtheta, dv, domega): the
  * common mode transported to the body plus its own part, and the frame
  * drift (opt.drift_*: the odometry's drift with the distance walked, which
- * no sensor observes; qmb_get_body's std include it too) */
+ * no sensor observes) and the tilt bias (opt.tilt_bias_std: the IMU mount's
+ * and the encoders' offsets, which no sensor resolves); qmb_get_body's std
+ * include them too */
 qmb_status qmb_get_cov(const qmb_model *m, const qmb_data *d, int body,
                        qmb_real cov[QMB_NX * QMB_NX]);
 /* whole-body centre of mass and its velocity, as of the last step or reset */

@@ -180,6 +180,8 @@ typedef struct qmb_data_ {
   qmb_real drift_Pz[4];
   qmb_real drift_prev[3]; /* the root's x, y and heading at the last step */
   qmb_real drift_turn;    /* m: the distance a turn counts as per rad (half the stance width) */
+  qmb_real drift_tilt;    /* rad^2: the tilt bias's variance (opt.tilt_bias_std; 0 just after
+                             qmb_set_body with a covariance) */
 
   /* kinematic links: centre of mass relative to the host's centre of mass,
    * host body axes (m); and its rate of change (m/s) */

@@ -176,6 +176,8 @@ typedef struct qmb_options_ {
   qmb_real drift_stride;    /* m (> 0): the root's motion that counts as walked, from the last
                                counted point (the torso's sway and the estimate's noise do not
                                add up; a turn counts as the feet's arc) */
+  qmb_real tilt_bias_std;   /* rad: the tilt's bias no sensor resolves (the IMU's mount, the
+                               encoders' offsets), a constant of the robot (1 sigma) */
   qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
                          angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body) */
 } qmb_options;

@@ -74,7 +74,11 @@ static void imu_sample(const qmb_model *m, const qmb_state *t, const qmb_real a[
   in->imu[0].gyro_valid = 7;
 }
 
-static void root_cov(qmb_real P[144]) { ck_assert_int_eq(qmb_get_cov(d.model, &d, 0, P), QMB_OK); }
+/* the filter's own covariance: without the tilt bias (the drift is 0 here) */
+static void root_cov(qmb_real P[144]) {
+  d.drift_tilt = 0;
+  ck_assert_int_eq(qmb_get_cov(d.model, &d, 0, P), QMB_OK);
+}
 
 /* the reference Kalman filter on (p, v), its prediction: F = [I dt I; 0 I],
  * Q = sa^2 [dt^4/4 dt^3/2; dt^3/2 dt^2] */
@@ -609,6 +613,7 @@ START_TEST(test_marginal_is_rigid_plus_own) {
   qmb_model m;
   const qmb_real p0[3] = {0, 0, 0.4};
   tree5_moving(&r, &m, p0, 0);
+  d.drift_tilt = 0; /* the tilt bias: test_drift_is_rigid */
   /* a common mode and own parts, small enough for first order */
   qmb_real Pr[144], Lr[144], Lb[144];
   rng_spd(&r, Pr, 12, 1e-3, 1e-8);
@@ -657,11 +662,12 @@ START_TEST(test_marginal_is_rigid_plus_own) {
 }
 END_TEST
 
-/* the frame drift (qmb_drift_*): what qmb_get_cov adds for it is the
- * covariance of a rigid move of the whole estimate, a turn about the
- * vertical through the root and a shift, applied to every body's state as
- * such a move does (positions about the root, orientations, velocities and
- * angular velocities turned): Monte Carlo against the reported difference */
+/* the frame drift (qmb_drift_*) and the tilt bias: what qmb_get_cov adds for
+ * them is the covariance of a rigid move of the whole estimate, a turn about
+ * the vertical through the root, a tilt about the horizontal axes through it
+ * and a shift, applied to every body's state as such a move does (positions
+ * about the root, orientations, velocities and angular velocities turned):
+ * Monte Carlo against the reported difference */
 START_TEST(test_drift_is_rigid) {
   rng_t r = {53};
   qmb_model m;
@@ -671,6 +677,7 @@ START_TEST(test_drift_is_rigid) {
   rng_spd(&r, Z, 4, 1e-2, 1e-6);
   qmb_la_copy(d.drift_P, Z, 16);
   d.drift_Pz[0] = (qmb_real)4e-5;
+  const double st = 0.02;
   qmb_real L[16];
   qmb_la_copy(L, Z, 16);
   ck_assert_int_eq(qmb_la_chol(L, 4, 4, NULL), 0);
@@ -678,6 +685,8 @@ START_TEST(test_drift_is_rigid) {
   d0 = d;
   qmb_la_zero(d0.drift_P, 16);
   qmb_la_zero(d0.drift_Pz, 4);
+  d.drift_tilt = (qmb_real)(st * st);
+  d0.drift_tilt = 0;
   const int nmc = 20000;
   for (int b = 0; b < m.nbody; b += 2) {
     static double acc[144];
@@ -689,10 +698,11 @@ START_TEST(test_drift_is_rigid) {
         for (int j = 0; j <= i; j++) z[i] += L[i * 4 + j] * u[j];
       }
       const qmb_real dz = (qmb_real)(sqrt(4e-5) * rng_n(&r));
-      /* the move: turn by z[2] about the vertical through the root, shift by
+      /* the move: turn by (tilt, tilt, z[2]) about the root, shift by
        * (z[0], z[1], dz) */
-      qmb_real rz[4], axis[3] = {0, 0, 1}, t[3], dx[12];
-      qmb_quat_axis_angle(rz, axis, z[2]);
+      qmb_real rz[4], e[3] = {(qmb_real)(st * rng_n(&r)), (qmb_real)(st * rng_n(&r)), z[2]};
+      qmb_real t[3], dx[12];
+      qmb_quat_exp(rz, e);
       qmb_state y = d.x[b];
       for (int i = 0; i < 3; i++) t[i] = d.x[b].p[i] - d.x[0].p[i];
       qmb_quat_rotate(y.p, rz, t);
@@ -864,6 +874,12 @@ START_TEST(test_drift_no_feedback) {
   ck_assert_int_eq(qmb_set_body(&m, &d1, 0, &y, NULL), QMB_OK);
   qmb_drift_step(&m, &d1);
   for (int i = 0; i < 15; i++) ck_assert(fabs(d1.drift_P[i]) < 1e-12); /* x87: a rounding's turn */
+  /* the tilt bias, gone while the set covariance stood, counts again */
+  const double st = m.opt.tilt_bias_std;
+  ck_assert(st > 0 && fabs(d1.drift_tilt - st * st) <= 1e-15);
+  ck_assert_int_eq(qmb_get_cov(&m, &d1, 0, P1), QMB_OK);
+  ck_assert(fabs(P1[3 * 13] - C[3 * 13] - st * st) < TOL(1e-12, 1e-7));
+  ck_assert(fabs(P1[5 * 13] - C[5 * 13]) < TOL(1e-12, 1e-7));
 }
 END_TEST
 

@@ -75,6 +75,7 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(drift_scale_std),
     OPT_R(drift_yaw_walk),
     OPT_R(drift_grade_std),
+    OPT_R(tilt_bias_std),
     OPT_R(drift_stride),
     OPT_R(acc_bias_learn_acc),
     OPT_R(acc_bias_learn_time),
