@@ -124,6 +124,31 @@ void qmb_drift_restart(qmb_data *d, int forget) {
   }
   d->drift_Pz[0] = d->drift_Pz[1] = d->drift_Pz[2] = 0;
   d->drift_tilt = 0;
+  qmb_la_zero(d->drift_W, 9);
+}
+
+/* the root gyro's scale error s, which the filter does not estimate: the
+ * angular velocity it measures is off by s w_a on its axis a, and the
+ * estimate follows the gyro there (its error is 0.7x the raw gyro's on the
+ * realistic walk). Reported as Var = s^2 w_a^2 on the gyro's axes, turned
+ * to the world's: a consider term, like the drift and the tilt bias */
+static void drift_gyro(const qmb_model *m, qmb_data *d) {
+  qmb_la_zero(d->drift_W, 9);
+  const qmb_imu *u = qmb_root_imu(m);
+  const qmb_real s2 = m->opt.gyro_scale_std * m->opt.gyro_scale_std;
+  if (!u || !(s2 > 0)) return;
+  qmb_real q[4], M[9], wb[3];
+  qmb_quat_mul(q, d->x[0].q, u->quat);
+  qmb_quat_to_mat(M, q);
+  qmb_quat_rotate_inv(wb, q, d->x[0].w);
+  for (int a = 0; a < 3; a++) {
+    if (!(u->gyro_axes & (1u << a))) continue;
+    const qmb_real v = s2 * wb[a] * wb[a];
+    for (int i = 0; i < 3; i++) {
+      for (int j = 0; j < 3; j++) d->drift_W[i * 3 + j] += M[i * 3 + a] * v * M[j * 3 + a];
+    }
+  }
+  if (!qmb_la_finite(d->drift_W, 9)) qmb_la_zero(d->drift_W, 9);
 }
 
 void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
@@ -132,6 +157,7 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
   qmb_la_zero(d->drift_Pz, 4);
   d->drift_Pz[3] = m->opt.drift_grade_std * m->opt.drift_grade_std;
   d->drift_tilt = m->opt.tilt_bias_std * m->opt.tilt_bias_std;
+  drift_gyro(m, d);
   qmb_drift_restart(d, 0);
   /* a turn moves the feet on a circle of half the stance width */
   d->drift_turn = 0;
@@ -145,6 +171,7 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
 
 void qmb_drift_step(const qmb_model *m, qmb_data *d) {
   d->drift_tilt = m->opt.tilt_bias_std * m->opt.tilt_bias_std;
+  drift_gyro(m, d);
   if (m->ncontact == 0) { /* no odometry */
     qmb_drift_restart(d, 0);
     return;
@@ -205,6 +232,9 @@ void qmb_drift_step(const qmb_model *m, qmb_data *d) {
  * sensors', conservatively counted in full). */
 static void drift_add(const qmb_data *d, qmb_real Prr[NX * NX]) {
   Prr[2 * NX + 2] += d->drift_Pz[0];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) Prr[(9 + i) * NX + 9 + j] += d->drift_W[i * 3 + j];
+  }
   const qmb_state *x = &d->x[0];
   qmb_real G[NX][5] = {{0}}, Z[5][5] = {{0}};
   for (int i = 0; i < 3; i++) {

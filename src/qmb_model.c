@@ -125,6 +125,7 @@ void qmb_default_options(qmb_options *o) {
   o->fsr_max = QMB_R(1000.0);
   o->gyro_bias_std0 = QMB_R(0.02);
   o->gyro_bias_walk = QMB_R(5e-4);
+  o->gyro_scale_std = QMB_R(0.05);
   o->acc_bias_std0 = QMB_R(0.1);
   o->acc_bias_walk = QMB_R(1e-3);
   o->contact_on_frac = QMB_R(0.08);
@@ -332,6 +333,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->enc_noise,
                              o->gyro_bias_std0,
                              o->gyro_bias_walk,
+                             o->gyro_scale_std,
                              o->acc_bias_std0,
                              o->acc_bias_walk,
                              o->anchor_pos_std0,

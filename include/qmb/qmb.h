@@ -142,8 +142,9 @@ qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_bod
 /* a body's whole 12 x 12 error covariance (dp, dtheta, dv, domega): the
  * common mode transported to the body plus its own part, and the frame
  * drift (opt.drift_*: the odometry's drift with the distance walked, which
- * no sensor observes) and the tilt bias (opt.tilt_bias_std: the IMU mount's
- * and the encoders' offsets, which no sensor resolves); qmb_get_body's std
+ * no sensor observes), the tilt bias (opt.tilt_bias_std: the IMU mount's
+ * and the encoders' offsets, which no sensor resolves) and the root gyro's
+ * scale error (opt.gyro_scale_std, not estimated); qmb_get_body's std
  * include them too */
 qmb_status qmb_get_cov(const qmb_model *m, const qmb_data *d, int body,
                        qmb_real cov[QMB_NX * QMB_NX]);

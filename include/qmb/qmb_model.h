@@ -142,6 +142,8 @@ typedef struct qmb_options_ {
   /* the root IMU's biases (random walks) */
   qmb_real gyro_bias_std0; /* rad/s at qmb_reset */
   qmb_real gyro_bias_walk; /* rad/s/sqrt(s) */
+  qmb_real gyro_scale_std; /* relative: the root gyro's scale error (1 sigma), not estimated:
+                              added to the reported angular velocities' covariance on its axes */
   qmb_real acc_bias_std0;  /* m/s^2 at qmb_reset */
   qmb_real acc_bias_walk;  /* m/s^2/sqrt(s) */
   /* contacts */

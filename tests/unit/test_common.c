@@ -74,9 +74,11 @@ static void imu_sample(const qmb_model *m, const qmb_state *t, const qmb_real a[
   in->imu[0].gyro_valid = 7;
 }
 
-/* the filter's own covariance: without the tilt bias (the drift is 0 here) */
+/* the filter's own covariance: without the tilt bias and the gyro's scale
+ * error (the drift is 0 here) */
 static void root_cov(qmb_real P[144]) {
   d.drift_tilt = 0;
+  qmb_la_zero(d.drift_W, 9);
   ck_assert_int_eq(qmb_get_cov(d.model, &d, 0, P), QMB_OK);
 }
 
@@ -730,6 +732,85 @@ START_TEST(test_drift_is_rigid) {
 }
 END_TEST
 
+/* the gyro's scale error (opt.gyro_scale_std): what qmb_get_cov adds for it
+ * is the covariance of the angular velocity a gyro off by a random scale on
+ * each of its axes gives, turned through the IMU's mount (here not the
+ * body's axes) and transported to every body as a rigid error of the root's
+ * angular velocity (dv_b = dw x r_b): Monte Carlo against the reported
+ * difference; an axis the gyro does not have gets none */
+START_TEST(test_gyro_scale_reported) {
+  qmb_model m;
+  tm_biped(&m);
+  const qmb_real ax[3] = {0.3, -0.5, 0.8};
+  qmb_quat_axis_angle(m.imu[0].quat, ax, (qmb_real)0.7);
+  qmb_quat_normalize(m.imu[0].quat);
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  const qmb_real w[3] = {0.4, -1.1, 0.7}, s = m.opt.gyro_scale_std;
+  ck_assert(s > 0);
+  for (int b = 0; b < m.nbody; b++) qmb_la_copy(d.x[b].w, w, 3);
+  static qmb_data d0;
+  d0 = d;
+  qmb_drift_step(&m, &d);
+  qmb_la_zero(d0.drift_W, 9);
+  qmb_real q[4], wb[3];
+  qmb_quat_mul(q, d.x[0].q, m.imu[0].quat);
+  qmb_quat_rotate_inv(wb, q, w);
+  rng_t r = {71};
+  const int nmc = 20000;
+  for (int b = 0; b < m.nbody; b += 3) {
+    static double acc[144];
+    memset(acc, 0, sizeof acc);
+    qmb_real rb[3];
+    for (int i = 0; i < 3; i++) rb[i] = d.x[b].p[i] - d.x[0].p[i];
+    for (int k = 0; k < nmc; k++) {
+      qmb_real e[3] = {0}, dw[3], dv[3], dx[12] = {0};
+      for (int a = 0; a < 3; a++) {
+        const double n = rng_n(&r);
+        if (m.imu[0].gyro_axes & (1u << a)) e[a] = (qmb_real)(s * n) * wb[a];
+      }
+      qmb_quat_rotate(dw, q, e);
+      qmb_v3_cross(dv, dw, rb);
+      for (int i = 0; i < 3; i++) {
+        dx[6 + i] = dv[i];
+        dx[9 + i] = dw[i];
+      }
+      for (int i = 0; i < 12; i++) {
+        for (int j = 0; j < 12; j++) acc[i * 12 + j] += (double)dx[i] * dx[j];
+      }
+    }
+    qmb_real P[144], P0[144];
+    ck_assert_int_eq(qmb_get_cov(&m, &d, b, P), QMB_OK);
+    ck_assert_int_eq(qmb_get_cov(&m, &d0, b, P0), QMB_OK);
+    const double sc = 0.05 * s * s * qmb_v3_dot(w, w);
+    for (int i = 0; i < 144; i++) {
+      const double mc = acc[i] / nmc, rep = P[i] - P0[i];
+      ck_assert_msg(fabs(mc - rep) < sc, "body %d [%d][%d] mc %g vs %g", b, i / 12, i % 12, mc,
+                    rep);
+    }
+  }
+  /* the gyro's z axis is absent: no scale error about it */
+  qmb_real z[3], v[3];
+  for (int i = 0; i < 3; i++) {
+    z[i] = 0;
+    qmb_real R[9];
+    qmb_quat_to_mat(R, q);
+    v[i] = R[i * 3 + 2];
+  }
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) z[i] += d.drift_W[i * 3 + j] * v[j];
+  }
+  ck_assert(qmb_v3_dot(z, z) < 1e-24);
+  /* set with a covariance: what was set, until the next step */
+  qmb_real C[144] = {0};
+  for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
+  const qmb_state x = d.x[0];
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, C), QMB_OK);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_W[i] == 0);
+}
+END_TEST
+
 /* the drift at reset, and the distance walked counted in strides */
 START_TEST(test_drift_stride) {
   TM_BIPED_STAND(m, d, enc);
@@ -1328,6 +1409,7 @@ int main(void) {
 #ifndef QMB_USE_FLOAT
       {test_marginal_is_rigid_plus_own, 1},
       {test_drift_is_rigid, 1},
+      {test_gyro_scale_reported, 1},
       {test_drift_stride, 1},
       {test_drift_growth, 1},
       {test_drift_no_feedback, 1},

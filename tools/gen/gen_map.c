@@ -56,6 +56,7 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(fsr_max),
     OPT_R(gyro_bias_std0),
     OPT_R(gyro_bias_walk),
+    OPT_R(gyro_scale_std),
     OPT_R(acc_bias_std0),
     OPT_R(acc_bias_walk),
     OPT_R(contact_on_frac),
