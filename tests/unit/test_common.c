@@ -802,6 +802,18 @@ START_TEST(test_gyro_scale_reported) {
     for (int j = 0; j < 3; j++) z[i] += d.drift_W[i * 3 + j] * v[j];
   }
   ck_assert(qmb_v3_dot(z, z) < 1e-24);
+  /* a rate beyond any range reports nothing rather than inf; 0 turns it off */
+  d0 = d;
+  d0.x[0].w[0] = (qmb_real)1e200;
+  qmb_drift_step(&m, &d0);
+  for (int i = 0; i < 9; i++) ck_assert(d0.drift_W[i] == 0);
+  qmb_model m0 = m;
+  m0.opt.gyro_scale_std = 0;
+  ck_assert_int_eq(qmb_model_check(&m0), QMB_OK);
+  tm_biped_stand(&m0, &d0, enc);
+  qmb_la_copy(d0.x[0].w, w, 3);
+  qmb_drift_step(&m0, &d0);
+  for (int i = 0; i < 9; i++) ck_assert(d0.drift_W[i] == 0);
   /* set with a covariance: what was set, until the next step */
   qmb_real C[144] = {0};
   for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
