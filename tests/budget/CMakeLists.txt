@@ -36,7 +36,7 @@ set(QMB_BUDGET_FULL_BOUND_MS 6.2 CACHE STRING "nao_full: forced-iteration bound 
 set(QMB_BUDGET_FULL_COLD_MS 6.4 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
 # worst 4.27 / 4.31 ms, bound 4.28 / 4.31, with slips 4.48 / 4.48 (also held
-# at + 5 %, as above) and cold 4.77 / 4.81 (met: the 5 ms target; 4.49 / 4.50,
+# at + 5 %, as above) and cold 4.78 / 4.82 (met: the 5 ms target; 4.49 / 4.50,
 # 4.92 and 4.99 / 5.00 before the slipped rows left the covariance updates)
 set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
