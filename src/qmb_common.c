@@ -131,19 +131,23 @@ void qmb_drift_restart(qmb_data *d, int forget) {
  * angular velocity it measures is off by s w_a on its axis a, and the
  * estimate follows the gyro there (its error is 0.7x the raw gyro's on the
  * realistic walk). Reported as Var = s^2 w_a^2 on the gyro's axes, turned
- * to the world's: a consider term, like the drift and the tilt bias */
+ * to the world's: a consider term, like the drift and the tilt bias. And
+ * the gyro lead's own noise: the reported angular velocity adds lead x the
+ * gyro's rate of change, a difference of two noisy readings (Var = lead^2
+ * gyro_rate_var) */
 static void drift_gyro(const qmb_model *m, qmb_data *d) {
   qmb_la_zero(d->drift_W, 9);
   const qmb_imu *u = qmb_root_imu(m);
   const qmb_real s2 = m->opt.gyro_scale_std * m->opt.gyro_scale_std;
-  if (!u || !(s2 > 0)) return;
+  const qmb_real l2 = d->gyro_lead * d->gyro_lead;
+  if (!u || !(s2 > 0 || l2 > 0)) return;
   qmb_real q[4], M[9], wb[3];
   qmb_quat_mul(q, d->x[0].q, u->quat);
   qmb_quat_to_mat(M, q);
   qmb_quat_rotate_inv(wb, q, d->x[0].w);
   for (int a = 0; a < 3; a++) {
     if (!(u->gyro_axes & (1u << a))) continue;
-    const qmb_real v = s2 * wb[a] * wb[a];
+    const qmb_real v = s2 * wb[a] * wb[a] + l2 * d->gyro_rate_var[a];
     for (int i = 0; i < 3; i++) {
       for (int j = 0; j < 3; j++) d->drift_W[i * 3 + j] += M[i * 3 + a] * v * M[j * 3 + a];
     }

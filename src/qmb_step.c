@@ -503,10 +503,13 @@ static void gyro_rate(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_
   if (ri && d->gyro_lead > 0) {
     const qmb_imu_sample *s = &in->imu[ri - m->imu];
     const qmb_real h = dt > d->gyro_lead / 2 ? dt : d->gyro_lead / 2;
+    /* two readings' noise (the density over the step, as the update has it) */
+    const qmb_real rv = 2 * ri->gyro_noise * ri->gyro_noise / dt / (h * h);
     ok = gyro_mask(ri, s);
     for (int a = 0; a < 3; a++) {
       const int both = (ok & d->gyro_prev_ok) >> a & 1u;
       d->gyro_rate[a] = both ? (s->gyro[a] - d->gyro_prev[a]) / h : 0;
+      d->gyro_rate_var[a] = both ? rv : 0;
       if (ok & (1u << a)) d->gyro_prev[a] = s->gyro[a];
     }
   }

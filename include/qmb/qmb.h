@@ -143,9 +143,10 @@ qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_bod
  * common mode transported to the body plus its own part, and the frame
  * drift (opt.drift_*: the odometry's drift with the distance walked, which
  * no sensor observes), the tilt bias (opt.tilt_bias_std: the IMU mount's
- * and the encoders' offsets, which no sensor resolves) and the root gyro's
- * scale error (opt.gyro_scale_std, not estimated); qmb_get_body's std
- * include them too */
+ * and the encoders' offsets, which no sensor resolves), the root gyro's
+ * scale error (opt.gyro_scale_std, not estimated) and its lead's noise (the
+ * angular velocities qmb_get_body reports lead by the gyro lead; as of the
+ * last step); qmb_get_body's std include them too */
 qmb_status qmb_get_cov(const qmb_model *m, const qmb_data *d, int body,
                        qmb_real cov[QMB_NX * QMB_NX]);
 /* whole-body centre of mass and its velocity, as of the last step or reset */

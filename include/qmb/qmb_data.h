@@ -149,8 +149,9 @@ typedef struct qmb_data_ {
    * of the reported angular velocities (qmb_set_gyro_lead) */
   qmb_real gyro_prev[3];
   qmb_real gyro_rate[3];
-  unsigned gyro_prev_ok; /* bit a: gyro_prev[a] is the last step's reading */
-  qmb_real gyro_lead;    /* s */
+  qmb_real gyro_rate_var[3]; /* (rad/s^2)^2: its noise's variance (0 where it is 0) */
+  unsigned gyro_prev_ok;     /* bit a: gyro_prev[a] is the last step's reading */
+  qmb_real gyro_lead;        /* s */
 
   /* encoders: the angles and rates used in the last step */
   qmb_real enc[QMB_MAX_ENCODERS];      /* rad, last valid value held */

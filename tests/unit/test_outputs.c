@@ -756,6 +756,67 @@ START_TEST(test_gyro_lead_short) {
 }
 END_TEST
 
+/* the gyro lead's noise: the reported angular velocity adds lead x a
+ * difference of two readings over h (h: the step, or half the lead if
+ * longer), so its reported covariance adds lead^2 2 sigma^2 / h^2 on the
+ * gyro's axes (sigma^2 = gyro_noise^2 / dt, as the update has it), turned
+ * to the world; on an axis not read, none */
+static void lead_noise_check(const qmb_model *m, qmb_real lead, qmb_real dt, qmb_real h,
+                             unsigned axes) {
+  static qmb_data d0;
+  d0 = d;
+  qmb_la_zero(d0.drift_W, 9);
+  qmb_real P[144], P0[144], R[9], q[4];
+  ck_assert_int_eq(qmb_get_cov(m, &d, 0, P), QMB_OK);
+  ck_assert_int_eq(qmb_get_cov(m, &d0, 0, P0), QMB_OK);
+  qmb_quat_mul(q, d.x[0].q, m->imu[0].quat);
+  qmb_quat_to_mat(R, q);
+  const double sn = m->imu[0].gyro_noise, v = lead * lead * 2 * sn * sn / dt / (h * h);
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) {
+      double want = 0;
+      for (int a = 0; a < 3; a++) {
+        if (axes & (1u << a)) want += R[i * 3 + a] * v * R[j * 3 + a];
+      }
+      const double got = P[(9 + i) * 12 + 9 + j] - P0[(9 + i) * 12 + 9 + j];
+      ck_assert_msg(fabs(got - want) < 1e-9 * v, "[%d][%d] %g, want %g", i, j, got, want);
+    }
+  }
+}
+
+START_TEST(test_gyro_lead_noise) {
+  qmb_model m;
+  tm_biped(&m);
+  m.opt.gyro_scale_std = 0; /* the lead's part alone */
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  const qmb_real lead = (qmb_real)0.01, dt = (qmb_real)0.005;
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, lead), QMB_OK);
+  for (int k = 0; k < 3; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].gyro[0] = (qmb_real)(0.02 * k);
+    ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  }
+  lead_noise_check(&m, lead, dt, dt, 3);
+  /* a 1 ms step: the difference over half the lead */
+  tm_biped_input(&in, enc, 30, 30);
+  in.dt = (qmb_real)0.001;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  lead_noise_check(&m, lead, in.dt, lead / 2, 3);
+  /* the x axis not read: no lead there, and no noise of one */
+  tm_biped_input(&in, enc, 30, 30);
+  in.imu[0].gyro_valid = 2;
+  (void)qmb_step(&m, &d, &in);
+  lead_noise_check(&m, lead, dt, dt, 2);
+  /* no lead, no noise of one */
+  ck_assert_int_eq(qmb_set_gyro_lead(&m, &d, 0), QMB_OK);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_W[i] == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_fsr_out_of_range, 1},
                               {test_acc_mount_rotation, 1},
@@ -775,6 +836,7 @@ int main(void) {
                               {test_contact_angvel_compliance, 1},
                               {test_twist_range, 1},
                               {test_gyro_lead, 1},
-                              {test_gyro_lead_short, 1}};
+                              {test_gyro_lead_short, 1},
+                              {test_gyro_lead_noise, 1}};
   return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }
