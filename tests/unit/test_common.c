@@ -738,25 +738,32 @@ END_TEST
  * body's axes) and transported to every body as a rigid error of the root's
  * angular velocity (dv_b = dw x r_b): Monte Carlo against the reported
  * difference; an axis the gyro does not have gets none */
+/* the biped with its IMU mounted askew, every body turning at w, the scale
+ * error's covariance taken at a step's end */
+static const qmb_real gs_w[3] = {0.4, -1.1, 0.7};
+static void gyro_scale_setup(qmb_model *m, qmb_real enc[12]) {
+  tm_biped(m);
+  const qmb_real ax[3] = {0.3, -0.5, 0.8};
+  qmb_quat_axis_angle(m->imu[0].quat, ax, (qmb_real)0.7);
+  qmb_quat_normalize(m->imu[0].quat);
+  ck_assert_int_eq(qmb_model_check(m), QMB_OK);
+  tm_biped_stand(m, &d, enc);
+  for (int b = 0; b < m->nbody; b++) qmb_la_copy(d.x[b].w, gs_w, 3);
+  qmb_drift_step(m, &d);
+}
+
 START_TEST(test_gyro_scale_reported) {
   qmb_model m;
-  tm_biped(&m);
-  const qmb_real ax[3] = {0.3, -0.5, 0.8};
-  qmb_quat_axis_angle(m.imu[0].quat, ax, (qmb_real)0.7);
-  qmb_quat_normalize(m.imu[0].quat);
-  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   qmb_real enc[12];
-  tm_biped_stand(&m, &d, enc);
-  const qmb_real w[3] = {0.4, -1.1, 0.7}, s = m.opt.gyro_scale_std;
+  gyro_scale_setup(&m, enc);
+  const qmb_real s = m.opt.gyro_scale_std;
   ck_assert(s > 0);
-  for (int b = 0; b < m.nbody; b++) qmb_la_copy(d.x[b].w, w, 3);
   static qmb_data d0;
   d0 = d;
-  qmb_drift_step(&m, &d);
   qmb_la_zero(d0.drift_W, 9);
   qmb_real q[4], wb[3];
   qmb_quat_mul(q, d.x[0].q, m.imu[0].quat);
-  qmb_quat_rotate_inv(wb, q, w);
+  qmb_quat_rotate_inv(wb, q, gs_w);
   rng_t r = {71};
   const int nmc = 20000;
   for (int b = 0; b < m.nbody; b += 3) {
@@ -783,7 +790,7 @@ START_TEST(test_gyro_scale_reported) {
     qmb_real P[144], P0[144];
     ck_assert_int_eq(qmb_get_cov(&m, &d, b, P), QMB_OK);
     ck_assert_int_eq(qmb_get_cov(&m, &d0, b, P0), QMB_OK);
-    const double sc = 0.05 * s * s * qmb_v3_dot(w, w);
+    const double sc = 0.05 * s * s * qmb_v3_dot(gs_w, gs_w);
     for (int i = 0; i < 144; i++) {
       const double mc = acc[i] / nmc, rep = P[i] - P0[i];
       ck_assert_msg(fabs(mc - rep) < sc, "body %d [%d][%d] mc %g vs %g", b, i / 12, i % 12, mc,
@@ -791,18 +798,22 @@ START_TEST(test_gyro_scale_reported) {
     }
   }
   /* the gyro's z axis is absent: no scale error about it */
-  qmb_real z[3], v[3];
+  qmb_real R[9], z[3] = {0};
+  qmb_quat_to_mat(R, q);
   for (int i = 0; i < 3; i++) {
-    z[i] = 0;
-    qmb_real R[9];
-    qmb_quat_to_mat(R, q);
-    v[i] = R[i * 3 + 2];
-  }
-  for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 3; j++) z[i] += d.drift_W[i * 3 + j] * v[j];
+    for (int j = 0; j < 3; j++) z[i] += d.drift_W[i * 3 + j] * R[j * 3 + 2];
   }
   ck_assert(qmb_v3_dot(z, z) < 1e-24);
-  /* a rate beyond any range reports nothing rather than inf; 0 turns it off */
+}
+END_TEST
+
+/* a rate beyond any range reports nothing rather than inf; 0 turns it off;
+ * set with a covariance, the root reports what was set until the next step */
+START_TEST(test_gyro_scale_edges) {
+  qmb_model m;
+  qmb_real enc[12];
+  gyro_scale_setup(&m, enc);
+  static qmb_data d0;
   d0 = d;
   d0.x[0].w[0] = (qmb_real)1e200;
   qmb_drift_step(&m, &d0);
@@ -811,13 +822,13 @@ START_TEST(test_gyro_scale_reported) {
   m0.opt.gyro_scale_std = 0;
   ck_assert_int_eq(qmb_model_check(&m0), QMB_OK);
   tm_biped_stand(&m0, &d0, enc);
-  qmb_la_copy(d0.x[0].w, w, 3);
+  qmb_la_copy(d0.x[0].w, gs_w, 3);
   qmb_drift_step(&m0, &d0);
   for (int i = 0; i < 9; i++) ck_assert(d0.drift_W[i] == 0);
-  /* set with a covariance: what was set, until the next step */
   qmb_real C[144] = {0};
   for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
   const qmb_state x = d.x[0];
+  ck_assert(d.drift_W[0] > 0);
   ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, C), QMB_OK);
   for (int i = 0; i < 9; i++) ck_assert(d.drift_W[i] == 0);
 }
@@ -1422,6 +1433,7 @@ int main(void) {
       {test_marginal_is_rigid_plus_own, 1},
       {test_drift_is_rigid, 1},
       {test_gyro_scale_reported, 1},
+      {test_gyro_scale_edges, 1},
       {test_drift_stride, 1},
       {test_drift_growth, 1},
       {test_drift_no_feedback, 1},
