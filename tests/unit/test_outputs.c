@@ -779,7 +779,8 @@ static void lead_noise_check(const qmb_model *m, qmb_real lead, qmb_real dt, qmb
         if (axes & (1u << a)) want += R[i * 3 + a] * v * R[j * 3 + a];
       }
       const double got = P[(9 + i) * 12 + 9 + j] - P0[(9 + i) * 12 + 9 + j];
-      ck_assert_msg(fabs(got - want) < 1e-9 * v, "[%d][%d] %g, want %g", i, j, got, want);
+      ck_assert_msg(fabs(got - want) < TOL(1e-9, 1e-4) * v, "[%d][%d] %g, want %g", i, j, got,
+                    want);
     }
   }
 }
