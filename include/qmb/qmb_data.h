@@ -183,8 +183,9 @@ typedef struct qmb_data_ {
   qmb_real drift_turn;    /* m: the distance a turn counts as per rad (half the stance width) */
   qmb_real drift_tilt;    /* rad^2: the tilt bias's variance (opt.tilt_bias_std; 0 just after
                              qmb_set_body with a covariance) */
-  qmb_real drift_W[9];    /* (rad/s)^2, world axes: the root gyro's scale error on the root's
-                             angular velocity (opt.gyro_scale_std; 0 likewise) */
+  qmb_real drift_W[9];    /* (rad/s)^2, world axes: the root gyro's scale error
+                             (opt.gyro_scale_std) and its lead's noise on the root's reported
+                             angular velocity (0 likewise) */
 
   /* kinematic links: centre of mass relative to the host's centre of mass,
    * host body axes (m); and its rate of change (m/s) */

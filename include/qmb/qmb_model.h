@@ -181,7 +181,8 @@ typedef struct qmb_options_ {
   qmb_real tilt_bias_std;   /* rad: the tilt's bias no sensor resolves (the IMU's mount, the
                                encoders' offsets), a constant of the robot (1 sigma) */
   qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
-                         angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body) */
+                         angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body;
+                         the lead's noise is in the reported covariance) */
 } qmb_options;
 
 /* the largest gyro lead (s) */
