@@ -141,13 +141,14 @@ static void drift_gyro(const qmb_model *m, qmb_data *d) {
   const qmb_real s2 = m->opt.gyro_scale_std * m->opt.gyro_scale_std;
   const qmb_real l2 = d->gyro_lead * d->gyro_lead;
   if (!u || !(s2 > 0 || l2 > 0)) return;
-  qmb_real q[4], M[9], wb[3];
+  qmb_real q[4], M[9];
   qmb_quat_mul(q, d->x[0].q, u->quat);
-  qmb_quat_to_mat(M, q);
-  qmb_quat_rotate_inv(wb, q, d->x[0].w);
+  qmb_quat_to_mat(M, q); /* column a: the gyro's axis a in the world */
+  const qmb_real *w = d->x[0].w;
   for (int a = 0; a < 3; a++) {
     if (!(u->gyro_axes & (1u << a))) continue;
-    const qmb_real v = s2 * wb[a] * wb[a] + l2 * d->gyro_rate_var[a];
+    const qmb_real wa = M[a] * w[0] + M[3 + a] * w[1] + M[6 + a] * w[2];
+    const qmb_real v = s2 * wa * wa + l2 * d->gyro_rate_var[a];
     for (int i = 0; i < 3; i++) {
       for (int j = 0; j < 3; j++) d->drift_W[i * 3 + j] += M[i * 3 + a] * v * M[j * 3 + a];
     }
@@ -161,8 +162,7 @@ void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
   qmb_la_zero(d->drift_Pz, 4);
   d->drift_Pz[3] = m->opt.drift_grade_std * m->opt.drift_grade_std;
   d->drift_tilt = m->opt.tilt_bias_std * m->opt.tilt_bias_std;
-  drift_gyro(m, d);
-  qmb_drift_restart(d, 0);
+  qmb_drift_restart(d, 0); /* drift_W: 0, at rest and without a reading */
   /* a turn moves the feet on a circle of half the stance width */
   d->drift_turn = 0;
   if (m->ncontact >= 2) {

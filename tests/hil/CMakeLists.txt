@@ -171,11 +171,14 @@ ${_check} walk '${_hil}/replay' --filters ${QMB_HIL_FILTERS}")
   # error (end and RMS), |yaw| at the end, tilt RMS, CoM velocity and angular
   # velocity RMS, and its mean CoM errors within the measured values + 10 %
   # (measured, end / RMS: walk 0.134 / 0.065, collision 0.191 / 0.086,
-  # friction 0.297 / 0.144, hip play 0.186 / 0.084, slope 0.128 / 0.062 m)
+  # friction 0.297 / 0.144, hip play 0.186 / 0.084, slope 0.128 / 0.062 m);
+  # and the torso's orientation / angular-velocity NEES means within the
+  # measured + 10 % (walk 8.19 / 6.00, collision 16.1 / 15.6: over-confident on
+  # seeds 4, 6, 10, 11, whose tilt errors exceed the 0.5 deg tilt bias)
   set(_seeds "1,2,3,4,5,6,7,8,9,10,11,12")
   set(_seed_scen "walk,collision,friction_0.4,hip_play_0.5deg,slope_1deg")
   add_test(NAME hil_suite_seeds
-    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --ahead yaw_err_final_rad --ahead com_vel_err_rms_mps --ahead ang_vel_err_rms_radps --max-gyro-ratio qmb=1.0 --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140 --max-mean walk:qmb.com_pos_err_rms_m=0.072 --max-mean collision:qmb.com_pos_err_rms_m=0.095 --max-mean friction_0.4:qmb.com_pos_err_rms_m=0.158 --max-mean hip_play_0.5deg:qmb.com_pos_err_rms_m=0.092 --max-mean slope_1deg:qmb.com_pos_err_rms_m=0.068")
+    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --ahead yaw_err_final_rad --ahead com_vel_err_rms_mps --ahead ang_vel_err_rms_radps --max-gyro-ratio qmb=1.0 --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140 --max-mean walk:qmb.com_pos_err_rms_m=0.072 --max-mean collision:qmb.com_pos_err_rms_m=0.095 --max-mean friction_0.4:qmb.com_pos_err_rms_m=0.158 --max-mean hip_play_0.5deg:qmb.com_pos_err_rms_m=0.092 --max-mean slope_1deg:qmb.com_pos_err_rms_m=0.068 --max-mean walk:qmb.nees.orientation.mean=9.0 --max-mean walk:qmb.nees.angular_velocity.mean=6.6 --max-mean collision:qmb.nees.orientation.mean=17.7 --max-mean collision:qmb.nees.angular_velocity.mean=17.2")
   set_tests_properties(hil_suite_seeds PROPERTIES LABELS suite TIMEOUT 900 RUN_SERIAL TRUE)
 else()
   message(STATUS "hil: qmb-sim or qmb-estimator not built; no host-in-the-loop tests")
