@@ -91,23 +91,26 @@ static void mul_bt(qmb_real *C, const qmb_real *A, const qmb_real *T, int n) {
  * is level everywhere), so no sensor sees it; the per-step noises of the
  * anchors cannot stand for it either, as the feet's zero-velocity rows take
  * them back step by step. It is kept as the covariance Z of
- *   z = (dx, dy, dpsi, eps):
- * the estimate's horizontal offset and heading error at the root, and the
- * relative scale error of the distance walked (a constant, drift_scale_std),
- * and of (dz, gamma): the height offset and the height error per distance
+ *   z = (dx, dy, dpsi, eps, kappa):
+ * the estimate's horizontal offset and heading error at the root, the
+ * relative scale error of the distance walked (a constant, drift_scale_std)
+ * and the heading's error per distance walked (a constant, drift_yaw_rate_std:
+ * feet that twist on the floor the same way step after step), and of
+ * (dz, gamma): the height offset and the height error per distance
  * walked (a constant, drift_grade_std: footholds that each sink or rise a
  * little against the last). Once the root has moved by u (horizontal) and
  * turned by dyaw since the last counted point, with
  *   ds = |u| + drift_turn |dyaw| >= drift_stride
  * (so that the torso's sway and the estimate's step-to-step noise do not add
  * up to distance walked; a turn on the spot counts as the feet's arc):
- *   dx += eps ux - dpsi uy,   dy += eps uy + dpsi ux,   dpsi += w,
+ *   dx += eps ux - dpsi uy,   dy += eps uy + dpsi ux,   dpsi += kappa ds + w,
  *   dz += gamma ds,   Var(w) = drift_yaw_walk^2 ds.
  * z enters no measurement, so its mean stays 0: as states it would change no
  * estimate, and it is kept apart and added to the reported covariances (as a
  * rigid error of the root: qmb_cm_marginal). Growth stops at Var(dx), Var(dy)
  * of (1 km)^2 or Var(dpsi) of pi^2. */
 #define DRIFT_VAR_POS QMB_R(1e6)
+#define ND QMB_NDRIFT
 #define DRIFT_VAR_YAW QMB_R(9.8696)
 
 static qmb_real heading(const qmb_real q[4]) {
@@ -120,7 +123,7 @@ void qmb_drift_restart(qmb_data *d, int forget) {
   d->drift_prev[2] = heading(d->x[0].q);
   if (!forget) return;
   for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 4; j++) d->drift_P[i * 4 + j] = d->drift_P[j * 4 + i] = 0;
+    for (int j = 0; j < ND; j++) d->drift_P[i * ND + j] = d->drift_P[j * ND + i] = 0;
   }
   d->drift_Pz[0] = d->drift_Pz[1] = d->drift_Pz[2] = 0;
   d->drift_tilt = 0;
@@ -157,8 +160,9 @@ static void drift_gyro(const qmb_model *m, qmb_data *d) {
 }
 
 void qmb_drift_reset(const qmb_model *m, qmb_data *d) {
-  qmb_la_zero(d->drift_P, 16);
-  d->drift_P[15] = m->opt.drift_scale_std * m->opt.drift_scale_std;
+  qmb_la_zero(d->drift_P, ND * ND);
+  d->drift_P[3 * ND + 3] = m->opt.drift_scale_std * m->opt.drift_scale_std;
+  d->drift_P[4 * ND + 4] = m->opt.drift_yaw_rate_std * m->opt.drift_yaw_rate_std;
   qmb_la_zero(d->drift_Pz, 4);
   d->drift_Pz[3] = m->opt.drift_grade_std * m->opt.drift_grade_std;
   d->drift_tilt = m->opt.tilt_bias_std * m->opt.tilt_bias_std;
@@ -189,28 +193,32 @@ void qmb_drift_step(const qmb_model *m, qmb_data *d) {
   if (ds < m->opt.drift_stride) return; /* not a stride yet */
   qmb_drift_restart(d, 0);
   if (!qmb_finite(ds)) return;
-  /* Z = F Z F^T + Q, F = I + E; E's non-zeros: rows dx, dy, columns dpsi, eps */
+  /* Z = F Z F^T + Q, F = I + E; E's non-zeros: rows dx, dy, columns dpsi,
+   * eps; row dpsi, column kappa */
   const qmb_real *Z = d->drift_P;
-  qmb_real E[4][4] = {{0, 0, -uy, ux}, {0, 0, ux, uy}, {0}, {0}}, FZ[16], Zn[16];
-  for (int i = 0; i < 4; i++) {
-    for (int j = 0; j < 4; j++) {
-      qmb_real t = Z[i * 4 + j];
-      for (int k = 2; k < 4; k++) t += E[i][k] * Z[k * 4 + j];
-      FZ[i * 4 + j] = t;
+  const qmb_real E[3][ND] = {{0, 0, -uy, ux, 0}, {0, 0, ux, uy, 0}, {0, 0, 0, 0, ds}};
+  qmb_real FZ[ND * ND], Zn[ND * ND];
+  for (int i = 0; i < ND; i++) {
+    for (int j = 0; j < ND; j++) {
+      qmb_real t = Z[i * ND + j];
+      if (i < 3)
+        for (int k = 2; k < ND; k++) t += E[i][k] * Z[k * ND + j];
+      FZ[i * ND + j] = t;
     }
   }
-  for (int i = 0; i < 4; i++) {
-    for (int j = 0; j < 4; j++) {
-      qmb_real t = FZ[i * 4 + j];
-      for (int k = 2; k < 4; k++) t += FZ[i * 4 + k] * E[j][k];
-      Zn[i * 4 + j] = t;
+  for (int i = 0; i < ND; i++) {
+    for (int j = 0; j < ND; j++) {
+      qmb_real t = FZ[i * ND + j];
+      if (j < 3)
+        for (int k = 2; k < ND; k++) t += FZ[i * ND + k] * E[j][k];
+      Zn[i * ND + j] = t;
     }
   }
-  Zn[10] += m->opt.drift_yaw_walk * m->opt.drift_yaw_walk * ds;
-  qmb_la_symmetrize(Zn, 4);
-  if (qmb_la_finite(Zn, 16) && Zn[0] <= DRIFT_VAR_POS && Zn[5] <= DRIFT_VAR_POS &&
-      Zn[10] <= DRIFT_VAR_YAW)
-    qmb_la_copy(d->drift_P, Zn, 16);
+  Zn[2 * ND + 2] += m->opt.drift_yaw_walk * m->opt.drift_yaw_walk * ds;
+  qmb_la_symmetrize(Zn, ND);
+  if (qmb_la_finite(Zn, ND * ND) && Zn[0] <= DRIFT_VAR_POS && Zn[ND + 1] <= DRIFT_VAR_POS &&
+      Zn[2 * ND + 2] <= DRIFT_VAR_YAW)
+    qmb_la_copy(d->drift_P, Zn, ND * ND);
   /* (dz, gamma): F = [1 ds; 0 1] */
   qmb_real *Pz = d->drift_Pz;
   const qmb_real z01 = Pz[1] + ds * Pz[3], z00 = Pz[0] + ds * (Pz[1] + z01);
@@ -242,7 +250,7 @@ static void drift_add(const qmb_data *d, qmb_real Prr[NX * NX]) {
   const qmb_state *x = &d->x[0];
   qmb_real G[NX][5] = {{0}}, Z[5][5] = {{0}};
   for (int i = 0; i < 3; i++) {
-    for (int j = 0; j < 3; j++) Z[i][j] = d->drift_P[i * 4 + j];
+    for (int j = 0; j < 3; j++) Z[i][j] = d->drift_P[i * ND + j];
   }
   Z[3][3] = Z[4][4] = d->drift_tilt;
   G[0][0] = G[1][1] = G[5][2] = G[3][3] = G[4][4] = 1;

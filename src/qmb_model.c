@@ -146,6 +146,7 @@ void qmb_default_options(qmb_options *o) {
    * 1.5 %, feet that twist on the carpet; README "Consistency") */
   o->drift_scale_std = QMB_R(0.03);
   o->drift_yaw_walk = QMB_R(0.063);
+  o->drift_yaw_rate_std = QMB_R(0.19);
   o->drift_grade_std = QMB_R(0.01);
   o->drift_stride = QMB_R(0.05);
   /* 0.5 degree: the realistic profile's measured tilt bias (roll 0.47, pitch
@@ -345,6 +346,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->slip_gate,
                              o->drift_scale_std,
                              o->drift_yaw_walk,
+                             o->drift_yaw_rate_std,
                              o->drift_grade_std,
                              o->tilt_bias_std,
                              o->floor_tilt_std,

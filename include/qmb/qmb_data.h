@@ -12,6 +12,7 @@
 /* error-state layout of one body (12-D): dp, dtheta (world-frame rotation
  * vector, q = exp(dtheta) * q_hat), dv, domega */
 #define QMB_NX 12
+#define QMB_NDRIFT 5 /* the frame drift's (dx, dy, dpsi, eps, kappa) */
 #define QMB_NSIGMA (2 * QMB_NX + 1)
 
 /* The common-mode state (qmb_data.Pc): the error of the root body (12, as
@@ -174,10 +175,11 @@ typedef struct qmb_data_ {
   qmb_real sole_rel[QMB_MAX_CONTACTS][3]; /* kinematic sole relative to the lowest other */
   int sole_rel_valid;
   /* the frame drift (opt.drift_*, qmb_common.c): the covariance of (dx, dy,
-   * dpsi, eps), the whole estimate's horizontal offset and heading against
-   * the world and the scale error of the distance walked, and of (dz,
-   * gamma), its height offset and the height error per distance walked */
-  qmb_real drift_P[16];
+   * dpsi, eps, kappa), the whole estimate's horizontal offset and heading
+   * against the world, the scale error of the distance walked and the
+   * heading's error per distance walked, and of (dz, gamma), its height
+   * offset and the height error per distance walked */
+  qmb_real drift_P[QMB_NDRIFT * QMB_NDRIFT];
   qmb_real drift_Pz[4];
   qmb_real drift_prev[3]; /* the root's x, y and heading at the last step */
   qmb_real drift_turn;    /* m: the distance a turn counts as per rad (half the stance width) */

@@ -172,13 +172,14 @@ typedef struct qmb_options_ {
   /* the frame drift, added to the reported covariances (qmb_get_cov, qmb_get_body; README
    * "Consistency"): what the odometry's systematic errors (link lengths, heading creep) do to
    * the whole estimate, which no constraint sees; it changes no estimate (0: off) */
-  qmb_real drift_scale_std; /* relative scale error of the distance walked (1 sigma) */
-  qmb_real drift_yaw_walk;  /* rad/sqrt(m): heading random walk over the distance walked */
-  qmb_real drift_grade_std; /* m/m: height error per distance walked (a constant, 1 sigma) */
-  qmb_real drift_stride;    /* m (> 0): the root's motion that counts as walked, from the last
+  qmb_real drift_scale_std;    /* relative scale error of the distance walked (1 sigma) */
+  qmb_real drift_yaw_walk;     /* rad/sqrt(m): heading random walk over the distance walked */
+  qmb_real drift_yaw_rate_std; /* rad/m: heading error per distance walked (a constant, 1 sigma) */
+  qmb_real drift_grade_std;    /* m/m: height error per distance walked (a constant, 1 sigma) */
+  qmb_real drift_stride;       /* m (> 0): the root's motion that counts as walked, from the last
                                counted point (the torso's sway and the estimate's noise do not
                                add up; a turn counts as the feet's arc) */
-  qmb_real tilt_bias_std;   /* rad: the tilt's bias no sensor resolves (the IMU's mount, the
+  qmb_real tilt_bias_std;      /* rad: the tilt's bias no sensor resolves (the IMU's mount, the
                                encoders' offsets), a constant of the robot (1 sigma) */
   qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
                          angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body;

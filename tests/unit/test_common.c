@@ -664,6 +664,10 @@ START_TEST(test_marginal_is_rigid_plus_own) {
 }
 END_TEST
 
+/* the frame drift's z = (dx, dy, dpsi, eps, kappa) */
+#define ND QMB_NDRIFT
+enum { PSI = 2, EPS = 3, KAP = 4 };
+
 /* the frame drift (qmb_drift_*) and the tilt bias: what qmb_get_cov adds for
  * them is the covariance of a rigid move of the whole estimate, a turn about
  * the vertical through the root, a tilt about the horizontal axes through it
@@ -675,17 +679,17 @@ START_TEST(test_drift_is_rigid) {
   qmb_model m;
   const qmb_real p0[3] = {0.3, -0.2, 0.4};
   tree5_moving(&r, &m, p0, 0);
-  qmb_real Z[16];
-  rng_spd(&r, Z, 4, 1e-2, 1e-6);
-  qmb_la_copy(d.drift_P, Z, 16);
+  qmb_real Z[ND * ND];
+  rng_spd(&r, Z, ND, 1e-2, 1e-6);
+  qmb_la_copy(d.drift_P, Z, ND * ND);
   d.drift_Pz[0] = (qmb_real)4e-5;
   const double st = 0.02;
-  qmb_real L[16];
-  qmb_la_copy(L, Z, 16);
-  ck_assert_int_eq(qmb_la_chol(L, 4, 4, NULL), 0);
+  qmb_real L[ND * ND];
+  qmb_la_copy(L, Z, ND * ND);
+  ck_assert_int_eq(qmb_la_chol(L, ND, ND, NULL), 0);
   static qmb_data d0;
   d0 = d;
-  qmb_la_zero(d0.drift_P, 16);
+  qmb_la_zero(d0.drift_P, ND * ND);
   qmb_la_zero(d0.drift_Pz, 4);
   d.drift_tilt = (qmb_real)(st * st);
   d0.drift_tilt = 0;
@@ -694,10 +698,10 @@ START_TEST(test_drift_is_rigid) {
     static double acc[144];
     memset(acc, 0, sizeof acc);
     for (int k = 0; k < nmc; k++) {
-      qmb_real u[4], z[4] = {0};
-      for (int i = 0; i < 4; i++) u[i] = (qmb_real)rng_n(&r);
-      for (int i = 0; i < 4; i++) {
-        for (int j = 0; j <= i; j++) z[i] += L[i * 4 + j] * u[j];
+      qmb_real u[ND], z[ND] = {0};
+      for (int i = 0; i < ND; i++) u[i] = (qmb_real)rng_n(&r);
+      for (int i = 0; i < ND; i++) {
+        for (int j = 0; j <= i; j++) z[i] += L[i * ND + j] * u[j];
       }
       const qmb_real dz = (qmb_real)(sqrt(4e-5) * rng_n(&r));
       /* the move: turn by (tilt, tilt, z[2]) about the root, shift by
@@ -840,11 +844,14 @@ START_TEST(test_drift_stride) {
   (void)enc;
   const qmb_options *o = &m.opt;
   const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
-                 sg = o->drift_grade_std;
-  ck_assert(ss > 0 && q > 0 && sg > 0);
+                 sg = o->drift_grade_std, k2 = o->drift_yaw_rate_std * o->drift_yaw_rate_std;
+  ck_assert(ss > 0 && q > 0 && sg > 0 && k2 > 0);
   /* (x87: ss * ss may be held in a register wider than drift_P's entries) */
-  ck_assert(fabs(d.drift_P[15] - ss * ss) <= 1e-15);
-  for (int i = 0; i < 15; i++) ck_assert(d.drift_P[i] == 0);
+  ck_assert(fabs(d.drift_P[EPS * ND + EPS] - ss * ss) <= 1e-15);
+  ck_assert(fabs(d.drift_P[KAP * ND + KAP] - k2) <= 1e-15);
+  for (int i = 0; i < ND * ND; i++) {
+    if (i != EPS * ND + EPS && i != KAP * ND + KAP) ck_assert(d.drift_P[i] == 0);
+  }
   ck_assert(fabs(d.drift_Pz[3] - sg * sg) <= 1e-15 && d.drift_Pz[0] == 0);
   /* the biped's feet stand 2 x 0.05 m apart (tm_biped) */
   ck_assert_msg(fabs(d.drift_turn - 0.05) < 1e-6, "%g", (double)d.drift_turn);
@@ -854,13 +861,16 @@ START_TEST(test_drift_stride) {
     d.x[0].p[1] += (qmb_real)(k % 2 ? -0.02 : 0.02);
     qmb_drift_step(&m, &d);
   }
-  ck_assert(d.drift_P[0] == 0 && d.drift_P[10] == 0 && d.drift_Pz[0] == 0);
+  ck_assert(d.drift_P[0] == 0 && d.drift_P[PSI * ND + PSI] == 0 && d.drift_Pz[0] == 0);
   for (int k = 0; k < 1000; k++) {
     d.x[0].p[0] += (qmb_real)0.001;
     qmb_drift_step(&m, &d);
   }
-  const double counted = d.drift_P[10] / q; /* Var(dpsi) = q x the distance counted */
+  /* Cov(dpsi, kappa) = k2 x the distance counted, and Var(dpsi) = q C + k2 C^2 */
+  const double counted = d.drift_P[PSI * ND + KAP] / k2;
   ck_assert_msg(counted > 1 - o->drift_stride - 1e-9 && counted < 1 + 1e-9, "%g", counted);
+  const double vpsi = q * counted + k2 * counted * counted;
+  ck_assert(fabs(d.drift_P[PSI * ND + PSI] - vpsi) < TOL(1e-9, 1e-4) * vpsi);
   ck_assert(fabs(d.drift_P[0] - ss * ss * (d.x[0].p[0] - d.drift_prev[0] - 1) *
                                     (d.x[0].p[0] - d.drift_prev[0] - 1)) < 1e-12);
 }
@@ -875,7 +885,7 @@ START_TEST(test_drift_growth) {
   m.opt.drift_stride = (qmb_real)1e-9;
   const qmb_options *o = &m.opt;
   const qmb_real ss = o->drift_scale_std, q = o->drift_yaw_walk * o->drift_yaw_walk,
-                 sg = o->drift_grade_std;
+                 sg = o->drift_grade_std, k2 = o->drift_yaw_rate_std * o->drift_yaw_rate_std;
   const int n = 400;
   const double h = 0.0025, S = n * h; /* 1 m along x */
   for (int k = 0; k < n; k++) {
@@ -884,41 +894,49 @@ START_TEST(test_drift_growth) {
   }
   const double *Z = d.drift_P;
   const double tol = TOL(1e-9, 1e-4);
-  ck_assert(fabs(Z[0] - ss * ss * S * S) < tol * ss * ss * S * S);     /* dx = eps S */
-  ck_assert(fabs(Z[3] - ss * ss * S) < tol * ss * ss * S);             /* Cov(dx, eps) */
-  ck_assert(fabs(Z[10] - q * S) < tol * q * S);                        /* dpsi: q S */
-  const double vy = q * h * h * h * (n - 1.0) * n * (2.0 * n - 1) / 6; /* q h^3 sum i^2 */
-  ck_assert_msg(fabs(Z[5] - vy) < tol * vy, "%g vs %g", Z[5], vy);
-  const double cy = q * h * h * (n - 1.0) * n / 2; /* Cov(dy, dpsi) */
-  ck_assert_msg(fabs(Z[6] - cy) < tol * cy, "%g vs %g", Z[6], cy);
-  ck_assert(Z[1] == 0 && Z[2] == 0 && Z[7] == 0 && fabs(Z[15] - ss * ss) <= 1e-15);
+  ck_assert(fabs(Z[0] - ss * ss * S * S) < tol * ss * ss * S * S); /* dx = eps S */
+  ck_assert(fabs(Z[EPS] - ss * ss * S) < tol * ss * ss * S);       /* Cov(dx, eps) */
+  /* dpsi after i steps: kappa i h + a random walk of q i h; dy = h sum dpsi */
+  const double vpsi = q * S + k2 * S * S, si = (n - 1.0) * n / 2;
+  ck_assert(fabs(Z[PSI * ND + PSI] - vpsi) < tol * vpsi);
+  const double vy =
+      q * h * h * h * (n - 1.0) * n * (2.0 * n - 1) / 6 + k2 * h * h * h * h * si * si;
+  ck_assert_msg(fabs(Z[ND + 1] - vy) < tol * vy, "%g vs %g", Z[ND + 1], vy);
+  const double cy = q * h * h * si + k2 * h * h * si * S; /* Cov(dy, dpsi) */
+  ck_assert_msg(fabs(Z[ND + PSI] - cy) < tol * cy, "%g vs %g", Z[ND + PSI], cy);
+  const double cyk = k2 * h * h * si; /* Cov(dy, kappa) */
+  ck_assert_msg(fabs(Z[ND + KAP] - cyk) < tol * cyk, "%g vs %g", Z[ND + KAP], cyk);
+  ck_assert(fabs(Z[PSI * ND + KAP] - k2 * S) < tol * k2 * S); /* Cov(dpsi, kappa) */
+  ck_assert(Z[1] == 0 && Z[PSI] == 0 && Z[KAP] == 0 && Z[ND + EPS] == 0);
+  ck_assert(fabs(Z[EPS * ND + EPS] - ss * ss) <= 1e-15 && fabs(Z[KAP * ND + KAP] - k2) <= 1e-15);
   ck_assert(fabs(d.drift_Pz[0] - sg * sg * S * S) < tol * sg * sg * S * S);
   ck_assert(fabs(d.drift_Pz[1] - sg * sg * S) < tol * sg * sg * S);
   /* a turn on the spot: the feet walk on a circle of half the stance width */
-  const qmb_real z22 = d.drift_P[10];
+  const qmb_real z22 = d.drift_P[PSI * ND + PSI], zk = d.drift_P[PSI * ND + KAP];
   qmb_real axis[3] = {0, 0, 1}, rq[4];
   qmb_quat_axis_angle(rq, axis, (qmb_real)0.01);
   for (int k = 0; k < 100; k++) {
     qmb_quat_mul(d.x[0].q, rq, d.x[0].q);
     qmb_drift_step(&m, &d);
   }
-  const double turn = q * 0.05 * 1.0;
-  ck_assert_msg(fabs(d.drift_P[10] - z22 - turn) < TOL(1e-9, 1e-3) * turn, "%g", d.drift_P[10]);
+  const double arc = 0.05 * 1.0, turn = q * arc + 2 * arc * zk + k2 * arc * arc;
+  ck_assert_msg(fabs(d.drift_P[PSI * ND + PSI] - z22 - turn) < TOL(1e-9, 1e-3) * turn, "%g",
+                d.drift_P[PSI * ND + PSI]);
   /* a jump of 10 km: the ceilings keep the drift where it was, finite */
-  qmb_real keep[16];
-  qmb_la_copy(keep, d.drift_P, 16);
+  qmb_real keep[ND * ND];
+  qmb_la_copy(keep, d.drift_P, ND * ND);
   d.x[0].p[0] += (qmb_real)1e4;
   qmb_drift_step(&m, &d);
   ck_assert(memcmp(keep, d.drift_P, sizeof keep) == 0);
   ck_assert(qmb_la_finite(d.drift_Pz, 4) && d.drift_Pz[0] <= 1e6);
   /* each ceiling and a non-finite product on its own: the drift stays as it was */
-  static const int at[5] = {0, 5, 10, 15, -1};
+  static const int at[5] = {0, ND + 1, PSI * ND + PSI, EPS * ND + EPS, -1};
   static const double put[5] = {1e6, 1e6, 9.87, INFINITY, 0};
   for (int c = 0; c < 5; c++) {
-    qmb_la_copy(d.drift_P, keep, 16);
+    qmb_la_copy(d.drift_P, keep, ND * ND);
     if (at[c] >= 0) d.drift_P[at[c]] = put[c];
-    qmb_real before[16], z[4];
-    qmb_la_copy(before, d.drift_P, 16);
+    qmb_real before[ND * ND], z[4];
+    qmb_la_copy(before, d.drift_P, ND * ND);
     qmb_la_copy(z, d.drift_Pz, 4);
     d.drift_Pz[0] = c == 4 ? 1e6 : z[0]; /* the height's ceiling */
     d.drift_Pz[3] = c == 3 ? INFINITY : z[3];
@@ -930,7 +948,7 @@ START_TEST(test_drift_growth) {
     d.drift_Pz[3] = z[3];
   }
   /* a non-finite motion counts nothing (and the next step starts from it) */
-  qmb_la_copy(d.drift_P, keep, 16);
+  qmb_la_copy(d.drift_P, keep, ND * ND);
   d.x[0].p[0] = (qmb_real)INFINITY;
   qmb_drift_step(&m, &d);
   ck_assert(memcmp(keep, d.drift_P, sizeof keep) == 0);
@@ -945,9 +963,10 @@ START_TEST(test_drift_no_feedback) {
   TM_BIPED_STANDING(m, d, enc, in);
   static qmb_data d1;
   d1 = d;
-  const qmb_real Z[16] = {0.1,  0.01, 0.02, 0.01, 0.01, 0.1,  0.01, 0.01,
-                          0.02, 0.01, 0.05, 0,    0.01, 0.01, 0,    0.01};
-  qmb_la_copy(d1.drift_P, Z, 16);
+  const qmb_real Z[ND * ND] = {0.1,  0.01, 0.02, 0.01, 0.01, 0.01, 0.1,  0.01, 0.01,
+                               0.01, 0.02, 0.01, 0.05, 0,    0.02, 0.01, 0.01, 0,
+                               0.01, 0,    0.01, 0.01, 0.02, 0,    0.03};
+  qmb_la_copy(d1.drift_P, Z, ND * ND);
   d1.drift_Pz[0] = (qmb_real)0.2;
   for (int k = 0; k < 40; k++) {
     tm_biped_input(&in, enc, k < 20 ? 30 : 0, 30); /* the left foot lifts at 20 */
@@ -967,8 +986,12 @@ START_TEST(test_drift_no_feedback) {
   for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
   const qmb_state x = d1.x[0];
   ck_assert_int_eq(qmb_set_body(&m, &d1, 0, &x, C), QMB_OK);
-  for (int i = 0; i < 15; i++) ck_assert(d1.drift_P[i] == 0);
-  ck_assert(d1.drift_P[15] == Z[15]);
+  for (int i = 0; i < ND; i++) { /* the robot's constants (eps, kappa) stay */
+    for (int j = 0; j < ND; j++) {
+      const int k = i * ND + j;
+      ck_assert(i >= EPS && j >= EPS ? d1.drift_P[k] == Z[k] : d1.drift_P[k] == 0);
+    }
+  }
   ck_assert(d1.drift_Pz[0] == 0 && d1.drift_Pz[3] == d.drift_Pz[3]);
   ck_assert_int_eq(qmb_get_cov(&m, &d1, 0, P1), QMB_OK);
   for (int i = 0; i < 144; i++) ck_assert(fabs(P1[i] - C[i]) < TOL(1e-12, 1e-7));
@@ -977,7 +1000,7 @@ START_TEST(test_drift_no_feedback) {
   y.p[0] += 5;
   ck_assert_int_eq(qmb_set_body(&m, &d1, 0, &y, NULL), QMB_OK);
   qmb_drift_step(&m, &d1);
-  for (int i = 0; i < 15; i++) ck_assert(fabs(d1.drift_P[i]) < 1e-12); /* x87: a rounding's turn */
+  for (int i = 0; i < EPS * ND; i++) ck_assert(fabs(d1.drift_P[i]) < 1e-12); /* x87: a rounding */
   /* the tilt bias, gone while the set covariance stood, counts again */
   const double st = m.opt.tilt_bias_std;
   ck_assert(st > 0 && fabs(d1.drift_tilt - st * st) <= 1e-15);

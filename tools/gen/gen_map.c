@@ -75,6 +75,7 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(slip_gate),
     OPT_R(drift_scale_std),
     OPT_R(drift_yaw_walk),
+    OPT_R(drift_yaw_rate_std),
     OPT_R(drift_grade_std),
     OPT_R(tilt_bias_std),
     OPT_R(drift_stride),
