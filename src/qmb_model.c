@@ -142,8 +142,7 @@ void qmb_default_options(qmb_options *o) {
   o->slip_tilt = QMB_R(5e-3);
   o->slip_yaw = QMB_R(3e-3);
   o->slip_gate = QMB_R(25);
-  /* the frame drift: measured on the realistic profile (link lengths within
-   * 1.5 %, feet that twist on the carpet; README "Consistency") */
+  /* the frame drift, as measured on the realistic profile (README "Consistency") */
   o->drift_scale_std = QMB_R(0.03);
   o->drift_yaw_walk = QMB_R(0.063);
   o->drift_yaw_rate_std = QMB_R(0.19);

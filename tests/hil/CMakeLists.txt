@@ -77,13 +77,13 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   ideal twin walk: QMB 5.7 mm end, 3.2 mm RMS, yaw 0.50 deg, tilt 0.19 deg RMS,
   #   CoM velocity 9.1 mm/s, angular velocity 0.025 rad/s, on the gyro axes
   #   0.97 / 0.93 x the raw gyro (below 1: better than the sensor), NEES
-  #   position 0.015 (the frame drift assumes the link-length errors a twin
-  #   does not have), orientation 0.11 (the tilt bias assumes a real robot's IMU
-  #   mount and encoders), velocity 2.75, angular velocity 0.67 (its gyro has no
-  #   scale error);
+  #   position 0.01 (the frame drift assumes the link-length errors and the
+  #   feet's twist a twin does not have), orientation 0.11 (the tilt bias
+  #   assumes a real robot's IMU mount and encoders), velocity 2.62, angular
+  #   velocity 0.54 (its gyro has no scale error);
   #   leg odometry 14 mm, yaw 0.80 deg, tilt 0.73 deg, 18.6 mm/s; UKF 275 m, tilt 13 deg
 #   RMS (its yaw, 149 deg, is not bounded: 1.5x is more than 180 deg)
-  set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.0 --max qmb.nees.position.mean=0.025 --max qmb.nees.angular_velocity.mean=1.0 --max qmb.nees.orientation.mean=0.17 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --max ukf.tilt_err_rms_rad=0.35 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  set(_walk_limits "--max qmb.com_pos_err_final_m=0.0085 --max qmb.com_pos_err_rms_m=0.005 --max qmb.yaw_err_final_rad=0.0125 --max qmb.tilt_err_rms_rad=0.0051 --max qmb.com_vel_err_rms_mps=0.0135 --max qmb.ang_vel_err_rms_radps=0.0375 --gyro-ratio qmb=1.0 --max qmb.nees.position.mean=0.025 --max qmb.nees.angular_velocity.mean=0.85 --max qmb.nees.orientation.mean=0.17 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --max leg_odometry.com_pos_err_final_m=0.021 --max leg_odometry.yaw_err_final_rad=0.021 --max leg_odometry.tilt_err_rms_rad=0.019 --max leg_odometry.com_vel_err_rms_mps=0.028 --max ukf.com_pos_err_final_m=420 --max ukf.tilt_err_rms_rad=0.35 --less qmb.com_pos_err_final_m,leg_odometry.com_pos_err_final_m --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
   #   ideal twin collision: QMB 47 mm end, tilt 0.33 deg RMS, 12 mm/s;
   #   leg odometry 38 mm, tilt 0.76 deg; UKF 100 m
   set(_coll_limits "--max qmb.com_pos_err_final_m=0.071 --max qmb.tilt_err_rms_rad=0.0086 --max qmb.com_vel_err_rms_mps=0.019 --max leg_odometry.com_pos_err_final_m=0.057 --max leg_odometry.tilt_err_rms_rad=0.0198 --max ukf.com_pos_err_final_m=150 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
@@ -95,23 +95,25 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND QMB_HIL_RUNNER)
   #   22.0 mm/s, 0.114 rad/s, on the gyro axes 0.67 / 0.77 x the raw gyro (the
   #   gyro lead of the simulator's declared 5 ms IMU latency; 1.03 / 1.03 without;
   #   leg odometry 0.71 / 0.83, UKF 0.70 / 0.82, QMB below leg odometry on both axes);
-  #   NEES position 5.2 (the frame drift; 36 without it), 99 % of the steps under
-  #   chi^2_3(0.95): asserted as the target, 1..6 and 90 %; orientation 2.81
-  #   (the tilt bias; 11.6 without it), every step under the bound (asserted as
-  #   the target); velocity 10.8 (held, not endorsed), angular velocity 3.35 (the
-  #   gyro's scale error and the gyro lead's noise; 8.7 without them), 91 % of the
-  #   steps under the bound (asserted as the target);
+  #   NEES position 3.48 (the frame drift; 36 without it), every step under
+  #   chi^2_3(0.95): asserted as the target, 1..6 and 90 %; orientation 1.96
+  #   (the tilt bias and the heading's rate; 11.6 without them), every step under
+  #   the bound (asserted as the target); velocity 9.19 (held, not endorsed),
+  #   angular velocity 2.69 (the gyro's scale error and the gyro lead's noise;
+  #   8.7 without them), 94 % of the steps under the bound (asserted as the
+  #   target);
   #   leg odometry 45 mm (26 mm RMS), yaw 4.2 deg, tilt 1.23 deg, 45 mm/s; UKF 72 m
-  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --gyro-ratio ukf=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=6 --min qmb.nees.orientation.mean=1 --min qmb.nees.orientation.share_within_bound=0.9 --max qmb.nees.velocity.mean=16.6 --max qmb.nees.angular_velocity.mean=6 --min qmb.nees.angular_velocity.mean=1 --min qmb.nees.angular_velocity.share_within_bound=0.9 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
+  set(_rwalk_limits "--max qmb.com_pos_err_final_m=0.21 --max qmb.com_pos_err_rms_m=0.105 --max qmb.yaw_err_final_rad=0.106 --max qmb.tilt_err_rms_rad=0.0197 --max qmb.com_vel_err_rms_mps=0.0325 --max qmb.ang_vel_err_rms_radps=0.18 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --gyro-ratio ukf=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.068 --max leg_odometry.tilt_err_rms_rad=0.032 --max leg_odometry.com_vel_err_rms_mps=0.068 --max leg_odometry.com_pos_err_rms_m=0.039 --max leg_odometry.yaw_err_final_rad=0.1095 --max ukf.com_pos_err_final_m=108 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=6 --min qmb.nees.orientation.mean=1 --min qmb.nees.orientation.share_within_bound=0.9 --max qmb.nees.velocity.mean=13.8 --max qmb.nees.angular_velocity.mean=6 --min qmb.nees.angular_velocity.mean=1 --min qmb.nees.angular_velocity.share_within_bound=0.9 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps --less qmb.com_pos_err_final_m,ukf.com_pos_err_final_m")
   #   realistic collision: QMB 90 mm end, tilt 0.68 deg RMS, 20 mm/s, on the gyro
   #   axes 0.68 / 0.76 x the raw gyro (leg odometry 0.72 / 0.82);
-  #   yaw 3.5 deg; NEES position 3.25, all steps under chi^2_3(0.95) (asserted
-  #   as the target), orientation 1.86 (the tilt bias; 8.6 without it), every
-  #   step under the bound (asserted as the target); angular velocity 3.12 (the
-  #   gyro's scale error and the gyro lead's noise; 8.3 without them), 93 % of the
-  #   steps under the bound (asserted as the target); leg odometry 42 mm, yaw 3.1 deg,
+  #   yaw 3.5 deg; NEES position 2.88, all steps under chi^2_3(0.95) (asserted
+  #   as the target), orientation 1.57 (the tilt bias and the heading's rate;
+  #   8.6 without them), every step under the bound (asserted as the target);
+  #   angular velocity 2.65 (the gyro's scale error and the gyro lead's noise;
+  #   8.3 without them), 94 % of the steps under the bound (asserted as the
+  #   target); velocity 9.33 (held at 1.5x); leg odometry 42 mm, yaw 3.1 deg,
   #   tilt 1.25 deg, 46 mm/s; UKF 81 m
-  set(_rcoll_limits "--max qmb.nees.angular_velocity.mean=6 --min qmb.nees.angular_velocity.mean=1 --min qmb.nees.angular_velocity.share_within_bound=0.9 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=6 --min qmb.nees.orientation.mean=1 --min qmb.nees.orientation.share_within_bound=0.9 --max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
+  set(_rcoll_limits "--max qmb.nees.velocity.mean=14 --max qmb.nees.angular_velocity.mean=6 --min qmb.nees.angular_velocity.mean=1 --min qmb.nees.angular_velocity.share_within_bound=0.9 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=6 --min qmb.nees.orientation.mean=1 --min qmb.nees.orientation.share_within_bound=0.9 --max qmb.com_pos_err_final_m=0.13 --max qmb.tilt_err_rms_rad=0.018 --max qmb.com_vel_err_rms_mps=0.030 --gyro-ratio qmb=0.85 --gyro-ratio leg_odometry=0.9 --less qmb.ang_vel_err_rms_axes_radps.x,leg_odometry.ang_vel_err_rms_axes_radps.x --less qmb.ang_vel_err_rms_axes_radps.y,leg_odometry.ang_vel_err_rms_axes_radps.y --max leg_odometry.com_pos_err_final_m=0.064 --max qmb.yaw_err_final_rad=0.0785 --max leg_odometry.yaw_err_final_rad=0.081 --max leg_odometry.tilt_err_rms_rad=0.0328 --max leg_odometry.com_vel_err_rms_mps=0.069 --max ukf.com_pos_err_final_m=122 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
   # experiment 1: walk 20 s at 0.07 m/s (these bounds are for the estimator's twin, qmb-sim
   # --profile ideal; the realistic robot is the scenario suite's)
   add_test(NAME hil_walk
@@ -172,13 +174,15 @@ ${_check} walk '${_hil}/replay' --filters ${QMB_HIL_FILTERS}")
   # velocity RMS, and its mean CoM errors within the measured values + 10 %
   # (measured, end / RMS: walk 0.134 / 0.065, collision 0.191 / 0.086,
   # friction 0.297 / 0.144, hip play 0.186 / 0.084, slope 0.128 / 0.062 m);
-  # and the torso's orientation / angular-velocity NEES means within the
-  # measured + 10 % (walk 8.19 / 6.00, collision 16.1 / 15.6: over-confident on
-  # seeds 4, 6, 10, 11, whose tilt errors exceed the 0.5 deg tilt bias)
+  # and the torso's NEES means (position / orientation / angular velocity):
+  # the walk's within the target's 1..6 (measured 1.78 / 2.78 / 3.63), the
+  # collision's within the measured + 10 % (3.54 / 3.52 / 10.6: over in its
+  # angular velocity from seed 11, where the robot stumbles after the impact,
+  # and seed 6, whose feet twist by 28 deg/m, 2.5 sigma of the heading's rate)
   set(_seeds "1,2,3,4,5,6,7,8,9,10,11,12")
   set(_seed_scen "walk,collision,friction_0.4,hip_play_0.5deg,slope_1deg")
   add_test(NAME hil_suite_seeds
-    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --ahead yaw_err_final_rad --ahead com_vel_err_rms_mps --ahead ang_vel_err_rms_radps --max-gyro-ratio qmb=1.0 --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140 --max-mean walk:qmb.com_pos_err_rms_m=0.072 --max-mean collision:qmb.com_pos_err_rms_m=0.095 --max-mean friction_0.4:qmb.com_pos_err_rms_m=0.158 --max-mean hip_play_0.5deg:qmb.com_pos_err_rms_m=0.092 --max-mean slope_1deg:qmb.com_pos_err_rms_m=0.068 --max-mean walk:qmb.nees.orientation.mean=9.0 --max-mean walk:qmb.nees.angular_velocity.mean=6.6 --max-mean collision:qmb.nees.orientation.mean=17.7 --max-mean collision:qmb.nees.angular_velocity.mean=17.2")
+    COMMAND sh -c "rm -rf '${_hil}/suite_seeds' && '${QMB_HIL_RUNNER}' --suite full --out '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds ${_seeds} --jobs 2 && '${QMB_TEST_PYTHON}' '${CMAKE_CURRENT_SOURCE_DIR}/check_suite.py' '${_hil}/suite_seeds' --scenarios ${_seed_scen} --seeds 12 --filters ${QMB_HIL_FILTERS} --ahead com_pos_err_final_m --ahead com_pos_err_rms_m --ahead tilt_err_rms_rad --ahead yaw_err_final_rad --ahead com_vel_err_rms_mps --ahead ang_vel_err_rms_radps --max-gyro-ratio qmb=1.0 --max-mean walk:qmb.com_pos_err_final_m=0.147 --max-mean collision:qmb.com_pos_err_final_m=0.210 --max-mean friction_0.4:qmb.com_pos_err_final_m=0.327 --max-mean hip_play_0.5deg:qmb.com_pos_err_final_m=0.204 --max-mean slope_1deg:qmb.com_pos_err_final_m=0.140 --max-mean walk:qmb.com_pos_err_rms_m=0.072 --max-mean collision:qmb.com_pos_err_rms_m=0.095 --max-mean friction_0.4:qmb.com_pos_err_rms_m=0.158 --max-mean hip_play_0.5deg:qmb.com_pos_err_rms_m=0.092 --max-mean slope_1deg:qmb.com_pos_err_rms_m=0.068 --max-mean walk:qmb.nees.position.mean=6 --min-mean walk:qmb.nees.position.mean=1 --max-mean walk:qmb.nees.orientation.mean=6 --min-mean walk:qmb.nees.orientation.mean=1 --max-mean walk:qmb.nees.angular_velocity.mean=6 --min-mean walk:qmb.nees.angular_velocity.mean=1 --max-mean collision:qmb.nees.position.mean=3.9 --max-mean collision:qmb.nees.orientation.mean=3.9 --max-mean collision:qmb.nees.angular_velocity.mean=11.7")
   set_tests_properties(hil_suite_seeds PROPERTIES LABELS suite TIMEOUT 900 RUN_SERIAL TRUE)
 else()
   message(STATUS "hil: qmb-sim or qmb-estimator not built; no host-in-the-loop tests")

@@ -3,6 +3,7 @@
 
     check_suite.py DIR --scenarios A,B,.. [--seeds N] [--filters qmb,leg_odometry,ukf]
                    [--ahead METRIC]... [--max-mean SCENARIO:FILTER.METRIC=V]...
+                   [--min-mean SCENARIO:FILTER.METRIC=V]...
                    [--max-gyro-ratio FILTER=V]...
 
   - summary.md, summary.json and summary.png written;
@@ -14,8 +15,9 @@
   - summary.json carries, per scenario and present filter, mean / min / max /
     std of the key metrics (the NEES only for a filter with a covariance);
   - --ahead METRIC: in every scenario QMB-UKF's mean over the seeds is below
-    leg odometry's; --max-mean: a scenario's mean at most V (the README's
-    figures with their margins); --max-gyro-ratio: in every run, FILTER's
+    leg odometry's; --max-mean / --min-mean: a scenario's mean at most / at
+    least V (the README's figures with their margins, a target's bounds);
+    --max-gyro-ratio: in every run, FILTER's
     angular velocity error on each gyro axis at most V times the raw gyro's.
 """
 import argparse
@@ -31,8 +33,8 @@ SUMMARY_METRICS = ("com_pos_err_final_m", "com_pos_err_rms_m", "yaw_err_final_ra
                    "nees.position.mean", "steps", "nan_steps")
 
 
-def mean_problems(summ, ahead, max_mean):
-    """--ahead and --max-mean on the summary's means over the seeds"""
+def mean_problems(summ, ahead, max_mean, min_mean=()):
+    """--ahead, --max-mean and --min-mean on the summary's means over the seeds"""
     fails = []
     means = {s["name"]: s["filters"] for s in summ["scenarios"]}
 
@@ -49,18 +51,19 @@ def mean_problems(summ, ahead, max_mean):
                 lo if lo is not None else float("nan"), "" if ok else "  <- not ahead"))
             if not ok:
                 fails.append("%s %s: QMB-UKF %r not below leg odometry %r" % (scen, key, q, lo))
-    for spec in max_mean:
+    for spec, top in [(x, True) for x in max_mean] + [(x, False) for x in min_mean]:
+        opt = "--max-mean" if top else "--min-mean"
         try:
             scen, rest = spec.split(":", 1)
             name, lim = rest.split("=", 1)
             filt, key = name.split(".", 1)
             float(lim)
         except ValueError:
-            fails.append("--max-mean %r: not SCENARIO:FILTER.METRIC=V" % spec)
+            fails.append("%s %r: not SCENARIO:FILTER.METRIC=V" % (opt, spec))
             continue
         v = mean(scen, filt, key)
-        if v is None or not v <= float(lim):
-            fails.append("%s %s.%s: mean %r, limit %s" % (scen, filt, key, v, lim))
+        if v is None or not (v <= float(lim) if top else v >= float(lim)):
+            fails.append("%s %s.%s: mean %r, %s %s" % (scen, filt, key, v, opt, lim))
     return fails
 
 
@@ -99,6 +102,7 @@ def main(argv):
     ap.add_argument("--filters", default=",".join(hil_report.FILTERS))
     ap.add_argument("--ahead", action="append", default=[])
     ap.add_argument("--max-mean", action="append", default=[])
+    ap.add_argument("--min-mean", action="append", default=[])
     ap.add_argument("--max-gyro-ratio", action="append", default=[])
     a = ap.parse_args(argv[1:])
     want = [s for s in a.scenarios.split(",") if s]
@@ -143,7 +147,7 @@ def main(argv):
                 st = m.get(k)
                 if not st or set(st.keys()) != {"mean", "min", "max", "std", "n"} or st["n"] != a.seeds:
                     fails.append("summary.json: %s %s %s: %r" % (s["name"], f, k, st))
-    fails += mean_problems(summ, a.ahead, a.max_mean)
+    fails += mean_problems(summ, a.ahead, a.max_mean, a.min_mean)
     fails += gyro_problems(a.dir, summ, a.max_gyro_ratio)
     if fails:
         print("FAIL:\n  " + "\n  ".join(fails))
