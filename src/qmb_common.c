@@ -128,6 +128,7 @@ void qmb_drift_restart(qmb_data *d, int forget) {
   d->drift_Pz[0] = d->drift_Pz[1] = d->drift_Pz[2] = 0;
   d->drift_tilt = 0;
   qmb_la_zero(d->drift_W, 9);
+  qmb_la_zero(d->drift_V, 9);
 }
 
 /* the root gyro's scale error s, which the filter does not estimate: the
@@ -246,6 +247,7 @@ static void drift_add(const qmb_data *d, qmb_real Prr[NX * NX]) {
   Prr[2 * NX + 2] += d->drift_Pz[0];
   for (int i = 0; i < 3; i++) {
     for (int j = 0; j < 3; j++) Prr[(9 + i) * NX + 9 + j] += d->drift_W[i * 3 + j];
+    for (int j = 0; j < 3; j++) Prr[(6 + i) * NX + 6 + j] += d->drift_V[i * 3 + j];
   }
   const qmb_state *x = &d->x[0];
   qmb_real G[NX][5] = {{0}}, Z[5][5] = {{0}};

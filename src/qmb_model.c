@@ -171,6 +171,7 @@ void qmb_default_options(qmb_options *o) {
   o->floor_height_std = QMB_R(0.003);
   /* the gyro's latency is the robot's, not the filter's: none unless told */
   o->gyro_lead = 0;
+  o->vel_lag_std = QMB_R(0.01);
 }
 
 /* a model's lengths, masses, inertias and gravity within what a robot can
@@ -357,6 +358,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->no_support_acc,
                              o->fall_tilt,
                              o->gyro_lead,
+                             o->vel_lag_std,
                              o->relin_rot};
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;

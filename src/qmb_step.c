@@ -516,6 +516,31 @@ static void gyro_rate(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_
   d->gyro_prev_ok = ok;
 }
 
+/* the velocity's lag: the sensors' latencies (the encoders', the force
+ * sensors', the IMU's beyond the gyro lead) make the estimate follow the
+ * motion late, by an amount the filter does not know; its velocity is then
+ * off by about lag x the acceleration (measured on the realistic profile:
+ * the forward error fits -6 to -10 ms of the forward acceleration). Reported
+ * as a consider term like the gyro's scale: Var = vel_lag_std^2 a a^T, with
+ * a the root's acceleration from its accelerometer (specific force turned
+ * to the world by the step's final attitude, gravity added back); no
+ * reading, no term */
+static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
+  qmb_la_zero(d->drift_V, 9);
+  const qmb_imu *ri = qmb_root_imu(m);
+  const qmb_real s2 = m->opt.vel_lag_std * m->opt.vel_lag_std;
+  if (!(s2 > 0) || !ri || !ri->has_acc || !acc_ok(ri, &in->imu[ri - m->imu])) return;
+  qmb_real ac[3], ub[3], a[3];
+  for (int i = 0; i < 3; i++) ac[i] = in->imu[ri - m->imu].acc[i] - d->acc_bias[i];
+  qmb_quat_rotate(ub, ri->quat, ac);
+  qmb_quat_rotate(a, d->x[0].q, ub);
+  for (int i = 0; i < 3; i++) a[i] += m->gravity[i];
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) d->drift_V[i * 3 + j] = s2 * a[i] * a[j];
+  }
+  if (!qmb_la_finite(d->drift_V, 9)) qmb_la_zero(d->drift_V, 9);
+}
+
 /* the measurement updates: gyros, position fixes (input faults into *f) */
 static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt,
                           unsigned *f) {
@@ -623,6 +648,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   qmb_kin_update(m, d, d->enc, dt, 1);
   qmb_com_update(m, d);
   qmb_drift_step(m, d);
+  vel_lag(m, d, in);
   return step_end(m, d, st, f, dt);
 }
 

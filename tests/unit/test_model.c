@@ -207,9 +207,11 @@ START_TEST(test_options) {
   EXPECT(QMB_ERR_MODEL, bad.opt.tilt_bias_std = (qmb_real)INFINITY);
   EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = -1);
   EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = (qmb_real)NAN);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = -1);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = (qmb_real)NAN);
   EXPECT(QMB_OK, bad.opt.drift_scale_std = bad.opt.drift_yaw_walk = bad.opt.drift_grade_std =
                      bad.opt.drift_yaw_rate_std = bad.opt.tilt_bias_std = bad.opt.gyro_scale_std =
-                         0);
+                         bad.opt.vel_lag_std = 0);
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_off_frac = bad.opt.contact_on_frac); /* no hysteresis */
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_on_frac = 2);
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_off_frac = -1);

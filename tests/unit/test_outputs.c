@@ -818,6 +818,78 @@ START_TEST(test_gyro_lead_noise) {
 }
 END_TEST
 
+/* the velocity's lag (opt.vel_lag_std): what qmb_get_cov adds for it is
+ * vel_lag_std^2 a a^T on every body's velocity, with a the root's
+ * acceleration from its accelerometer (the IMU mounted askew: its reading
+ * turned through the mount and the step's attitude, gravity added back),
+ * rigidly (the same dv on every body); no reading, no term; 0 turns it off;
+ * qmb_set_body with a covariance reports what was set until the next step */
+static void vel_lag_check(const qmb_model *m, const qmb_real f[3], double scale) {
+  static qmb_data d0;
+  d0 = d;
+  qmb_la_zero(d0.drift_V, 9);
+  qmb_real q[4], ac[3], a[3];
+  qmb_quat_mul(q, d.x[0].q, m->imu[0].quat);
+  for (int i = 0; i < 3; i++) ac[i] = f[i] - d.acc_bias[i];
+  qmb_quat_rotate(a, q, ac);
+  for (int i = 0; i < 3; i++) a[i] += m->gravity[i];
+  const double s2 = (double)m->opt.vel_lag_std * m->opt.vel_lag_std * scale;
+  const double na2 = (double)qmb_v3_dot(a, a);
+  ck_assert(scale == 0 || na2 > 0.5); /* the case has an acceleration to report */
+  for (int b = 0; b < m->nbody; b += 2) {
+    qmb_real P[144], P0[144];
+    ck_assert_int_eq(qmb_get_cov(m, &d, b, P), QMB_OK);
+    ck_assert_int_eq(qmb_get_cov(m, &d0, b, P0), QMB_OK);
+    for (int i = 0; i < 12; i++) {
+      for (int j = 0; j < 12; j++) {
+        const int v = i >= 6 && i < 9 && j >= 6 && j < 9;
+        const double want = v ? s2 * a[i - 6] * a[j - 6] : 0;
+        const double got = P[i * 12 + j] - P0[i * 12 + j];
+        ck_assert_msg(fabs(got - want) < TOL(1e-9, 1e-4) * (s2 * na2 + 1e-12),
+                      "body %d [%d][%d] %g, want %g", b, i, j, got, want);
+      }
+    }
+  }
+}
+
+START_TEST(test_vel_lag) {
+  qmb_model m;
+  tm_biped(&m);
+  const qmb_real ax[3] = {0.2, 0.7, -0.4};
+  qmb_quat_axis_angle(m.imu[0].quat, ax, (qmb_real)0.5);
+  qmb_quat_normalize(m.imu[0].quat);
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  ck_assert(m.opt.vel_lag_std > 0);
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  /* the reading at rest, plus 1.5 m/s^2 along the sensor's axes */
+  const qmb_real f[3] = {in.imu[0].acc[0] + (qmb_real)1.2, in.imu[0].acc[1] - (qmb_real)0.9,
+                         in.imu[0].acc[2]};
+  qmb_la_copy(in.imu[0].acc, f, 3);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  vel_lag_check(&m, f, 1);
+  /* an accelerometer reading not valid: no term */
+  in.imu[0].acc_valid = 0;
+  (void)qmb_step(&m, &d, &in);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
+  /* set with a covariance: what was set, until the next step */
+  in.imu[0].acc_valid = 1;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert(d.drift_V[0] > 0);
+  qmb_real C[144] = {0};
+  for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
+  const qmb_state x = d.x[0];
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, C), QMB_OK);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
+  /* 0 turns it off */
+  m.opt.vel_lag_std = 0;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  vel_lag_check(&m, f, 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_fsr_out_of_range, 1},
                               {test_acc_mount_rotation, 1},
@@ -838,6 +910,7 @@ int main(void) {
                               {test_twist_range, 1},
                               {test_gyro_lead, 1},
                               {test_gyro_lead_short, 1},
-                              {test_gyro_lead_noise, 1}};
+                              {test_gyro_lead_noise, 1},
+                              {test_vel_lag, 1}};
   return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }
