@@ -148,10 +148,10 @@ void qmb_default_options(qmb_options *o) {
   o->drift_yaw_rate_std = QMB_R(0.19);
   o->drift_grade_std = QMB_R(0.01);
   o->drift_stride = QMB_R(0.05);
-  /* 0.5 degree: the realistic profile's measured tilt bias (roll 0.47, pitch
-   * 0.37 degree RMS over seeds 1-3 of the walk, the collision and the slope;
-   * its IMU is mounted within 1 degree, 0.58 per axis) */
+  /* the realistic profile's measured tilt bias (0.5 degree: roll 0.47, pitch
+   * 0.37 RMS, seeds 1-3) and velocity lag (10 ms: the forward error's fit) */
   o->tilt_bias_std = QMB_R(0.0087);
+  o->vel_lag_std = QMB_R(0.01);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
    * above what walking gives (measured: 2.4 on the twin, 6.3 peak on the
@@ -171,7 +171,6 @@ void qmb_default_options(qmb_options *o) {
   o->floor_height_std = QMB_R(0.003);
   /* the gyro's latency is the robot's, not the filter's: none unless told */
   o->gyro_lead = 0;
-  o->vel_lag_std = QMB_R(0.01);
 }
 
 /* a model's lengths, masses, inertias and gravity within what a robot can
