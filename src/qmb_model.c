@@ -362,7 +362,7 @@ static qmb_status check_options(const qmb_options *o) {
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }
-  if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX)) return QMB_ERR_MODEL;
+  if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX) || !(o->vel_lag_std <= 1)) return QMB_ERR_MODEL;
   if (!(o->var_max_pos > o->var_min) || !(o->var_max_vel > o->var_min) || !(o->enc_max > 0) ||
       !(o->enc_rate_max > 0) || !(o->fsr_max > 0))
     return QMB_ERR_MODEL;

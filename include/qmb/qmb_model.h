@@ -183,7 +183,7 @@ typedef struct qmb_options_ {
                                encoders' offsets), a constant of the robot (1 sigma) */
   qmb_real vel_lag_std;        /* s: the reported velocities' lag behind the motion (the sensors'
                            latencies the filter does not model), reported as a velocity error
-                           of lag x the root's acceleration (1 sigma; 0: off) */
+                           of lag x the root's acceleration (1 sigma, <= 1 s; 0: off) */
   qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
                          angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body;
                          the lead's noise is in the reported covariance) */

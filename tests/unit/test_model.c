@@ -208,6 +208,7 @@ START_TEST(test_options) {
   EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = -1);
   EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = (qmb_real)NAN);
   EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = -1);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = 2); /* a lag of over a second is none */
   EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = (qmb_real)NAN);
   EXPECT(QMB_OK, bad.opt.drift_scale_std = bad.opt.drift_yaw_walk = bad.opt.drift_grade_std =
                      bad.opt.drift_yaw_rate_std = bad.opt.tilt_bias_std = bad.opt.gyro_scale_std =

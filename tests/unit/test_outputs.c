@@ -884,9 +884,16 @@ START_TEST(test_vel_lag) {
   ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, C), QMB_OK);
   for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
   /* 0 turns it off */
+  const qmb_real lag = m.opt.vel_lag_std;
   m.opt.vel_lag_std = 0;
   ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
   vel_lag_check(&m, f, 0);
+  /* a reading whose square overflows (no range set): nothing rather than inf */
+  m.opt.vel_lag_std = lag;
+  m.imu[0].acc_range = 0;
+  in.imu[0].acc[0] = (qmb_real)1e200;
+  (void)qmb_step(&m, &d, &in);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
 }
 END_TEST
 
