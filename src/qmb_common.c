@@ -110,8 +110,8 @@ static void mul_bt(qmb_real *C, const qmb_real *A, const qmb_real *T, int n) {
  * rigid error of the root: qmb_cm_marginal). Growth stops at Var(dx), Var(dy)
  * of (1 km)^2 or Var(dpsi) of pi^2. */
 #define DRIFT_VAR_POS QMB_R(1e6)
-#define ND QMB_NDRIFT
 #define DRIFT_VAR_YAW QMB_R(9.8696)
+#define ND QMB_NDRIFT
 
 static qmb_real heading(const qmb_real q[4]) {
   return QMB_ATAN2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] * q[2] + q[3] * q[3]));

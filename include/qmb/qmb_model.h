@@ -176,14 +176,15 @@ typedef struct qmb_options_ {
   qmb_real drift_yaw_walk;     /* rad/sqrt(m): heading random walk over the distance walked */
   qmb_real drift_yaw_rate_std; /* rad/m: heading error per distance walked (a constant, 1 sigma) */
   qmb_real drift_grade_std;    /* m/m: height error per distance walked (a constant, 1 sigma) */
-  qmb_real drift_stride;       /* m (> 0): the root's motion that counts as walked, from the last
-                               counted point (the torso's sway and the estimate's noise do not
-                               add up; a turn counts as the feet's arc) */
+  qmb_real drift_stride;       /* m (> 0): the root's motion that counts as walked, from the
+                                  last counted point (the torso's sway and the estimate's
+                                  noise do not add up; a turn counts as the feet's arc) */
   qmb_real tilt_bias_std;      /* rad: the tilt's bias no sensor resolves (the IMU's mount, the
-                               encoders' offsets), a constant of the robot (1 sigma) */
-  qmb_real vel_lag_std;        /* s: the reported velocities' lag behind the motion (the sensors'
-                           latencies the filter does not model), reported as a velocity error
-                           of lag x the root's acceleration (1 sigma, <= 1 s; 0: off) */
+                                  encoders' offsets), a constant of the robot (1 sigma) */
+  qmb_real vel_lag_std;        /* s: the reported velocities' lag behind the motion (the
+                                  sensors' latencies the filter does not model), reported as a
+                                  velocity error of lag x the root's acceleration (1 sigma,
+                                  <= 1 s; 0: off) */
   qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
                          angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body;
                          the lead's noise is in the reported covariance) */
