@@ -524,14 +524,18 @@ static void gyro_rate(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_
  * as a consider term like the gyro's scale: Var = vel_lag_std^2 a a^T, with
  * a the root's acceleration from its accelerometer (specific force turned
  * to the world by the step's final attitude, gravity added back); no
- * reading, no term */
+ * reading, no term. A saturated reading, which the updates refuse, counts
+ * here as it reads: the acceleration is at least that, and a shock is when
+ * the lag matters most */
 static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   qmb_la_zero(d->drift_V, 9);
   const qmb_imu *ri = qmb_root_imu(m);
   const qmb_real s2 = m->opt.vel_lag_std * m->opt.vel_lag_std;
-  if (!(s2 > 0) || !ri || !ri->has_acc || !acc_ok(ri, &in->imu[ri - m->imu])) return;
+  if (!(s2 > 0) || !ri || !ri->has_acc) return;
+  const qmb_imu_sample *s = &in->imu[ri - m->imu];
+  if (!s->acc_valid || !qmb_la_finite(s->acc, 3)) return;
   qmb_real ac[3], ub[3], a[3];
-  for (int i = 0; i < 3; i++) ac[i] = in->imu[ri - m->imu].acc[i] - d->acc_bias[i];
+  for (int i = 0; i < 3; i++) ac[i] = s->acc[i] - d->acc_bias[i];
   qmb_quat_rotate(ub, ri->quat, ac);
   qmb_quat_rotate(a, d->x[0].q, ub);
   for (int i = 0; i < 3; i++) a[i] += m->gravity[i];

@@ -870,6 +870,13 @@ START_TEST(test_vel_lag) {
   qmb_la_copy(in.imu[0].acc, f, 3);
   ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
   vel_lag_check(&m, f, 1);
+  /* a saturated reading counts as it reads (a lower bound of the shock) */
+  const qmb_real range = m.imu[0].acc_range;
+  m.imu[0].acc_range = (qmb_real)fabs((double)f[0]);
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  (void)qmb_step(&m, &d, &in);
+  vel_lag_check(&m, f, 1);
+  m.imu[0].acc_range = range;
   /* an accelerometer reading not valid: no term */
   in.imu[0].acc_valid = 0;
   (void)qmb_step(&m, &d, &in);
@@ -892,6 +899,13 @@ START_TEST(test_vel_lag) {
   m.opt.vel_lag_std = lag;
   m.imu[0].acc_range = 0;
   in.imu[0].acc[0] = (qmb_real)1e200;
+  (void)qmb_step(&m, &d, &in);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
+  /* a reading that is not a number: none */
+  in.imu[0].acc[0] = f[0];
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert(d.drift_V[0] > 0);
+  in.imu[0].acc[1] = (qmb_real)NAN;
   (void)qmb_step(&m, &d, &in);
   for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
 }
