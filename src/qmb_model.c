@@ -363,6 +363,14 @@ static qmb_status check_options(const qmb_options *o) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }
   if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX) || !(o->vel_lag_std <= 1)) return QMB_ERR_MODEL;
+  /* the reported covariances' consider terms within what they can mean (a
+   * finite but absurd std would square to inf): scales and grades up to 1,
+   * angles and angle rates up to pi */
+  const qmb_real unit[] = {o->drift_scale_std, o->drift_grade_std, o->gyro_scale_std};
+  const qmb_real angle[] = {o->tilt_bias_std, o->drift_yaw_walk, o->drift_yaw_rate_std};
+  for (int i = 0; i < 3; i++) {
+    if (!(unit[i] <= 1) || !(angle[i] <= QMB_R(3.14159265358979))) return QMB_ERR_MODEL;
+  }
   if (!(o->var_max_pos > o->var_min) || !(o->var_max_vel > o->var_min) || !(o->enc_max > 0) ||
       !(o->enc_rate_max > 0) || !(o->fsr_max > 0))
     return QMB_ERR_MODEL;

@@ -209,6 +209,15 @@ START_TEST(test_options) {
   EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = (qmb_real)NAN);
   EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = -1);
   EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = 2); /* a lag of over a second is none */
+  /* finite but absurd consider terms (they would square to inf) */
+  EXPECT(QMB_ERR_MODEL, bad.opt.tilt_bias_std = (qmb_real)1e300);
+  EXPECT(QMB_ERR_MODEL, bad.opt.tilt_bias_std = 4);
+  EXPECT(QMB_ERR_MODEL, bad.opt.drift_yaw_walk = 4);
+  EXPECT(QMB_ERR_MODEL, bad.opt.drift_yaw_rate_std = 4);
+  EXPECT(QMB_ERR_MODEL, bad.opt.drift_scale_std = 2);
+  EXPECT(QMB_ERR_MODEL, bad.opt.drift_grade_std = 2);
+  EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = 2);
+  EXPECT(QMB_OK, bad.opt.tilt_bias_std = 3);
   EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = (qmb_real)NAN);
   EXPECT(QMB_OK, bad.opt.drift_scale_std = bad.opt.drift_yaw_walk = bad.opt.drift_grade_std =
                      bad.opt.drift_yaw_rate_std = bad.opt.tilt_bias_std = bad.opt.gyro_scale_std =
