@@ -243,6 +243,16 @@ static int acc_ok(const qmb_imu *u, const qmb_imu_sample *s) {
   return 1;
 }
 
+/* the root accelerometer's specific force less its bias, in root axes (ub,
+ * through the mount) and in world axes (u, the estimated attitude) */
+static void acc_axes(const qmb_imu *ri, const qmb_data *d, const qmb_real acc[3], qmb_real ub[3],
+                     qmb_real u[3]) {
+  qmb_real ac[3];
+  for (int i = 0; i < 3; i++) ac[i] = acc[i] - d->acc_bias[i];
+  qmb_quat_rotate(ub, ri->quat, ac);
+  qmb_quat_rotate(u, d->x[0].q, ub);
+}
+
 static unsigned gyro_mask(const qmb_imu *u, const qmb_imu_sample *s) {
   unsigned mask = 0;
   for (int a = 0; a < 3; a++) {
@@ -417,10 +427,7 @@ static qmb_status no_support(const qmb_model *m, qmb_data *d, const qmb_input *i
   int quasi = 0, tilted = 0;
   const qmb_real g = qmb_v3_norm(m->gravity);
   if (ri && ri->has_acc && ri->body == 0 && acc_ok(ri, &in->imu[k])) {
-    qmb_real ac[3];
-    for (int i = 0; i < 3; i++) ac[i] = in->imu[k].acc[i] - d->acc_bias[i];
-    qmb_quat_rotate(ub, ri->quat, ac);
-    qmb_quat_rotate(u, d->x[0].q, ub);
+    acc_axes(ri, d, in->imu[k].acc, ub, u);
     const qmb_real n = qmb_v3_norm(ub);
     quasi = QMB_FABS(n - g) < 3 * m->opt.no_support_acc;
     tilted = quasi && n > 0 && m->opt.fall_tilt > 0 &&
@@ -534,10 +541,8 @@ static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   if (!(s2 > 0) || !ri || !ri->has_acc) return;
   const qmb_imu_sample *s = &in->imu[ri - m->imu];
   if (!s->acc_valid || !qmb_la_finite(s->acc, 3)) return;
-  qmb_real ac[3], ub[3], a[3];
-  for (int i = 0; i < 3; i++) ac[i] = s->acc[i] - d->acc_bias[i];
-  qmb_quat_rotate(ub, ri->quat, ac);
-  qmb_quat_rotate(a, d->x[0].q, ub);
+  qmb_real ub[3], a[3];
+  acc_axes(ri, d, s->acc, ub, a);
   for (int i = 0; i < 3; i++) a[i] += m->gravity[i];
   for (int i = 0; i < 3; i++) {
     for (int j = 0; j < 3; j++) d->drift_V[i * 3 + j] = s2 * a[i] * a[j];
