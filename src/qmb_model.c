@@ -152,6 +152,7 @@ void qmb_default_options(qmb_options *o) {
    * 0.37 RMS, seeds 1-3) and velocity lag (10 ms: the forward error's fit) */
   o->tilt_bias_std = QMB_R(0.0087);
   o->vel_lag_std = QMB_R(0.01);
+  o->vel_noise_std = QMB_R(0.007);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
    * above what walking gives (measured: 2.4 on the twin, 6.3 peak on the
@@ -358,11 +359,13 @@ static qmb_status check_options(const qmb_options *o) {
                              o->fall_tilt,
                              o->gyro_lead,
                              o->vel_lag_std,
+                             o->vel_noise_std,
                              o->relin_rot};
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }
   if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX) || !(o->vel_lag_std <= 1)) return QMB_ERR_MODEL;
+  if (!(o->vel_noise_std <= 10)) return QMB_ERR_MODEL; /* m/s: more is no walking robot's */
   /* the reported covariances' consider terms within what they can mean (a
    * finite but absurd std would square to inf): scales and grades up to 1,
    * angles and angle rates up to pi */

@@ -534,8 +534,7 @@ static void gyro_rate(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_
  * reading, no term. A saturated reading, which the updates refuse, counts
  * here as it reads: the acceleration is at least that, and a shock is when
  * the lag matters most */
-static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
-  qmb_la_zero(d->drift_V, 9);
+static void lag_part(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   const qmb_imu *ri = qmb_root_imu(m);
   const qmb_real s2 = m->opt.vel_lag_std * m->opt.vel_lag_std;
   if (!(s2 > 0) || !ri || !ri->has_acc) return;
@@ -548,6 +547,22 @@ static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
     for (int j = 0; j < 3; j++) d->drift_V[i * 3 + j] = s2 * a[i] * a[j];
   }
   if (!qmb_la_finite(d->drift_V, 9)) qmb_la_zero(d->drift_V, 9);
+}
+
+/* the lag (above), and the velocity noise no constraint sees: the joints'
+ * play and the links' flex move the robot by what the encoders do not
+ * read, and the filter, which counts them as noise on every step's
+ * angles, infers from those angles a velocity more certain than it is
+ * (measured on the realistic profile, seeds 1-3: the torso's velocity
+ * error 6.7 mm/s RMS in its best-known direction against a reported 4.4;
+ * without the play, the velocity NEES meets its target). Reported, like
+ * the lag, as a consider term: opt.vel_noise_std^2 on every axis of every
+ * body's velocity, with or without a reading */
+static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
+  qmb_la_zero(d->drift_V, 9);
+  lag_part(m, d, in);
+  const qmb_real n2 = m->opt.vel_noise_std * m->opt.vel_noise_std;
+  for (int i = 0; i < 3; i++) d->drift_V[i * 4] += n2;
 }
 
 /* the measurement updates: gyros, position fixes (input faults into *f) */

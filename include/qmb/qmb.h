@@ -147,8 +147,8 @@ qmb_status qmb_get_body(const qmb_model *m, const qmb_data *d, int body, qmb_bod
  * scale error (opt.gyro_scale_std, not estimated) and its lead's noise (the
  * angular velocities qmb_get_body reports lead by the gyro lead; as of the
  * last step), and the velocity's lag (opt.vel_lag_std x the root's
- * acceleration from its accelerometer, as of the last step); qmb_get_body's
- * std include them too */
+ * acceleration from its accelerometer, as of the last step) and noise
+ * (opt.vel_noise_std); qmb_get_body's std include them too */
 qmb_status qmb_get_cov(const qmb_model *m, const qmb_data *d, int body,
                        qmb_real cov[QMB_NX * QMB_NX]);
 /* whole-body centre of mass and its velocity, as of the last step or reset */

@@ -189,8 +189,9 @@ typedef struct qmb_data_ {
                              (opt.gyro_scale_std) and its lead's noise on the root's reported
                              angular velocity (0 likewise) */
   qmb_real drift_V[9];    /* (m/s)^2, world axes: the velocity's lag (opt.vel_lag_std) times
-                             the root's acceleration from its accelerometer (0 likewise, and
-                             without a reading) */
+                             the root's acceleration from its accelerometer (none without a
+                             reading) and its noise (opt.vel_noise_std^2 on the diagonal); 0
+                             likewise */
 
   /* kinematic links: centre of mass relative to the host's centre of mass,
    * host body axes (m); and its rate of change (m/s) */

@@ -185,6 +185,9 @@ typedef struct qmb_options_ {
                                   sensors' latencies the filter does not model), reported as a
                                   velocity error of lag x the root's acceleration (1 sigma,
                                   <= 1 s; 0: off) */
+  qmb_real vel_noise_std;      /* m/s: the reported velocities' noise that no constraint sees
+                                  (the joints' play, the links' flex), per axis (1 sigma,
+                                  <= 10 m/s; 0: off) */
   qmb_real gyro_lead; /* s, 0..QMB_GYRO_LEAD_MAX: the root gyro's latency, by which the reported
                          angular velocities lead the estimate (qmb_set_gyro_lead, qmb_get_body;
                          the lead's noise is in the reported covariance) */

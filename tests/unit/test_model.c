@@ -219,9 +219,14 @@ START_TEST(test_options) {
   EXPECT(QMB_ERR_MODEL, bad.opt.gyro_scale_std = 2);
   EXPECT(QMB_OK, bad.opt.tilt_bias_std = 3);
   EXPECT(QMB_ERR_MODEL, bad.opt.vel_lag_std = (qmb_real)NAN);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_noise_std = -1);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_noise_std = (qmb_real)NAN);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_noise_std = (qmb_real)INFINITY);
+  EXPECT(QMB_ERR_MODEL, bad.opt.vel_noise_std = 11); /* more is no walking robot's */
+  EXPECT(QMB_OK, bad.opt.vel_noise_std = 10);
   EXPECT(QMB_OK, bad.opt.drift_scale_std = bad.opt.drift_yaw_walk = bad.opt.drift_grade_std =
                      bad.opt.drift_yaw_rate_std = bad.opt.tilt_bias_std = bad.opt.gyro_scale_std =
-                         bad.opt.vel_lag_std = 0);
+                         bad.opt.vel_lag_std = bad.opt.vel_noise_std = 0);
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_off_frac = bad.opt.contact_on_frac); /* no hysteresis */
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_on_frac = 2);
   EXPECT(QMB_ERR_MODEL, bad.opt.contact_off_frac = -1);

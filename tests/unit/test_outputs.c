@@ -858,6 +858,7 @@ START_TEST(test_vel_lag) {
   const qmb_real ax[3] = {0.2, 0.7, -0.4};
   qmb_quat_axis_angle(m.imu[0].quat, ax, (qmb_real)0.5);
   qmb_quat_normalize(m.imu[0].quat);
+  m.opt.vel_noise_std = 0; /* the lag alone (test_vel_noise: the noise) */
   ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
   ck_assert(m.opt.vel_lag_std > 0);
   qmb_real enc[12];
@@ -911,6 +912,68 @@ START_TEST(test_vel_lag) {
 }
 END_TEST
 
+/* the velocity's noise (opt.vel_noise_std): qmb_get_cov adds its square on
+ * every axis of every body's velocity and nowhere else, with or without an
+ * accelerometer reading, on top of the lag; qmb_set_body with a covariance
+ * reports what was set until the next step; 0 turns it off */
+static void vel_noise_check(const qmb_model *m, double n2) {
+  static qmb_data d0;
+  d0 = d;
+  qmb_la_zero(d0.drift_V, 9);
+  for (int b = 0; b < m->nbody; b++) {
+    qmb_real P[144], P0[144];
+    ck_assert_int_eq(qmb_get_cov(m, &d, b, P), QMB_OK);
+    ck_assert_int_eq(qmb_get_cov(m, &d0, b, P0), QMB_OK);
+    for (int i = 0; i < 12; i++) {
+      for (int j = 0; j < 12; j++) {
+        const double want = (i == j && i >= 6 && i < 9) ? n2 : 0;
+        const double got = P[i * 12 + j] - P0[i * 12 + j];
+        ck_assert_msg(fabs(got - want) < TOL(1e-12, 1e-6) + TOL(1e-9, 1e-4) * n2,
+                      "body %d [%d][%d] %g, want %g", b, i, j, got, want);
+      }
+    }
+  }
+}
+
+START_TEST(test_vel_noise) {
+  qmb_model m;
+  tm_biped(&m);
+  m.opt.vel_lag_std = 0; /* the noise alone */
+  ck_assert(m.opt.vel_noise_std > 0);
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  const double n2 = (double)m.opt.vel_noise_std * m.opt.vel_noise_std;
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc);
+  qmb_input in;
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  vel_noise_check(&m, n2);
+  /* no accelerometer reading: the noise all the same */
+  in.imu[0].acc_valid = 0;
+  (void)qmb_step(&m, &d, &in);
+  vel_noise_check(&m, n2);
+  in.imu[0].acc_valid = 1;
+  /* on top of the lag: the lag's a a^T plus the noise's diagonal */
+  m.opt.vel_lag_std = (qmb_real)0.01;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert(d.drift_V[1] != 0 || d.drift_V[2] != 0 || d.drift_V[5] != 0);
+  for (int i = 0; i < 3; i++) ck_assert(d.drift_V[i * 4] >= n2 * (1 - 1e-6));
+  m.opt.vel_lag_std = 0;
+  /* set with a covariance: what was set, until the next step */
+  qmb_real C[144] = {0};
+  for (int i = 0; i < 12; i++) C[i * 13] = (qmb_real)1e-4;
+  const qmb_state x = d.x[0];
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, C), QMB_OK);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  vel_noise_check(&m, n2);
+  /* 0 turns it off */
+  m.opt.vel_noise_std = 0;
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  for (int i = 0; i < 9; i++) ck_assert(d.drift_V[i] == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_fsr_out_of_range, 1},
                               {test_acc_mount_rotation, 1},
@@ -932,6 +995,7 @@ int main(void) {
                               {test_gyro_lead, 1},
                               {test_gyro_lead_short, 1},
                               {test_gyro_lead_noise, 1},
-                              {test_vel_lag, 1}};
+                              {test_vel_lag, 1},
+                              {test_vel_noise, 1}};
   return CHECK_RUN_TABLE("outputs", "outputs", 0, tests);
 }

@@ -87,6 +87,7 @@ const gen_opt_field gen_opt_fields[] = {
     OPT_R(fall_tilt),
     OPT_R(gyro_lead),
     OPT_R(vel_lag_std),
+    OPT_R(vel_noise_std),
     OPT_R(floor_tilt_std),
     OPT_R(floor_height_std),
 };
