@@ -74,11 +74,12 @@ static void imu_sample(const qmb_model *m, const qmb_state *t, const qmb_real a[
   in->imu[0].gyro_valid = 7;
 }
 
-/* the filter's own covariance: without the tilt bias and the gyro's scale
- * error (the drift is 0 here) */
+/* the filter's own covariance: without the tilt bias, the gyro's scale
+ * error and the velocity's lag and noise (the drift is 0 here) */
 static void root_cov(qmb_real P[144]) {
   d.drift_tilt = 0;
   qmb_la_zero(d.drift_W, 9);
+  qmb_la_zero(d.drift_V, 9);
   ck_assert_int_eq(qmb_get_cov(d.model, &d, 0, P), QMB_OK);
 }
 
