@@ -92,6 +92,22 @@ unsigned long qmb_model_sum(const qmb_model *m) {
 #define BY_TYPE(dbl, flt) QMB_R(dbl)
 #endif
 
+/* the reported covariances' consider terms (they change no estimate), as
+ * measured on the realistic profile (README "Results"): the frame drift;
+ * the tilt bias (0.5 degree: roll 0.47, pitch 0.37 RMS, seeds 1-3); the
+ * velocity's lag (10 ms: the forward error's fit) and noise (7 mm/s: the
+ * joints' play, chosen on seeds 1-3 and held on seeds 4-12) */
+static void consider_defaults(qmb_options *o) {
+  o->drift_scale_std = QMB_R(0.03);
+  o->drift_yaw_walk = QMB_R(0.063);
+  o->drift_yaw_rate_std = QMB_R(0.19);
+  o->drift_grade_std = QMB_R(0.01);
+  o->drift_stride = QMB_R(0.05);
+  o->tilt_bias_std = QMB_R(0.0087);
+  o->vel_lag_std = QMB_R(0.01);
+  o->vel_noise_std = QMB_R(0.007);
+}
+
 void qmb_default_options(qmb_options *o) {
   if (!o) return;
   o->dt_min = QMB_R(1e-4);
@@ -142,17 +158,7 @@ void qmb_default_options(qmb_options *o) {
   o->slip_tilt = QMB_R(5e-3);
   o->slip_yaw = QMB_R(3e-3);
   o->slip_gate = QMB_R(25);
-  /* the frame drift, as measured on the realistic profile (README "Consistency") */
-  o->drift_scale_std = QMB_R(0.03);
-  o->drift_yaw_walk = QMB_R(0.063);
-  o->drift_yaw_rate_std = QMB_R(0.19);
-  o->drift_grade_std = QMB_R(0.01);
-  o->drift_stride = QMB_R(0.05);
-  /* the realistic profile's measured tilt bias (0.5 degree: roll 0.47, pitch
-   * 0.37 RMS, seeds 1-3) and velocity lag (10 ms: the forward error's fit) */
-  o->tilt_bias_std = QMB_R(0.0087);
-  o->vel_lag_std = QMB_R(0.01);
-  o->vel_noise_std = QMB_R(0.007);
+  consider_defaults(o);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
    * above what walking gives (measured: 2.4 on the twin, 6.3 peak on the
