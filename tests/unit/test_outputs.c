@@ -818,6 +818,27 @@ START_TEST(test_gyro_lead_noise) {
 }
 END_TEST
 
+/* what qmb_get_cov adds for d.drift_V, on every stride-th body: W (3 x 3,
+ * world axes) on the velocity block, nothing elsewhere, within tol */
+static void drift_v_check(const qmb_model *m, const double W[9], double tol, int stride) {
+  static qmb_data d0;
+  d0 = d;
+  qmb_la_zero(d0.drift_V, 9);
+  for (int b = 0; b < m->nbody; b += stride) {
+    qmb_real P[144], P0[144];
+    ck_assert_int_eq(qmb_get_cov(m, &d, b, P), QMB_OK);
+    ck_assert_int_eq(qmb_get_cov(m, &d0, b, P0), QMB_OK);
+    for (int i = 0; i < 12; i++) {
+      for (int j = 0; j < 12; j++) {
+        const int v = i >= 6 && i < 9 && j >= 6 && j < 9;
+        const double want = v ? W[(i - 6) * 3 + j - 6] : 0;
+        const double got = P[i * 12 + j] - P0[i * 12 + j];
+        ck_assert_msg(fabs(got - want) < tol, "body %d [%d][%d] %g, want %g", b, i, j, got, want);
+      }
+    }
+  }
+}
+
 /* the velocity's lag (opt.vel_lag_std): what qmb_get_cov adds for it is
  * vel_lag_std^2 a a^T on every body's velocity, with a the root's
  * acceleration from its accelerometer (the IMU mounted askew: its reading
@@ -825,9 +846,6 @@ END_TEST
  * rigidly (the same dv on every body); no reading, no term; 0 turns it off;
  * qmb_set_body with a covariance reports what was set until the next step */
 static void vel_lag_check(const qmb_model *m, const qmb_real f[3], double scale) {
-  static qmb_data d0;
-  d0 = d;
-  qmb_la_zero(d0.drift_V, 9);
   qmb_real q[4], ac[3], a[3];
   qmb_quat_mul(q, d.x[0].q, m->imu[0].quat);
   for (int i = 0; i < 3; i++) ac[i] = f[i] - d.acc_bias[i];
@@ -836,20 +854,9 @@ static void vel_lag_check(const qmb_model *m, const qmb_real f[3], double scale)
   const double s2 = (double)m->opt.vel_lag_std * m->opt.vel_lag_std * scale;
   const double na2 = (double)qmb_v3_dot(a, a);
   ck_assert(scale == 0 || na2 > 0.5); /* the case has an acceleration to report */
-  for (int b = 0; b < m->nbody; b += 2) {
-    qmb_real P[144], P0[144];
-    ck_assert_int_eq(qmb_get_cov(m, &d, b, P), QMB_OK);
-    ck_assert_int_eq(qmb_get_cov(m, &d0, b, P0), QMB_OK);
-    for (int i = 0; i < 12; i++) {
-      for (int j = 0; j < 12; j++) {
-        const int v = i >= 6 && i < 9 && j >= 6 && j < 9;
-        const double want = v ? s2 * a[i - 6] * a[j - 6] : 0;
-        const double got = P[i * 12 + j] - P0[i * 12 + j];
-        ck_assert_msg(fabs(got - want) < TOL(1e-9, 1e-4) * (s2 * na2 + 1e-12),
-                      "body %d [%d][%d] %g, want %g", b, i, j, got, want);
-      }
-    }
-  }
+  double W[9];
+  for (int i = 0; i < 9; i++) W[i] = s2 * a[i / 3] * a[i % 3];
+  drift_v_check(m, W, TOL(1e-9, 1e-4) * (s2 * na2 + 1e-12), 2);
 }
 
 START_TEST(test_vel_lag) {
@@ -917,22 +924,8 @@ END_TEST
  * accelerometer reading, on top of the lag; qmb_set_body with a covariance
  * reports what was set until the next step; 0 turns it off */
 static void vel_noise_check(const qmb_model *m, double n2) {
-  static qmb_data d0;
-  d0 = d;
-  qmb_la_zero(d0.drift_V, 9);
-  for (int b = 0; b < m->nbody; b++) {
-    qmb_real P[144], P0[144];
-    ck_assert_int_eq(qmb_get_cov(m, &d, b, P), QMB_OK);
-    ck_assert_int_eq(qmb_get_cov(m, &d0, b, P0), QMB_OK);
-    for (int i = 0; i < 12; i++) {
-      for (int j = 0; j < 12; j++) {
-        const double want = (i == j && i >= 6 && i < 9) ? n2 : 0;
-        const double got = P[i * 12 + j] - P0[i * 12 + j];
-        ck_assert_msg(fabs(got - want) < TOL(1e-12, 1e-6) + TOL(1e-9, 1e-4) * n2,
-                      "body %d [%d][%d] %g, want %g", b, i, j, got, want);
-      }
-    }
-  }
+  const double W[9] = {n2, 0, 0, 0, n2, 0, 0, 0, n2};
+  drift_v_check(m, W, TOL(1e-12, 1e-6) + TOL(1e-9, 1e-4) * n2, 1);
 }
 
 START_TEST(test_vel_noise) {
