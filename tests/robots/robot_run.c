@@ -161,6 +161,7 @@ static void motion_profiles(double t, double p[NPROF]) {
 typedef struct {
   mjModel *m;
   mjData *d;
+  mjData *dn;                    /* scratch: the next physics step (realized_acc) */
   const script *sc;
   int root;                      /* MuJoCo body of the table's root */
   int enc_jnt[QMB_MAX_ENCODERS]; /* MuJoCo joint of each encoder */
@@ -259,7 +260,8 @@ static void sim_open(sim *S, const char *path, const script *sc) {
   else if (!(S->m = mj_loadXML(path, NULL, err, (int)sizeof err)))
     qt_die("cannot load %s: %s", path, err);
   S->d = mj_makeData(S->m);
-  if (!S->d) qt_die("mj_makeData failed");
+  S->dn = mj_makeData(S->m);
+  if (!S->d || !S->dn) qt_die("mj_makeData failed");
   S->m->opt.timestep = DT / NSUB;
   /* the servos' damping and rotor inertia: hinges only (on the free joint
    * they would be forces from the world) */
@@ -348,7 +350,24 @@ static void first_pose(sim *S, double *ref) {
   mju_zero(d->qvel, m->nv);
 }
 
-/* the sensors at the state mj_forward evaluated (+ mj_rnePostConstraint) */
+/* the accelerations the integrator realises from the state mj_forward
+ * evaluated (the next physics step, on a copy), and from them cacc
+ * (mj_rnePostConstraint): what an accelerometer on the simulated robot
+ * would feel. mj_forward's qacc is M^-1 f, but MuJoCo 2.2's Euler step
+ * integrates the joints' damping implicitly, (M + h B)^-1 f: with the
+ * damping of these servos (60 N m s/rad on the humanoid, h = 1 ms) the two
+ * differ by up to 0.35 m/s^2 at the torso while the arms swing, an
+ * accelerometer the motion does not match. */
+static void realized_acc(sim *S) {
+  const mjModel *m = S->m;
+  mjData *d = S->d, *dn = S->dn;
+  mj_copyData(dn, m, d);
+  mj_step(m, dn);
+  for (int i = 0; i < m->nv; i++) d->qacc[i] = (dn->qvel[i] - d->qvel[i]) / m->opt.timestep;
+  mj_rnePostConstraint(m, d);
+}
+
+/* the sensors at the state mj_forward evaluated (+ realized_acc) */
 static void sensors(const sim *S, qmb_input *in, const double fsr_scale[QMB_MAX_CONTACTS],
                     const double fsr_offset[QMB_MAX_CONTACTS], double force[QMB_MAX_CONTACTS]) {
   const mjModel *m = S->m;
@@ -632,7 +651,7 @@ static void run_estimate(sim *S, const run_opts *o, double *ref, FILE *csv, doub
     reference(S, t, ref);
     apply_pd(S, ref);
     mj_forward(S->m, d);
-    mj_rnePostConstraint(S->m, d);
+    realized_acc(S);
     qmb_input_clear(&in, k == o->bad_dt ? 0 : DT);
     sensors(S, &in, o->fsr_scale, o->fsr_offset, force);
     perturb(o, &in);
@@ -762,6 +781,7 @@ int main(int argc, char **argv) {
   double all[5];
   checks(&o, &tl, S.d, why, sizeof why, all);
   print_summary(sc, &o, &tl, &S, tstep, why, all);
+  mj_deleteData(S.dn);
   mj_deleteData(S.d);
   mj_deleteModel(S.m);
   return why[0] ? 1 : 0;
