@@ -53,7 +53,7 @@ endfunction()
 if(TARGET qmb_model_humanoid)
   qmb_robot_run(NAME humanoid MODEL ${QMB_MUJOCO_MODELS}/humanoid/humanoid.xml KNEE 6
     ARGS --duration 7 --max-pos-err 0.008 --max-tilt-err 0.5 --max-yaw-err 0.3
-         --max-com-err 0.006 --upper-factor 4)
+         --max-com-err 0.006)
 endif()
 if(TARGET qmb_model_op3)
   qmb_robot_run(NAME op3 MODEL ${QMB_GENERATED_MODEL_DIR}/qmb_model_op3_prepared.urdf KNEE 8
