@@ -393,6 +393,48 @@ START_TEST(truth_velocity_matches_finite_difference) {
 }
 END_TEST
 
+/* the accelerometer reads the acceleration of the simulated motion: the
+ * change of the IMU site's velocity over the physics step that follows, and
+ * gravity, in the site's axes. MuJoCo's own sensor does not (it takes
+ * mj_forward's qacc, the Euler step integrates the joints' damping
+ * implicitly): the state here (random joint rates, servos off their
+ * setpoints, in the air) tells the two apart. */
+START_TEST(accelerometer_matches_the_motion) {
+  static sim_robot r;
+  mjData *d;
+  mjModel *m = st_load_nao_robot(&r, &d);
+  sim_rng rng;
+  sim_rng_seed(&rng, 2, 0);
+  d->qpos[2] = 1.0;
+  for (int i = 0; i < m->nv; i++) d->qvel[i] = 0.5 * sim_rng_gauss(&rng);
+  for (int i = 0; i < SIM_NJ; i++) d->ctrl[i] = d->qpos[r.act_qadr[i]] + 0.05 * sim_rng_gauss(&rng);
+  mj_forward(m, d);
+  double f[3], v0[6], v1[6], R[9], fs[3], e_new = 0, e_mj = 0;
+  sim_robot_acc(&r, d, f);
+  mju_copy3(fs, d->sensordata + r.acc_adr);
+  mju_copy(R, d->site_xmat + 9 * r.imu_site, 9);
+  mj_objectVelocity(m, d, mjOBJ_SITE, r.imu_site, v0, 0);
+  mj_step(m, d);
+  mj_forward(m, d);
+  mj_objectVelocity(m, d, mjOBJ_SITE, r.imu_site, v1, 0);
+  double a[3], ab[3];
+  for (int i = 0; i < 3; i++) a[i] = (v1[3 + i] - v0[3 + i]) / m->opt.timestep - m->opt.gravity[i];
+  mju_mulMatTVec(ab, R, a, 3, 3);
+  for (int i = 0; i < 3; i++) {
+    e_new += (f[i] - ab[i]) * (f[i] - ab[i]);
+    e_mj += (fs[i] - ab[i]) * (fs[i] - ab[i]);
+  }
+  e_new = sqrt(e_new);
+  e_mj = sqrt(e_mj);
+  /* measured: 0.014 against MuJoCo's 0.87 (m/s^2; |f| is 31 m/s^2 here) */
+  ck_assert_msg(e_new < 0.05, "reading off the motion by %g m/s^2", e_new);
+  ck_assert_msg(e_mj > 10 * e_new, "MuJoCo's sensor off by %g, ours by %g", e_mj, e_new);
+  sim_robot_free(&r);
+  mj_deleteData(d);
+  mj_deleteModel(m);
+}
+END_TEST
+
 /* ---- LCM round trip through memq:// -------------------------------------- */
 static int got;
 static qmb_sensor_t *rx_sensor;
@@ -649,6 +691,7 @@ int main(void) {
                                 sensor_fsr_nonnegative_saturation,
                                 robot_fsr_split_standing,
                                 truth_velocity_matches_finite_difference,
+                                accelerometer_matches_the_motion,
                                 lcm_types_roundtrip_memq};
   return st_run_suite("sim_core", 20, tests, (int)(sizeof tests / sizeof tests[0]));
 }

@@ -202,7 +202,7 @@ void sim_trace_row(sim *S, double t, const qmb_truth_t *tr, const double force[2
           la[1], la[2], ra[0], ra[1], ra[2], d->xpos[3 * tb + 2], roll, pitch, tyaw, tr->contact[0],
           tr->contact[1], force[0], force[1], wo->support, wo->step, d->site_xpos[3 * r->imu_site],
           d->site_xpos[3 * r->imu_site + 1], d->site_xpos[3 * r->imu_site + 2],
-          d->sensordata[r->acc_adr], d->sensordata[r->acc_adr + 1], d->sensordata[r->acc_adr + 2],
+          S->acc_nominal[0], S->acc_nominal[1], S->acc_nominal[2],
           sp[0][0], sp[0][1], sp[0][2], sy[0], sp[1][0], sp[1][1], sp[1][2], sy[1]);
 }
 

@@ -1,6 +1,7 @@
 #include "sim_robot.h"
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char *const enc_names[SIM_NJ] = {
@@ -114,12 +115,36 @@ int sim_robot_init(sim_robot *r, const mjModel *m) {
   double arms[SIM_NJ] = {0, 0, 1.45, 0.2, -1.2, -0.45, 1.45, -0.2, 1.2, 0.45};
   memcpy(r->arm_pose, arms, sizeof arms);
   r->dk = mj_makeData(m);
-  return r->dk ? 0 : -1;
+  r->dn = mj_makeData(m);
+  r->qacc = calloc((size_t)m->nv, sizeof *r->qacc);
+  if (!r->dk || !r->dn || !r->qacc) {
+    snprintf(r->err, sizeof r->err, "out of memory");
+    sim_robot_free(r);
+    return -1;
+  }
+  return 0;
 }
 
 void sim_robot_free(sim_robot *r) {
   if (r->dk) mj_deleteData(r->dk);
-  r->dk = NULL;
+  if (r->dn) mj_deleteData(r->dn);
+  free(r->qacc);
+  r->dk = r->dn = NULL;
+  r->qacc = NULL;
+}
+
+void sim_robot_acc(const sim_robot *r, const mjData *d, double f[3]) {
+  const mjModel *m = r->m;
+  mjData *dn = r->dn;
+  mj_copyData(dn, m, d);
+  mj_step(m, dn);
+  for (int i = 0; i < m->nv; i++) r->qacc[i] = (dn->qvel[i] - d->qvel[i]) / m->opt.timestep;
+  mj_copyData(dn, m, d);
+  mju_copy(dn->qacc, r->qacc, m->nv);
+  mj_rnePostConstraint(m, dn);
+  double a[6];
+  mj_objectAcceleration(m, dn, mjOBJ_SITE, r->imu_site, a, 1);
+  mju_copy3(f, a + 3);
 }
 
 void sim_robot_set_state(const sim_robot *r, mjData *d, const double q[SIM_NJ],

@@ -14,6 +14,8 @@
 typedef struct sim_robot {
   const mjModel *m;
   mjData *dk;       /* scratch data for kinematics */
+  mjData *dn;       /* scratch data for the next physics step (sim_robot_acc) */
+  double *qacc;     /* nv: the accelerations that step realises */
   int torso;        /* body ids */
   int foot_body[2]; /* l_ankle, r_ankle */
   int foot_geom[2]; /* foot_l, foot_r */
@@ -55,6 +57,14 @@ int sim_robot_pose(sim_robot *r, const sim_walk_out *out, double q[SIM_NJ], doub
  * torso_yaw and torso_pitch, zero velocity) */
 void sim_robot_set_state(const sim_robot *r, mjData *d, const double q[SIM_NJ],
                          const double torso[3]);
+
+/* The accelerometer's nominal reading f (the specific force at the IMU site,
+ * site axes) at the state mj_forward evaluated in d, from the accelerations
+ * the next physics step realises (the step run on a copy; its controls are
+ * d's). MuJoCo's accelerometer sensor takes mj_forward's qacc = M^-1 f, but
+ * its Euler step integrates the joints' damping implicitly, (M + h B)^-1 f:
+ * that sensor reads an acceleration the simulated motion does not have. */
+void sim_robot_acc(const sim_robot *r, const mjData *d, double f[3]);
 
 /* FSR forces (N, message order fsr_l_fl .. fsr_r_rr) from the contact forces:
  * each contact's normal force is split bilinearly onto the four FSR points of

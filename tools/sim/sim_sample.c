@@ -13,7 +13,8 @@ static void read_sensors(sim *S, double interval, const double fsr_true[SIM_NFSR
   for (int i = 0; i < SIM_NJ; i++) q[i] = d->sensordata[S->r.enc_adr[i]] + S->sv.defl[i];
   memset(now, 0, sizeof *now);
   sim_sensor_enc(&S->s, q, now->enc);
-  sim_sensor_acc(&S->s, d->sensordata + S->r.acc_adr, now->acc);
+  sim_robot_acc(&S->r, d, S->acc_nominal);
+  sim_sensor_acc(&S->s, S->acc_nominal, now->acc);
   sim_sensor_gyro(&S->s, d->sensordata + S->r.gyro_adr, interval, now->gyro, now->gyro_valid);
   sim_sensor_fsr(&S->s, fsr_true, now->fsr);
 }
