@@ -51,12 +51,15 @@ if(TARGET qmb-sim AND TARGET qmb-estimator AND TARGET qmb-eval)
       --max qmb.tilt_err_rms_rad=0.015 --max qmb.com_vel_err_rms_mps=0.03
       --max qmb.ang_vel_err_rms_axes_radps.x=0.025 --max qmb.ang_vel_err_rms_axes_radps.y=0.025)
   set_tests_properties(mutation_collision_targets PROPERTIES LABELS integration TIMEOUT 120)
-  # measured: CoM 0.23 m final, 0.83 m at most (44 m before the no-support
-  # pseudo measurements); CoM velocity RMS 0.32 m/s
+  # measured: CoM 1.05 m final, 1.08 m at most (44 m before the no-support
+  # pseudo measurements); CoM velocity RMS 0.32 m/s. Lying on the floor the
+  # error wanders between 0.3 and 1.1 m (0.23 m at the end with the simulator's
+  # accelerometer before it read the realised accelerations: the same run to
+  # 17 s), so the end bound is 1.5 m
   add_test(NAME mutation_fall_targets
     COMMAND ${_rt} --work ${CMAKE_CURRENT_BINARY_DIR}/fall
       --sim-args "--scenario walk --duration 20 --seed 3 --speed 0.15"
-      --max qmb.com_pos_err_final_m=0.7 --max qmb.com_pos_err_max_m=2.0
+      --max qmb.com_pos_err_final_m=1.5 --max qmb.com_pos_err_max_m=2.0
       --max qmb.com_vel_err_rms_mps=1.0)
   set_tests_properties(mutation_fall_targets PROPERTIES LABELS integration TIMEOUT 120)
 endif()

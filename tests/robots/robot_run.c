@@ -161,7 +161,7 @@ static void motion_profiles(double t, double p[NPROF]) {
 typedef struct {
   mjModel *m;
   mjData *d;
-  mjData *dn;                    /* scratch: the next physics step (realized_acc) */
+  mjData *dn; /* scratch: the next physics step (realized_acc) */
   const script *sc;
   int root;                      /* MuJoCo body of the table's root */
   int enc_jnt[QMB_MAX_ENCODERS]; /* MuJoCo joint of each encoder */

@@ -151,13 +151,14 @@ START_TEST(test_zero_tracking_converges) {
 END_TEST
 
 /* a contact whose force sensors stay loaded while the kinematics lifts the
- * foot: released and flagged within 0.5 s, never held silently */
+ * foot: released and flagged within 0.5 s, never held silently; and the
+ * foot, still up, does not touch down again on its sensors alone */
 START_TEST(test_stuck_contact_flagged) {
   TM_BIPED_STANDING(m, d, enc, in);
   tm_biped_input(&in, enc, 30, 30);
   ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
   ck_assert(d.contact_active[0] && d.contact_active[1]);
-  int flagged = -1;
+  int flagged = -1, released = -1;
   for (int k = 0; k < 200; k++) {
     qmb_real e[12];
     qmb_la_copy(e, enc, 12);
@@ -165,10 +166,13 @@ START_TEST(test_stuck_contact_flagged) {
     tm_biped_input(&in, e, 30, 30);                            /* the left sensors stuck */
     ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
     if (flagged < 0 && (d.faults & QMB_FAULT_CONTACT)) flagged = k;
+    if (flagged >= 0 && released < 0 && !d.contact_active[0]) released = k;
+    if (released >= 0) ck_assert_msg(!d.contact_active[0], "down again at step %d", k);
   }
   ck_assert_msg(flagged >= 0 && flagged * 0.005 < 0.5, "flagged at step %d", flagged);
-  ck_assert(!d.contact_active[0] || d.count.stuck > 0);
+  ck_assert_msg(released >= 0 && released < 150, "released at step %d", released);
   ck_assert(d.count.stuck > 0);
+  ck_assert_uint_eq(d.count.touchdowns, 2); /* the two at the start only */
 }
 END_TEST
 

@@ -201,9 +201,9 @@ void sim_trace_row(sim *S, double t, const qmb_truth_t *tr, const double force[2
           wo->zmp_ref[1], wo->ankle[0][0], wo->ankle[0][2], wo->ankle[1][0], wo->ankle[1][2], la[0],
           la[1], la[2], ra[0], ra[1], ra[2], d->xpos[3 * tb + 2], roll, pitch, tyaw, tr->contact[0],
           tr->contact[1], force[0], force[1], wo->support, wo->step, d->site_xpos[3 * r->imu_site],
-          d->site_xpos[3 * r->imu_site + 1], d->site_xpos[3 * r->imu_site + 2],
-          S->acc_nominal[0], S->acc_nominal[1], S->acc_nominal[2],
-          sp[0][0], sp[0][1], sp[0][2], sy[0], sp[1][0], sp[1][1], sp[1][2], sy[1]);
+          d->site_xpos[3 * r->imu_site + 1], d->site_xpos[3 * r->imu_site + 2], S->acc_nominal[0],
+          S->acc_nominal[1], S->acc_nominal[2], sp[0][0], sp[0][1], sp[0][2], sy[0], sp[1][0],
+          sp[1][1], sp[1][2], sy[1]);
 }
 
 void sim_output_close(sim *S, const char *summary) {

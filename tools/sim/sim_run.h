@@ -31,9 +31,9 @@ typedef struct sim {
   mjModel *m;     /* the simulated robot and its floor (perturbed copy) */
   mjModel *m_nom; /* the nominal MJCF: what the walking controller knows */
   mjData *d;
-  sim_robot r;  /* conventions on m: sensors, soles, FSRs */
+  sim_robot r;           /* conventions on m: sensors, soles, FSRs */
   double acc_nominal[3]; /* the sample's accelerometer before its errors (sim_robot_acc) */
-  sim_robot rc; /* the controller's: IK and CoM on m_nom */
+  sim_robot rc;          /* the controller's: IK and CoM on m_nom */
   sim_walk w;
   sim_sensors s;
   sim_servo sv;
