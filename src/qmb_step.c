@@ -318,6 +318,11 @@ static qmb_status predict(const qmb_model *m, qmb_data *d, const qmb_input *in, 
   return st;
 }
 
+/* the biases' bound, QMB_BIAS_BOUND times their prior std (bias_bound);
+ * an estimate within QMB_BIAS_AT of it is held there */
+#define QMB_BIAS_BOUND 10
+#define QMB_BIAS_AT QMB_R(0.95)
+
 /* 4. gyro update of the body carrying imu: z = R_m^T R^T w (+ bias), linear
  * in the error to second order: dz = M ([w]x dtheta + dw), M = R_m^T R^T */
 static qmb_status update_gyro(const qmb_model *m, qmb_data *d, const qmb_imu *u, const qmb_real *g,
@@ -565,6 +570,21 @@ static void vel_lag(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   for (int i = 0; i < 3; i++) d->drift_V[i * 4] += n2;
 }
 
+/* the axes of the root's gyro whose bias estimate is held at its bound
+ * (bias_bound): they read what the contacts and the kinematics contradict
+ * beyond any plausible bias, and are rejected (QMB_FAULT_GYRO) so that the
+ * rest of the robot holds the attitude instead of the axis turning it (a
+ * 3-axis gyro 0.5 rad/s off on MuJoCo's humanoid: 120 m and 108 degrees in
+ * 7 s when such an axis still counted). Nothing updates a rejected axis's
+ * bias, so it stays rejected until qmb_reset. */
+static unsigned gyro_at_bound(const qmb_model *m, const qmb_data *d) {
+  const qmb_real lim = QMB_BIAS_AT * QMB_BIAS_BOUND * m->opt.gyro_bias_std0;
+  unsigned bad = 0;
+  if (!(lim > 0)) return 0; /* no bias estimated */
+  for (int a = 0; a < 3; a++) bad |= QMB_FABS(d->gyro_bias[a]) >= lim ? 1u << a : 0;
+  return bad;
+}
+
 /* the measurement updates: gyros, position fixes (input faults into *f) */
 static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt,
                           unsigned *f) {
@@ -572,6 +592,7 @@ static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, 
   for (int i = 0; i < m->nimu; i++) {
     const qmb_imu *u = &m->imu[i];
     unsigned mask = gyro_mask(u, &in->imu[i]);
+    if (u == qmb_root_imu(m)) mask &= ~gyro_at_bound(m, d);
     if (mask != (u->gyro_axes & 7u)) *f |= QMB_FAULT_GYRO;
     if (mask) st = worse(st, update_gyro(m, d, u, in->imu[i].gyro, mask, dt));
   }
@@ -591,9 +612,10 @@ static qmb_status measure(const qmb_model *m, qmb_data *d, const qmb_input *in, 
  * the filter explaining inputs that contradict each other (loaded feet under
  * a robot whose accelerometer says it lies on its back would otherwise be
  * learnt as a 9 m/s^2 bias in half a second, which then hides the fall). It
- * is held at the bound and flagged; the contradiction stays in the
- * innovations. Returns QMB_FAULT_BIAS or 0. */
-#define QMB_BIAS_BOUND 10
+ * is held at the bound and flagged on every step it is there (within
+ * QMB_BIAS_AT); the accelerometer's contradiction stays in the
+ * innovations, a gyro axis there is rejected (gyro_at_bound). Returns
+ * QMB_FAULT_BIAS or 0. */
 static unsigned bias_bound(const qmb_model *m, qmb_data *d) {
   const qmb_real lim[2] = {QMB_BIAS_BOUND * m->opt.gyro_bias_std0,
                            QMB_BIAS_BOUND * m->opt.acc_bias_std0};
@@ -601,9 +623,9 @@ static unsigned bias_bound(const qmb_model *m, qmb_data *d) {
   unsigned f = 0;
   for (int k = 0; k < 2; k++) {
     for (int i = 0; i < 3; i++) {
-      if (QMB_FABS(b[k][i]) <= lim[k]) continue;
-      b[k][i] = b[k][i] > 0 ? lim[k] : -lim[k];
+      if (lim[k] > 0 ? QMB_FABS(b[k][i]) < QMB_BIAS_AT * lim[k] : b[k][i] == 0) continue;
       f = QMB_FAULT_BIAS;
+      if (QMB_FABS(b[k][i]) > lim[k]) b[k][i] = b[k][i] > 0 ? lim[k] : -lim[k];
     }
   }
   return f;

@@ -79,9 +79,10 @@ enum {
   QMB_FAULT_NO_SUPPORT = 1u << 17,  /* no foot on the ground for longer than opt.support_gap
                                        (lifted, fallen): the root's velocity is held near 0,
                                        its position drifts */
-  QMB_FAULT_BIAS = 1u << 18         /* a gyro or accelerometer bias estimate went beyond 10
-                                       times its prior std (opt.*_bias_std0): held there (the
-                                       inputs contradict each other) */
+  QMB_FAULT_BIAS = 1u << 18         /* a gyro or accelerometer bias estimate is held at 10
+                                       times its prior std (opt.*_bias_std0; within 5 %): the
+                                       inputs contradict each other; a root gyro axis held
+                                       there is rejected (QMB_FAULT_GYRO) until qmb_reset */
 };
 
 /* the fault bits that mean an input value was rejected (QMB_WARN_INPUT) */

@@ -10,7 +10,8 @@ find_package(mujoco REQUIRED)
 # run fails for the reason named in its regular expression:
 #   _gain     every encoder reads 20 % high: root position and CoM
 #   _accbias  0.3 m/s^2 on every accelerometer axis: tilt
-#   _gyrobias 0.5 rad/s on every gyro axis: yaw
+#   _gyrobias 0.5 rad/s on every gyro axis: yaw, and the bias fault flagged
+#             (every other run fails on a flagged step)
 #   _nofsr    no force on the first sole: contact while loaded
 #   _flip     the knee encoder KNEE with the wrong sign: the estimator drops
 #             that foot's contact (its kinematics contradict it), CoM
@@ -39,7 +40,8 @@ function(qmb_robot_run)
   set_tests_properties(${t}_gain PROPERTIES
     PASS_REGULAR_EXPRESSION "FAILED.* squat:pos-err=.* squat:com-err=")
   set_tests_properties(${t}_accbias PROPERTIES PASS_REGULAR_EXPRESSION "FAILED.* stand:tilt-err=")
-  set_tests_properties(${t}_gyrobias PROPERTIES PASS_REGULAR_EXPRESSION "FAILED.* stand:yaw-err=")
+  set_tests_properties(${t}_gyrobias PROPERTIES
+    PASS_REGULAR_EXPRESSION "FAILED.* stand:yaw-err=.* bias-flagged-steps=")
   set_tests_properties(${t}_nofsr PROPERTIES
     PASS_REGULAR_EXPRESSION "FAILED.* loaded-without-contact-steps=")
   set_tests_properties(${t}_flip PROPERTIES

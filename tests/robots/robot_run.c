@@ -548,6 +548,7 @@ static void perturb(const run_opts *o, qmb_input *in) {
 /* what the run found, step by step */
 typedef struct {
   int nstep, nbad_status, first_bad, nnonfinite, nboth, nsingle, nboth_noncontact, nair_contact;
+  int nbias; /* steps with QMB_FAULT_BIAS: an IMU bias held at its bound */
   /* per phase: max root position error with both feet loaded, in single
    * support, tilt, yaw, CoM error */
   double e[NPHASE][5], zmin, zmax, ttilt, ba_max;
@@ -675,6 +676,7 @@ static void run_estimate(sim *S, const run_opts *o, double *ref, FILE *csv, doub
     }
     step_err r = step_errors(&est, rp, rq, com_true);
     if (!r.finite) tl->nnonfinite++;
+    if (est.faults & QMB_FAULT_BIAS) tl->nbias++;
     tally_step(tl, S, &est, t, force, &r, rp, rq);
     if (csv)
       fprintf(csv, "%.3f,%d,%d,%d,%.4f,%.4f,%.6f,%.6f,%.6f,%.6e,%.6e,%.6e,%.6e,%.2f\n", t, (int)st,
@@ -716,6 +718,7 @@ static void checks(const run_opts *o, const tally *tl, const mjData *d, char *wh
   }
   if (tl->nboth_noncontact) FAIL(" loaded-without-contact-steps=%d", tl->nboth_noncontact);
   if (tl->nair_contact) FAIL(" contact-in-the-air-steps=%d", tl->nair_contact);
+  if (tl->nbias) FAIL(" bias-flagged-steps=%d", tl->nbias);
 #undef FAIL
 }
 
@@ -777,7 +780,7 @@ int main(int argc, char **argv) {
   if (csv && fclose(csv) != 0) qt_die("cannot write %s", o.csv_path);
   qsort(tstep, (size_t)tl.nstep, sizeof tstep[0], cmp_double);
 
-  char why[512];
+  char why[4096];
   double all[5];
   checks(&o, &tl, S.d, why, sizeof why, all);
   print_summary(sc, &o, &tl, &S, tstep, why, all);

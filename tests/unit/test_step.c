@@ -986,18 +986,77 @@ START_TEST(test_lying_bias_bound) {
 }
 END_TEST
 
+/* a gyro axis that reads 0.5 rad/s (2.5 times the bias bound, 10 times
+ * gyro_bias_std0) while both feet are loaded and the joints still: its bias
+ * estimate goes to the bound, the axis is then rejected (QMB_FAULT_GYRO and
+ * QMB_FAULT_BIAS on every later step, QMB_WARN_INPUT), and the torso stays
+ * upright within what the estimate took in before (measured 0.77 degrees;
+ * 100 degrees and more when the axis still counted). The axis stays
+ * rejected and flagged when it reads well again (nothing updates its bias)
+ * until qmb_reset. */
+START_TEST(test_gyro_beyond_bound_rejected) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  const double lg = 10 * (double)m.opt.gyro_bias_std0;
+  int first = -1;
+  qmb_status st = QMB_OK;
+  for (int k = 0; k < 1200; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].gyro[0] = (qmb_real)(k < 1000 ? 0.5 : 0);
+    st = qmb_step(&m, &d, &in);
+    ck_assert_int_ge(st, 0);
+    const int at = (d.faults & QMB_FAULT_BIAS) && (d.faults & QMB_FAULT_GYRO);
+    if (first < 0 && at) first = k;
+    if (first >= 0) {
+      ck_assert_msg(at, "step %d: not flagged (first at %d)", k, first);
+      ck_assert_int_eq(st, QMB_WARN_INPUT);
+    }
+    ck_assert(fabs((double)d.gyro_bias[0]) <= lg * (1 + 1e-6));
+    ck_assert(all_finite(&m, &d));
+  }
+  ck_assert_msg(first >= 0 && first < 400, "first flagged at step %d", first);
+  /* upright: the torso's z axis within 2 degrees of the vertical */
+  qmb_real ez[3] = {0, 0, 1}, z[3];
+  qmb_quat_rotate(z, d.x[0].q, ez);
+  ck_assert_msg(z[2] > cos(2 * 3.14159265 / 180), "tilt %g deg",
+                acos((double)z[2]) * 180 / 3.14159265);
+  tm_biped_stand(&m, &d, enc);
+  tm_biped_input(&in, enc, 30, 30);
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_OK);
+  ck_assert(!(d.faults & (QMB_FAULT_BIAS | QMB_FAULT_GYRO)));
+  /* an estimate within 5 % of the bound is held there: flagged and rejected
+   * although it never crossed it (the gyro reads just that bias) */
+  d.gyro_bias[1] = (qmb_real)(0.97 * lg);
+  tm_biped_input(&in, enc, 30, 30);
+  in.imu[0].gyro[1] = d.gyro_bias[1];
+  ck_assert_int_eq(qmb_step(&m, &d, &in), QMB_WARN_INPUT);
+  ck_assert((d.faults & QMB_FAULT_BIAS) && (d.faults & QMB_FAULT_GYRO));
+}
+END_TEST
+
 int main(void) {
-  const check_test tests[] = {{test_null_and_init, 1},          {test_lying_bias_bound, 1},
-                              {test_configuration_mismatch, 1}, {test_model_remembered, 1},
-                              {test_gap_predicted, 1},          {test_rates_robust_to_time, 1},
-                              {test_absurd_state_repaired, 1},  {test_capacity_and_model_errors, 1},
-                              {test_bad_dt_leaves_state, 1},    {test_bad_sensor_values_skipped, 1},
-                              {test_set_body_checks, 1},        {test_non_spd_inside, 1},
-                              {test_fuzz_never_nan, 2},         {test_no_support, 1},
-                              {test_baseline_com, 1},           {test_reset_checks, 1},
-                              {test_accessor_checks, 1},        {test_set_root_with_cov, 1},
-                              {test_input_counts, 1},           {test_fsr_counts, 1},
-                              {test_one_foot_repairs, 1},       {test_posfix_axes, 1},
+  const check_test tests[] = {{test_null_and_init, 1},
+                              {test_lying_bias_bound, 1},
+                              {test_gyro_beyond_bound_rejected, 1},
+                              {test_configuration_mismatch, 1},
+                              {test_model_remembered, 1},
+                              {test_gap_predicted, 1},
+                              {test_rates_robust_to_time, 1},
+                              {test_absurd_state_repaired, 1},
+                              {test_capacity_and_model_errors, 1},
+                              {test_bad_dt_leaves_state, 1},
+                              {test_bad_sensor_values_skipped, 1},
+                              {test_set_body_checks, 1},
+                              {test_non_spd_inside, 1},
+                              {test_fuzz_never_nan, 2},
+                              {test_no_support, 1},
+                              {test_baseline_com, 1},
+                              {test_reset_checks, 1},
+                              {test_accessor_checks, 1},
+                              {test_set_root_with_cov, 1},
+                              {test_input_counts, 1},
+                              {test_fsr_counts, 1},
+                              {test_one_foot_repairs, 1},
+                              {test_posfix_axes, 1},
                               {test_no_support_without_acc, 1}};
   return CHECK_RUN_TABLE("step", "core", 60, tests);
 }
