@@ -155,7 +155,14 @@ qmb_status qmb_set_body(const qmb_model *m, qmb_data *d, int body, const qmb_sta
     qmb_la_copy(L, cov, NX * NX);
     qmb_la_symmetrize(L, NX);
     qmb_la_copy(F, L, NX * NX);
-    if (qmb_la_chol(F, NX, NX, NULL) != 0) return QMB_ERR_NOT_SPD;
+    /* positive definite, not singular to rounding: every pivot at least
+     * sqrt(eps) of its diagonal (a pivot of a singular matrix is rounding
+     * noise, and so is every one after it: a fuzzer's B B^T of rank 11 had
+     * pivots 1.5e-10, 0.05, 3e-5, 0.17 of their diagonals, passed, and its
+     * reported marginal then failed the semidefinite check; fuzz
+     * regress/set_body_singular) */
+    qmb_real mr = 0;
+    if (qmb_la_chol(F, NX, NX, &mr) != 0 || !(mr > QMB_SQRT(QMB_EPS))) return QMB_ERR_NOT_SPD;
     qmb_cov_hygiene(&m->opt, L);
     if (body == 0) {
       /* the root's block of the common mode; its correlations go */

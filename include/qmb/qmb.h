@@ -119,7 +119,10 @@ qmb_status qmb_reset_(const qmb_model *m, qmb_data *d, const qmb_real root_pos[3
 /* overwrite one body's state (e.g. from ground truth); cov = NULL keeps the
  * covariance, else a 12x12 SPD matrix in the error-state layout (on the
  * root: what qmb_get_cov reports until the next step; the frame drift's
- * offset and heading start again from 0) */
+ * offset and heading start again from 0). QMB_ERR_NOT_SPD when its symmetric
+ * part is not positive definite with every Cholesky pivot at least sqrt(eps)
+ * of its diagonal (a semidefinite matrix is refused, not taken as rounding
+ * made it) */
 qmb_status qmb_set_body(const qmb_model *m, qmb_data *d, int body, const qmb_state *x,
                         const qmb_real *cov);
 

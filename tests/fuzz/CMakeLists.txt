@@ -39,6 +39,7 @@ set(fuzz_regress_absurd_state reset)
 set(fuzz_regress_fk_index model)
 set(fuzz_regress_model_absurd_real model)
 set(fuzz_regress_ekf_fast_turn step)
+set(fuzz_regress_set_body_singular reset)
 
 foreach(h ${QMB_FUZZ_HARNESSES})
   foreach(v replay strict)

@@ -242,6 +242,20 @@ START_TEST(test_set_body_checks) {
   ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, P), QMB_ERR_NOT_SPD);
   P[0] = NAN;
   ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, P), QMB_ERR_NOT_SPD);
+  /* semidefinite: two states perfectly correlated (rank 11) is refused,
+   * nearly so (correlation 1 - 1e-6; float builds 1 - 1e-2) is taken */
+  for (int i = 0; i < 144; i++) P[i] = 0;
+  for (int i = 0; i < 12; i++) P[i * 12 + i] = 1e-4;
+  P[0 * 12 + 3] = P[3 * 12 + 0] = 1e-4;
+  ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, P), QMB_ERR_NOT_SPD);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, P), QMB_ERR_NOT_SPD);
+  ck_assert(same_estimate(&d, &keep));
+  const double rho = sizeof(qmb_real) == sizeof(double) ? 1 - 1e-6 : 1 - 1e-2;
+  P[0 * 12 + 3] = P[3 * 12 + 0] = (qmb_real)(1e-4 * rho);
+  ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, P), QMB_OK);
+  d = keep;
+  x = d.x[2];
+  P[0] = NAN;
   x.p[1] = NAN;
   ck_assert_int_eq(qmb_set_body(&m, &d, 2, &x, NULL), QMB_ERR_STATE);
   x = d.x[2];
