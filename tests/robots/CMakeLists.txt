@@ -17,7 +17,7 @@ find_package(mujoco REQUIRED)
 #             that foot's contact (its kinematics contradict it), CoM
 #   _baddt    dt = 0 at step 100: a refused step
 function(qmb_robot_run)
-  cmake_parse_arguments(R "" "NAME;MODEL;KNEE" "ARGS" ${ARGN})
+  cmake_parse_arguments(R "" "NAME;MODEL;KNEE" "ARGS;BIASED" ${ARGN})
   set(exe qmb-robot-${R_NAME})
   add_executable(${exe} robot_run.c)
   target_compile_options(${exe} PRIVATE ${QMB_WARNINGS})
@@ -48,6 +48,13 @@ function(qmb_robot_run)
     PASS_REGULAR_EXPRESSION "FAILED.* squat:com-err=.* loaded-without-contact-steps=")
   set_tests_properties(${t}_baddt PROPERTIES
     PASS_REGULAR_EXPRESSION "FAILED.* refused-steps=1[(]first 100[)]")
+  # the same 0.5 rad/s gyro bias within BIASED (bounds 1.5x the measured
+  # errors; README.md): the rejected gyro fails the run on its fault flag alone
+  if(R_BIASED)
+    add_test(NAME ${t}_gyrobias_bounded COMMAND ${exe} --model ${R_MODEL} ${R_BIASED} --gyro-bias 0.5)
+    set_tests_properties(${t}_gyrobias_bounded PROPERTIES LABELS robots TIMEOUT 60
+      PASS_REGULAR_EXPRESSION "kg: bias-flagged-steps=[0-9]+\n")
+  endif()
 endfunction()
 
 # bounds: the measured maxima (README.md) with a margin of about 2x; the
@@ -55,12 +62,16 @@ endfunction()
 if(TARGET qmb_model_humanoid)
   qmb_robot_run(NAME humanoid MODEL ${QMB_MUJOCO_MODELS}/humanoid/humanoid.xml KNEE 6
     ARGS --duration 7 --max-pos-err 0.008 --max-tilt-err 0.5 --max-yaw-err 0.3
-         --max-com-err 0.006)
+         --max-com-err 0.006
+    BIASED --duration 7 --max-pos-err 0.07 --max-tilt-err 4.2 --max-yaw-err 2.8
+         --max-com-err 0.045)
 endif()
 if(TARGET qmb_model_op3)
   qmb_robot_run(NAME op3 MODEL ${QMB_GENERATED_MODEL_DIR}/qmb_model_op3_prepared.urdf KNEE 8
     ARGS --max-pos-err 0.006 --single-pos-err 0.007 --max-tilt-err 0.5 --max-yaw-err 1.0
-         --max-com-err 0.007)
+         --max-com-err 0.007
+    BIASED --max-pos-err 0.023 --single-pos-err 0.026 --max-tilt-err 3.3 --max-yaw-err 3.2
+         --max-com-err 0.025)
   # the step: a left sole that reads 5 N more than it carries keeps its
   # contact in the air (until the estimator sees the kinematics contradict it)
   add_test(NAME robots_op3_fsroffset COMMAND qmb-robot-op3
