@@ -193,6 +193,28 @@ static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
 static void assemble(qmb_data *d, int nblk, int n, int from) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
+  /* the block sides at each body, in block order: (head[b], hs[b]) the
+   * first, (nx[k][side], ns[k][side]) the one after block k's side (-1:
+   * none) */
+  signed char head[QMB_MAX_BODIES], hs[QMB_MAX_BODIES], tl[QMB_MAX_BODIES], ts[QMB_MAX_BODIES];
+  signed char nx[QMB_MAX_BLOCKS][2], ns[QMB_MAX_BLOCKS][2];
+  _Static_assert(QMB_MAX_BLOCKS <= 127, "block indices fit a signed char");
+  for (int b = 0; b < QMB_MAX_BODIES; b++) head[b] = -1;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &s->blk[k];
+    for (int sk = 0; sk < 2; sk++) {
+      nx[k][sk] = ns[k][sk] = -1;
+      if (!own(bk, sk)) continue;
+      const int b = bk->body[sk];
+      if (head[b] < 0) {
+        head[b] = (signed char)k, hs[b] = (signed char)sk;
+      } else {
+        nx[(int)tl[b]][(int)ts[b]] = (signed char)k;
+        ns[(int)tl[b]][(int)ts[b]] = (signed char)sk;
+      }
+      tl[b] = (signed char)k, ts[b] = (signed char)sk;
+    }
+  }
   int first_contact = n;
   for (int k = 0; k < s->ncblk; k++) {
     const int r = s->blk[s->cblk[k].blk].row0;
@@ -200,17 +222,16 @@ static void assemble(qmb_data *d, int nblk, int n, int from) {
   }
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
+    if (bk->row0 < from) continue;
+    /* from the first block that shares a body with k (blocks are in row
+     * order) */
     int f = bk->row0;
-    for (int l = 0; l < k && f == bk->row0; l++) {
-      const qmb_block *bl = &s->blk[l];
-      for (int sk = 0; sk < 2; sk++) {
-        for (int sl = 0; sl < 2; sl++) {
-          if (own(bk, sk) && bk->body[sk] == bl->body[sl]) f = bl->row0;
-        }
-      }
+    for (int sk = 0; sk < 2; sk++) {
+      if (!own(bk, sk)) continue;
+      const int r = s->blk[(int)head[bk->body[sk]]].row0;
+      if (r < f) f = r;
     }
     if (bk->contact >= 0 && first_contact < f) f = first_contact;
-    if (bk->row0 < from) continue;
     for (int i = 0; i < bk->nrow; i++) {
       int r = bk->row0 + i;
       s->first[r] = f;
@@ -220,20 +241,25 @@ static void assemble(qmb_data *d, int nblk, int n, int from) {
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     if (bk->row0 < from) continue;
-    for (int l = 0; l <= k && !qmb_prj_is_dropped(s, bk); l++) {
-      const qmb_block *bl = &s->blk[l];
-      if (qmb_prj_is_dropped(s, bl)) continue;
+    if (!qmb_prj_is_dropped(s, bk)) {
+      /* rows of k times columns of every block l <= k at k's bodies: J_k
+       * G_l (per entry the sides in the same order as before: side 0 of k
+       * first) */
       for (int sk = 0; sk < 2; sk++) {
-        int b = bk->body[sk];
         if (!own(bk, sk)) continue;
-        for (int sl = 0; sl < 2; sl++) {
-          if (bl->body[sl] != b) continue;
-          /* rows of k times columns of l: J_k G_l[sub..sub+5] */
-          for (int i = 0; i < bk->nrow; i++) {
-            qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
-            int jmax = (l == k) ? i + 1 : bl->nrow; /* lower triangle only */
-            for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][0][j], 3);
+        const int b = bk->body[sk];
+        for (int l = head[b], sl = hs[b]; l >= 0 && l <= k;) {
+          const qmb_block *bl = &s->blk[l];
+          if (!qmb_prj_is_dropped(s, bl)) {
+            for (int i = 0; i < bk->nrow; i++) {
+              qmb_real *Arow = A + AT(bk->row0 + i, bl->row0);
+              int jmax = (l == k) ? i + 1 : bl->nrow; /* lower triangle only */
+              for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][0][j], 3);
+            }
           }
+          const int l2 = nx[l][sl];
+          sl = ns[l][sl];
+          l = l2;
         }
       }
     }
