@@ -111,7 +111,6 @@ int qmb_la_chol_env_r(qmb_real *A, int n, int lda, const int *first, qmb_real *m
   for (int i = from > 0 ? from : 0; i < n; i++) {
     qmb_real *ri = row[i];
     const int fi = fst[i];
-    for (int k = 0; k < fi; k++) ri[k] = 0;
     for (int j = fi; j < i; j++) {
       const qmb_real *rj = row[j];
       const int k0 = fi > fst[j] ? fi : fst[j];

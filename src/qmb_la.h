@@ -131,8 +131,10 @@ static inline size_t qmb_la_row(int i, int lda) {
  * (optional) receives the smallest pivot^2 / A_kk ratio seen. */
 int qmb_la_chol(qmb_real *A, int n, int lda, qmb_real *min_rel);
 /* the same with an envelope: row i of A (and so of L) is zero left of
- * column first[i] (first[i] <= i); the work skips those zeros. first = NULL
- * is the dense case. n <= QMB_LA_MAX_N. */
+ * column first[i] (first[i] <= i); the work skips those zeros, and the
+ * entries there are neither read nor written (they may hold anything: every
+ * reader of an envelope factor takes first). first = NULL is the dense
+ * case. n <= QMB_LA_MAX_N. */
 int qmb_la_chol_env(qmb_real *A, int n, int lda, const int *first, qmb_real *min_rel);
 /* the same, and rdiag[i] = 1 / L_ii for the solves below (a division
  * costs four multiplications on an x87); rows [0, from) are a factor
