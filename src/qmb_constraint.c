@@ -346,13 +346,17 @@ static void contact_vel(const qmb_model *m, qmb_data *d, int c, int *nb, int *nr
     qmb_real s[3], ws[3];
     anchor(m, d, f, ct->pos, s);
     qmb_v3_cross(ws, xf->w, s);
-    qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_CVEL, f, -1, 3, o->comp_contact_vel);
+    /* softer for a while after a slip (opt.slip_soften_*) */
+    const int soft = d->slip_soft[c] > 0;
+    qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_CVEL, f, -1, 3,
+                             (soft ? o->slip_soften_vel : QMB_R(1)) * o->comp_contact_vel);
     k->contact = c;
     for (int i = 0; i < 3; i++) k->c[i] = xf->v[i] + ws[i];
     set_point_jac(k->J[0], s, 1);
-    k = new_block(d, &nblk, nrow, QMB_KIND_CANG, f, -1, 3, o->comp_contact_angvel);
+    const qmb_real sa = soft ? o->slip_soften_angvel : QMB_R(1);
+    k = new_block(d, &nblk, nrow, QMB_KIND_CANG, f, -1, 3, sa * o->comp_contact_angvel);
     k->contact = c;
-    k->comp[2] = o->comp_contact_angvel_yaw; /* world z: rows 0, 1 span the horizontal */
+    k->comp[2] = sa * o->comp_contact_angvel_yaw; /* world z: rows 0, 1 span the horizontal */
     for (int i = 0; i < 3; i++) {
       k->c[i] = xf->w[i];
       k->J[0][i][3 + i] = 1;

@@ -71,6 +71,7 @@ static void release(qmb_data *d, int c) {
   qmb_cm_anchor_clear(d, c);
   d->contact_active[c] = 0;
   d->swing_time[c] = 0;
+  d->slip_soft[c] = 0;
   qmb_count(&d->count.liftoffs);
 }
 

@@ -158,6 +158,14 @@ void qmb_default_options(qmb_options *o) {
   o->slip_tilt = QMB_R(5e-3);
   o->slip_yaw = QMB_R(3e-3);
   o->slip_gate = QMB_R(25);
+  /* a sole that slipped tends to go on sliding and pivoting (a slippery
+   * patch, a foot pushed round): for 0.5 s its zero-velocity rows count 2x
+   * less and its zero-angular-velocity rows 30x (README, "Slipped feet": the
+   * measurements; the linear rows stay stiff enough for the velocity gate to
+   * see a sliding foot at once) */
+  o->slip_soften_vel = QMB_R(2);
+  o->slip_soften_angvel = QMB_R(30);
+  o->slip_soften_time = QMB_R(0.5);
   consider_defaults(o);
   /* shocks (an impact, a hard landing) leave errors the accelerometer bias
    * must not absorb (as PX4's EKF2 inhibits its bias learning): 4 m/s^2 is
@@ -350,6 +358,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->slip_tilt,
                              o->slip_yaw,
                              o->slip_gate,
+                             o->slip_soften_time,
                              o->drift_scale_std,
                              o->drift_yaw_walk,
                              o->drift_yaw_rate_std,
@@ -372,6 +381,9 @@ static qmb_status check_options(const qmb_options *o) {
   }
   if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX) || !(o->vel_lag_std <= 1)) return QMB_ERR_MODEL;
   if (!(o->vel_noise_std <= 10)) return QMB_ERR_MODEL; /* m/s: more is no walking robot's */
+  if (!(o->slip_soften_vel >= 1) || !(o->slip_soften_vel <= QMB_R(1e6)) ||
+      !(o->slip_soften_angvel >= 1) || !(o->slip_soften_angvel <= QMB_R(1e6)))
+    return QMB_ERR_MODEL;
   /* the reported covariances' consider terms within what they can mean (a
    * finite but absurd std would square to inf): scales and grades up to 1,
    * angles and angle rates up to pi */

@@ -123,6 +123,7 @@ void qmb_prj_reanchor(const qmb_model *m, qmb_data *d, unsigned mask) {
     if (!(mask & (1u << c))) continue;
     qmb_cm_anchor_set(m, d, c, 0, NULL, NULL);
     d->faults |= QMB_FAULT_SLIP;
+    d->slip_soft[c] = m->opt.slip_soften_time; /* its motion rows softer (contact_vel) */
     qmb_count(&d->count.slips);
   }
 }

@@ -190,31 +190,40 @@ static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
  * skips those zeros. Only the rows from the block starting at row `from`
  * on (the rows before stay as they are); a dropped contact's blocks are
  * decoupled rows of the identity. */
-static void assemble(qmb_data *d, int nblk, int n, int from) {
-  qmb_scratch *s = &d->scratch;
-  qmb_real *A = s->A;
-  /* the block sides at each body, in block order: (head[b], hs[b]) the
-   * first, (nx[k][side], ns[k][side]) the one after block k's side (-1:
-   * none) */
-  signed char head[QMB_MAX_BODIES], hs[QMB_MAX_BODIES], tl[QMB_MAX_BODIES], ts[QMB_MAX_BODIES];
+/* the block sides at each body, in block order: (head[b], hs[b]) the
+ * first, (nx[k][side], ns[k][side]) the one after block k's side (-1:
+ * none) */
+typedef struct {
+  signed char head[QMB_MAX_BODIES], hs[QMB_MAX_BODIES];
   signed char nx[QMB_MAX_BLOCKS][2], ns[QMB_MAX_BLOCKS][2];
-  _Static_assert(QMB_MAX_BLOCKS <= 127, "block indices fit a signed char");
-  for (int b = 0; b < QMB_MAX_BODIES; b++) head[b] = -1;
+} qmb_body_lists;
+_Static_assert(QMB_MAX_BLOCKS <= 127, "block indices fit a signed char");
+
+static void body_lists(const qmb_scratch *s, int nblk, qmb_body_lists *bl) {
+  signed char tl[QMB_MAX_BODIES], ts[QMB_MAX_BODIES];
+  for (int b = 0; b < QMB_MAX_BODIES; b++) bl->head[b] = -1;
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &s->blk[k];
     for (int sk = 0; sk < 2; sk++) {
-      nx[k][sk] = ns[k][sk] = -1;
+      bl->nx[k][sk] = bl->ns[k][sk] = -1;
       if (!own(bk, sk)) continue;
       const int b = bk->body[sk];
-      if (head[b] < 0) {
-        head[b] = (signed char)k, hs[b] = (signed char)sk;
+      if (bl->head[b] < 0) {
+        bl->head[b] = (signed char)k, bl->hs[b] = (signed char)sk;
       } else {
-        nx[(int)tl[b]][(int)ts[b]] = (signed char)k;
-        ns[(int)tl[b]][(int)ts[b]] = (signed char)sk;
+        bl->nx[(int)tl[b]][(int)ts[b]] = (signed char)k;
+        bl->ns[(int)tl[b]][(int)ts[b]] = (signed char)sk;
       }
       tl[b] = (signed char)k, ts[b] = (signed char)sk;
     }
   }
+}
+
+static void assemble(qmb_data *d, int nblk, int n, int from) {
+  qmb_scratch *s = &d->scratch;
+  qmb_real *A = s->A;
+  qmb_body_lists L;
+  body_lists(s, nblk, &L);
   int first_contact = n;
   for (int k = 0; k < s->ncblk; k++) {
     const int r = s->blk[s->cblk[k].blk].row0;
@@ -228,7 +237,7 @@ static void assemble(qmb_data *d, int nblk, int n, int from) {
     int f = bk->row0;
     for (int sk = 0; sk < 2; sk++) {
       if (!own(bk, sk)) continue;
-      const int r = s->blk[(int)head[bk->body[sk]]].row0;
+      const int r = s->blk[(int)L.head[bk->body[sk]]].row0;
       if (r < f) f = r;
     }
     if (bk->contact >= 0 && first_contact < f) f = first_contact;
@@ -248,7 +257,7 @@ static void assemble(qmb_data *d, int nblk, int n, int from) {
       for (int sk = 0; sk < 2; sk++) {
         if (!own(bk, sk)) continue;
         const int b = bk->body[sk];
-        for (int l = head[b], sl = hs[b]; l >= 0 && l <= k;) {
+        for (int l = L.head[b], sl = L.hs[b]; l >= 0 && l <= k;) {
           const qmb_block *bl = &s->blk[l];
           if (!qmb_prj_is_dropped(s, bl)) {
             for (int i = 0; i < bk->nrow; i++) {
@@ -257,8 +266,8 @@ static void assemble(qmb_data *d, int nblk, int n, int from) {
               for (int j = 0; j < jmax; j++) Arow[j] += jdot(bk, sk, i, &bl->G[sl][0][j], 3);
             }
           }
-          const int l2 = nx[l][sl];
-          sl = ns[l][sl];
+          const int l2 = L.nx[l][sl];
+          sl = L.ns[l][sl];
           l = l2;
         }
       }

@@ -696,6 +696,10 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   f |= bias_bound(m, d);
   repair(m, d, &root0);
   qmb_contact_decide(m, d, in, dt, cell_ok);
+  for (int c = 0; c < m->ncontact; c++) {
+    /* a slipped foot's softer motion rows run out (opt.slip_soften_time) */
+    d->slip_soft[c] = d->slip_soft[c] > dt ? d->slip_soft[c] - dt : 0;
+  }
 
   /* 8. outputs */
   qmb_kin_update(m, d, d->enc, dt, 1);

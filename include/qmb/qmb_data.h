@@ -166,6 +166,7 @@ typedef struct qmb_data_ {
   qmb_real anchor_pos[QMB_MAX_CONTACTS][3];  /* world position of the sole point */
   qmb_real anchor_quat[QMB_MAX_CONTACTS][4]; /* world orientation of the sole frame */
   qmb_real swing_time[QMB_MAX_CONTACTS];     /* s the foot's kinematics has said "swing" */
+  qmb_real slip_soft[QMB_MAX_CONTACTS];      /* s left of a slipped foot's softer motion rows */
   qmb_real fsr_zero[QMB_MAX_FSR];            /* N, tracked zero offset of every sensor */
   qmb_real ba_hold;     /* s the accelerometer bias stays frozen (opt.acc_bias_learn_*) */
   qmb_real unsupported; /* s since the last step with a contact */

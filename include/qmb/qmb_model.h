@@ -169,6 +169,10 @@ typedef struct qmb_options_ {
   qmb_real floor_tilt_std;      /* rad: a new foothold's tilt against the other foot's (0: free) */
   qmb_real floor_height_std;    /* m: its height against the other foot's (0: free) */
   qmb_real slip_gate;           /* chi^2 (3 dof) of a contact block above which it slipped */
+  qmb_real slip_soften_vel;     /* a foot that slipped: its zero-velocity rows' compliance times
+                                   this (>= 1; 1: off), as its sole may go on sliding */
+  qmb_real slip_soften_angvel;  /* and its zero-angular-velocity rows' (>= 1): pivoting */
+  qmb_real slip_soften_time;    /* s that lasts after the slip (ended by lift-off; 0: off) */
   /* the frame drift, added to the reported covariances (qmb_get_cov, qmb_get_body; README
    * "Consistency"): what the odometry's systematic errors (link lengths, heading creep) do to
    * the whole estimate, which no constraint sees; it changes no estimate (0: off) */

@@ -212,6 +212,93 @@ START_TEST(test_slip_detected) {
 }
 END_TEST
 
+/* the compliances of contact c's motion rows: linear, angular about the
+ * horizontal axes and about the vertical */
+static void motion_comp(const qmb_model *m, qmb_data *dd, int c, double comp[3]) {
+  int nrow = 0;
+  const int nblk = qmb_constraint_vel(m, dd, &nrow, 0);
+  comp[0] = comp[1] = comp[2] = -1;
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &dd->scratch.blk[k];
+    if (bk->contact != c) continue;
+    if (bk->kind == QMB_KIND_CVEL) {
+      for (int i = 1; i < 3; i++) ck_assert(bk->comp[i] == bk->comp[0]);
+      comp[0] = (double)bk->comp[0];
+    } else if (bk->kind == QMB_KIND_CANG) {
+      ck_assert(bk->comp[1] == bk->comp[0]);
+      comp[1] = (double)bk->comp[0];
+      comp[2] = (double)bk->comp[2];
+    }
+  }
+}
+
+/* a foot that slipped has its motion rows opt.slip_soften_vel and
+ * opt.slip_soften_angvel times softer for opt.slip_soften_time, then as
+ * before; a lift-off ends it; the other foot is untouched; factors of 1 are
+ * the old behaviour */
+START_TEST(test_slip_softens_motion_rows) {
+  TM_BIPED_STANDING(m, d, enc, in);
+  if (_i == 1) m.opt.slip_soften_vel = m.opt.slip_soften_angvel = 1;
+  ck_assert_int_eq(qmb_model_check(&m), QMB_OK);
+  const double nominal[3] = {(double)m.opt.comp_contact_vel, (double)m.opt.comp_contact_angvel,
+                             (double)m.opt.comp_contact_angvel_yaw};
+  const double fv = (double)m.opt.slip_soften_vel, fa = (double)m.opt.slip_soften_angvel;
+  const double f[3] = {
+      (double)(m.opt.slip_soften_vel * m.opt.comp_contact_vel) / nominal[0],
+      (double)(m.opt.slip_soften_angvel * m.opt.comp_contact_angvel) / nominal[1],
+      (double)(m.opt.slip_soften_angvel * m.opt.comp_contact_angvel_yaw) / nominal[2]};
+  ck_assert(_i == 1 || (fv > 1 && fa > 1));
+  for (int k = 0; k < 200; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  double comp[3];
+  motion_comp(&m, &d, 1, comp);
+  for (int i = 0; i < 3; i++) ck_assert(comp[i] == nominal[i]);
+  /* the right foot slides out (as in test_slip_detected) until it slips */
+  qmb_real e[12];
+  qmb_la_copy(e, enc, 12);
+  int k = 0;
+  for (; k < 40 && d.count.slips == 0; k++) {
+    qmb_real r = (qmb_real)(0.08 * (k < 10 ? k / 10.0 : 1.0));
+    qmb_la_copy(e, enc, 12);
+    e[6 + 1] -= r;
+    e[6 + 5] += r;
+    tm_biped_input(&in, e, 30, 30);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  }
+  ck_assert_msg(d.count.slips > 0, "no slip");
+  ck_assert(d.faults & QMB_FAULT_SLIP);
+  motion_comp(&m, &d, 1, comp);
+  for (int i = 0; i < 3; i++)
+    ck_assert_msg(comp[i] == f[i] * nominal[i], "row %d: %.17g, not %.17g", i, comp[i],
+                  f[i] * nominal[i]);
+  motion_comp(&m, &d, 0, comp);
+  for (int i = 0; i < 3; i++) ck_assert(comp[i] == nominal[i]);
+  /* it ends after slip_soften_time (the foot now still where it slid to) */
+  const int n_soft = (int)(m.opt.slip_soften_time / (qmb_real)0.005 + 0.5);
+  for (int j = 0; j < n_soft + 1; j++) {
+    tm_biped_input(&in, e, 30, 30);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    motion_comp(&m, &d, 1, comp);
+    const int soft = comp[1] != nominal[1];
+    if (d.faults & QMB_FAULT_SLIP) break; /* (a slip again: the test restarts nothing) */
+    if (_i == 0 && j < n_soft - 2) ck_assert_msg(soft, "soft ended early at %d", j);
+    if (j == n_soft) ck_assert_msg(!soft, "still soft after %d steps", j);
+  }
+  motion_comp(&m, &d, 1, comp);
+  for (int i = 0; i < 3; i++) ck_assert(comp[i] == nominal[i]);
+  /* a lift-off ends it at once */
+  if (_i == 0) {
+    d.slip_soft[1] = m.opt.slip_soften_time;
+    tm_biped_input(&in, e, 30, 0);
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    ck_assert(!d.contact_active[1]);
+    ck_assert(d.slip_soft[1] == 0);
+  }
+}
+END_TEST
+
 /* 50 steps standing on both loaded feet: both anchored */
 static void stand_loaded(const qmb_model *m, const qmb_real enc[12], qmb_input *in) {
   for (int k = 0; k < 50; k++) {
@@ -533,6 +620,7 @@ int main(void) {
                               {test_zero_tracking_converges, 1},
                               {test_stuck_contact_flagged, 1},
                               {test_slip_detected, 1},
+                              {test_slip_softens_motion_rows, 2},
                               {test_slip_chi2_exact, 3},
                               {test_slip_drop_exact, 1},
                               {test_double_support, 1},

@@ -171,6 +171,21 @@ START_TEST(test_links_sensors_contacts) {
 }
 END_TEST
 
+/* a slipped foot's softer rows (opt.slip_soften_*): factors of at least 1,
+ * a time of at least 0 */
+START_TEST(test_options_slip_soften) {
+  base();
+  EXPECT(QMB_ERR_MODEL, bad.opt.slip_soften_vel = (qmb_real)0.5); /* would stiffen */
+  EXPECT(QMB_ERR_MODEL, bad.opt.slip_soften_vel = (qmb_real)NAN);
+  EXPECT(QMB_ERR_MODEL, bad.opt.slip_soften_angvel = (qmb_real)0.5);
+  EXPECT(QMB_ERR_MODEL, bad.opt.slip_soften_angvel = (qmb_real)INFINITY);
+  EXPECT(QMB_ERR_MODEL, bad.opt.slip_soften_time = -1);
+  EXPECT(QMB_ERR_MODEL, bad.opt.slip_soften_time = (qmb_real)NAN);
+  EXPECT(QMB_OK, bad.opt.slip_soften_vel = bad.opt.slip_soften_angvel = 1);
+  EXPECT(QMB_OK, bad.opt.slip_soften_time = 0);
+}
+END_TEST
+
 START_TEST(test_options) {
   base();
   EXPECT(QMB_ERR_MODEL, bad.opt.dt_min = 0);
@@ -264,10 +279,8 @@ START_TEST(test_defaults) {
 END_TEST
 
 int main(void) {
-  const check_test tests[] = {{test_counts_and_capacities, 1},
-                              {test_bodies_and_joints, 1},
-                              {test_links_sensors_contacts, 1},
-                              {test_options, 1},
-                              {test_defaults, 1}};
+  const check_test tests[] = {{test_counts_and_capacities, 1},  {test_bodies_and_joints, 1},
+                              {test_links_sensors_contacts, 1}, {test_options, 1},
+                              {test_options_slip_soften, 1},    {test_defaults, 1}};
   return CHECK_RUN_TABLE("model", "core", 0, tests);
 }
