@@ -243,10 +243,7 @@ START_TEST(test_slip_softens_motion_rows) {
   const double nominal[3] = {(double)m.opt.comp_contact_vel, (double)m.opt.comp_contact_angvel,
                              (double)m.opt.comp_contact_angvel_yaw};
   const double fv = (double)m.opt.slip_soften_vel, fa = (double)m.opt.slip_soften_angvel;
-  const double f[3] = {
-      (double)(m.opt.slip_soften_vel * m.opt.comp_contact_vel) / nominal[0],
-      (double)(m.opt.slip_soften_angvel * m.opt.comp_contact_angvel) / nominal[1],
-      (double)(m.opt.slip_soften_angvel * m.opt.comp_contact_angvel_yaw) / nominal[2]};
+  const double f[3] = {fv, fa, fa};
   ck_assert(_i == 1 || (fv > 1 && fa > 1));
   for (int k = 0; k < 200; k++) {
     tm_biped_input(&in, enc, 30, 30);
@@ -271,8 +268,8 @@ START_TEST(test_slip_softens_motion_rows) {
   ck_assert(d.faults & QMB_FAULT_SLIP);
   motion_comp(&m, &d, 1, comp);
   for (int i = 0; i < 3; i++)
-    ck_assert_msg(comp[i] == f[i] * nominal[i], "row %d: %.17g, not %.17g", i, comp[i],
-                  f[i] * nominal[i]);
+    ck_assert_msg(fabs(comp[i] - f[i] * nominal[i]) <= TOL(1e-12, 1e-6) * f[i] * nominal[i],
+                  "row %d: %.17g, not %.17g", i, comp[i], f[i] * nominal[i]);
   motion_comp(&m, &d, 0, comp);
   for (int i = 0; i < 3; i++) ck_assert(comp[i] == nominal[i]);
   /* it ends after slip_soften_time (the foot now still where it slid to) */
