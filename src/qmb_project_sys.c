@@ -184,12 +184,6 @@ static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
   return t;
 }
 
-/* A = J Sigma J^T + diag(comp) (lower triangle), n = nrow, lda = n. Blocks
- * couple through a shared body with an own covariance, and contact blocks
- * with each other: row i of A is zero left of first[i]; the factorisation
- * skips those zeros. Only the rows from the block starting at row `from`
- * on (the rows before stay as they are); a dropped contact's blocks are
- * decoupled rows of the identity. */
 /* the block sides at each body, in block order: (head[b], hs[b]) the
  * first, (nx[k][side], ns[k][side]) the one after block k's side (-1:
  * none) */
@@ -219,6 +213,12 @@ static void body_lists(const qmb_scratch *s, int nblk, qmb_body_lists *bl) {
   }
 }
 
+/* A = J Sigma J^T + diag(comp) (lower triangle), n = nrow, lda = n. Blocks
+ * couple through a shared body with an own covariance, and contact blocks
+ * with each other: row i of A is zero left of first[i]; the factorisation
+ * skips those zeros. Only the rows from the block starting at row `from`
+ * on (the rows before stay as they are); a dropped contact's blocks are
+ * decoupled rows of the identity. */
 static void assemble(qmb_data *d, int nblk, int n, int from) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
