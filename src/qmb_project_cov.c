@@ -96,7 +96,8 @@ static void body_information(const qmb_scratch *s, int n, const int *kb, const i
   }
 }
 
-/* N_b -= (N6 M) N6^T, accepted if positive definite */
+/* N_b -= (N6 M) N6^T, accepted if positive definite (its pose block
+ * decides: qmb_accept_cov_pose) */
 static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]) {
   qmb_scratch *s = &d->scratch;
   /* X = N6 M, then N_b - X N6^T (upper triangle, mirrored) */
@@ -118,7 +119,7 @@ static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]
     }
   }
   qmb_la_mirror(Pn, NX);
-  qmb_accept_cov(m, d, b, Pn);
+  qmb_accept_cov_pose(m, d, b, Pn);
 }
 
 /* the blocks of kb, sb that are not a slipped contact's (theirs are zero

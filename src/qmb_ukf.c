@@ -42,21 +42,46 @@ int qmb_state_finite(const qmb_state *x) {
          qmb_la_finite(x->w, 3);
 }
 
-int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn) {
+/* Nn if positive definite after the floors and the hygiene (which keep a
+ * positive definite matrix so: a diagonal raised, rows and columns scaled) */
+static int accept_checked(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn, int pd) {
   for (int r = 0; r < NX; r++) {
     if (!(Nn[r * NX + r] > m->opt.var_min)) Nn[r * NX + r] = m->opt.var_min;
   }
   if (qmb_cov_hygiene(&m->opt, Nn)) d->body_faults[b] |= QMB_FAULT_COV_CLAMP;
-  qmb_real L[NX * NX];
-  qmb_la_copy(L, Nn, NX * NX);
-  /* (hygiene mirrored the upper triangle; a NaN or Inf in it fails the
-   * factorisation) */
-  if (qmb_la_chol(L, NX, NX, NULL) != 0) {
-    d->body_faults[b] |= QMB_FAULT_UPDATE;
-    return 0;
+  if (!pd) {
+    qmb_real L[NX * NX];
+    qmb_la_copy(L, Nn, NX * NX);
+    /* (hygiene mirrored the upper triangle; a NaN or Inf in it fails the
+     * factorisation) */
+    if (qmb_la_chol(L, NX, NX, NULL) != 0) {
+      d->body_faults[b] |= QMB_FAULT_UPDATE;
+      return 0;
+    }
   }
   qmb_la_copy(d->N[b], Nn, NX * NX);
   return 1;
+}
+
+int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn) {
+  return accept_checked(m, d, b, Nn, 0);
+}
+
+/* Nn = N - N E M E^T N (E: the first six columns of the identity; N = N_b
+ * positive definite, M symmetric) is positive definite iff its leading
+ * 6 x 6 block N66 - N66 M N66 is: Nn = N^1/2 (I - N^1/2 E M E^T N^1/2)
+ * N^1/2, and the eigenvalues of N^1/2 E M E^T N^1/2 other than zero are
+ * those of N66^1/2 M N66^1/2, so both factors in the middle are positive
+ * definite together (the velocities' covariance given the pose is N's).
+ * A 6 x 6 factorisation of the update as it came (every entry finite)
+ * decides, then the floors and the hygiene; if it fails, the whole matrix
+ * after them, as qmb_accept_cov (an eighth of its products when it holds:
+ * 3 % of a nao step on the Geode estimate) */
+int qmb_accept_cov_pose(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn) {
+  qmb_real L[6 * NX];
+  qmb_la_copy(L, Nn, 6 * NX);
+  const int pd = qmb_la_finite_upper(Nn, NX) && qmb_la_chol(L, 6, NX, NULL) == 0;
+  return accept_checked(m, d, b, Nn, pd);
 }
 
 /* accept a new state and own covariance for body b if both are sane */

@@ -302,6 +302,74 @@ START_TEST(test_accept_cov) {
 }
 END_TEST
 
+/* an update of the pose's information, Nn = N - N6 M N6^T: its leading
+ * 6 x 6 block decides (qmb_accept_cov_pose). M = L^-T D L^-1 with N66 =
+ * L L^T gives Nn66 = L (I - D) L^T, so Nn is positive definite iff every
+ * entry of D is below 1: 0.98 is accepted (0), 1.02 refused with
+ * QMB_FAULT_UPDATE and the old covariance kept (1), both as qmb_accept_cov
+ * decides on the same matrix and with its result; a NaN among the
+ * velocities is refused (2); no information changes nothing (3) */
+START_TEST(test_accept_cov_pose) {
+  rng_t r = {29};
+  qmb_model m;
+  two_bodies_reset(&m, &r);
+  qmb_real N[144], L[36], Nn[144], Nf[144], N0[144];
+  rng_spd(&r, N, 12, 0.1, 1e-3);
+  qmb_la_copy(d.N[1], N, 144);
+  qmb_la_copy(N0, N, 144);
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) L[i * 6 + j] = N[i * 12 + j];
+  }
+  ck_assert_int_eq(qmb_la_chol(L, 6, 6, NULL), 0);
+  /* Li = L^-1 (column by column), M = Li^T D Li */
+  double Li[36], M[36];
+  for (int c = 0; c < 6; c++) {
+    qmb_real e[6] = {0};
+    e[c] = 1;
+    qmb_la_fwd_subst(L, 6, 6, e, 0);
+    for (int i = 0; i < 6; i++) Li[i * 6 + c] = e[i];
+  }
+  const double dmax = _i == 1 ? 1.02 : 0.98;
+  const double D[6] = {0.3, -2,  0.5, 0.1,
+                       0,   dmax}; /* dmax last: every smaller leading block is positive definite */
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j < 6; j++) {
+      double t = 0;
+      for (int k = 0; k < 6; k++) t += Li[k * 6 + i] * D[k] * Li[k * 6 + j];
+      M[i * 6 + j] = _i == 3 ? 0 : t;
+    }
+  }
+  for (int i = 0; i < 12; i++) {
+    for (int j = 0; j < 12; j++) {
+      double t = 0;
+      for (int p = 0; p < 6; p++) {
+        for (int q = 0; q < 6; q++) t += (double)N[i * 12 + p] * M[p * 6 + q] * N[j * 12 + q];
+      }
+      Nn[i * 12 + j] = (qmb_real)(N[i * 12 + j] - t);
+    }
+  }
+  if (_i == 2) Nn[8 * 12 + 10] = (qmb_real)NAN;
+  /* the whole matrix's check, for comparison */
+  qmb_la_copy(Nf, Nn, 144);
+  const int full = qmb_accept_cov(&m, &d, 1, Nf);
+  qmb_real Nfull[144];
+  qmb_la_copy(Nfull, d.N[1], 144);
+  qmb_la_copy(d.N[1], N0, 144);
+  d.body_faults[1] = 0;
+  const int got = qmb_accept_cov_pose(&m, &d, 1, Nn);
+  ck_assert_int_eq(got, _i == 0 || _i == 3);
+  ck_assert_int_eq(got, full);
+  ck_assert(memcmp(d.N[1], Nfull, sizeof Nfull) == 0);
+  if (got) {
+    ck_assert(!(d.body_faults[1] & QMB_FAULT_UPDATE));
+  } else {
+    ck_assert(d.body_faults[1] & QMB_FAULT_UPDATE);
+    ck_assert(memcmp(d.N[1], N0, sizeof N0) == 0);
+  }
+  if (_i == 3) ck_assert(memcmp(d.N[1], N, sizeof N) == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_partitioned_matches_full, 8},
                               {test_first_order_matches_ukf, 2},
@@ -309,6 +377,7 @@ int main(void) {
                               {test_predict_refuses_broken_covariance, 1},
                               {test_state_finite, 1},
                               {test_predict_refuses_overflow, 2},
-                              {test_accept_cov, 3}};
+                              {test_accept_cov, 3},
+                              {test_accept_cov_pose, 4}};
   return CHECK_RUN_TABLE("ukf", "core", 0, tests);
 }
