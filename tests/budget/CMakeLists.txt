@@ -16,31 +16,33 @@
 set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step (ms)")
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
 # the bound of the iteration limit (opt.max_iter = 2, opt.max_lin = 1: one
-# linearised solve and one chord step), a target: 4.12 ms measured (met), and
-# 4.39 with the slip path on every step (met; also held at that + 5 %, 4.7,
+# linearised solve and one chord step), a target: 4.03 ms measured (met), and
+# 4.30 with the slip path on every step (met; also held at that + 5 %, 4.5,
 # so that the slip path's work cannot grow back unseen: 4.91 when the
 # covariance updates still ran over a slipped contact's rows); missed
 # targets, held at the measured value + 10 % (recorded walk unless named;
 # Geode build -O3, port/toolchain-geode.cmake): all branches mispredicted
-# 5.33, cold and all mispredicted at once 5.83; cold caches 4.35 and a
-# bimodal predictor's mispredictions 4.03 (met)
+# 5.21, cold and all mispredicted at once 5.71; cold caches 4.26 and a
+# bimodal predictor's mispredictions 3.93 (met). Before the body update's
+# 6 x 6 check (qmb_accept_cov_pose): worst 3.86, bound 4.12, 4.39 with slips
 set(QMB_BUDGET_GEODE_BOUND_MS 5.0 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
-set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 4.7 CACHE STRING "nao: the same and every foot slipped (ms)")
+set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 4.5 CACHE STRING "nao: the same and every foot slipped (ms)")
 set(QMB_BUDGET_GEODE_BPRED_MS 5.0 CACHE STRING "nao: worst step, bimodal predictor's misses (ms)")
 set(QMB_BUDGET_GEODE_COLD_MS 5.0 CACHE STRING "nao: worst step, caches cold (ms)")
-set(QMB_BUDGET_GEODE_BRANCH_MS 5.9 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
-set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.4 CACHE STRING "nao: worst step, all of the above (ms)")
-# nao_full: worst 5.05 ms, bound 5.46, cold 5.62
-set(QMB_BUDGET_FULL_WORST_MS 5.55 CACHE STRING "nao_full: worst step (ms)")
-set(QMB_BUDGET_FULL_BOUND_MS 6.0 CACHE STRING "nao_full: forced-iteration bound (ms)")
-set(QMB_BUDGET_FULL_COLD_MS 6.2 CACHE STRING "nao_full: worst step, caches cold (ms)")
+set(QMB_BUDGET_GEODE_BRANCH_MS 5.75 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
+set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.3 CACHE STRING "nao: worst step, all of the above (ms)")
+# nao_full: worst 4.87 ms, bound 5.29, cold 5.45 (5.05, 5.46, 5.62 before the
+# 6 x 6 check)
+set(QMB_BUDGET_FULL_WORST_MS 5.4 CACHE STRING "nao_full: worst step (ms)")
+set(QMB_BUDGET_FULL_BOUND_MS 5.8 CACHE STRING "nao_full: forced-iteration bound (ms)")
+set(QMB_BUDGET_FULL_COLD_MS 6.0 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
-# worst 4.21 / 4.25 ms, bound 4.21 / 4.25, with slips 4.40 / 4.40 (also held
-# at + 5 %, as above) and cold 4.72 / 4.76 (met: the 5 ms target; 4.49 / 4.50,
+# worst 4.11 / 4.16 ms, bound 4.11 / 4.16, with slips 4.31 / 4.31 (also held
+# at + 5 %, as above) and cold 4.63 / 4.67 (met: the 5 ms target; 4.49 / 4.50,
 # 4.92 and 4.99 / 5.00 before the slipped rows left the covariance updates)
 set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
-set(QMB_BUDGET_REAL_BOUND_SLIP_MS 4.7 CACHE STRING "nao, realistic walk and collision: with slips")
+set(QMB_BUDGET_REAL_BOUND_SLIP_MS 4.55 CACHE STRING "nao, realistic walk and collision: with slips")
 set(QMB_BUDGET_REAL_COLD_MS 5.0 CACHE STRING "nao, realistic walk and collision: cold (ms)")
 # host: nao's median step over the leg odometry's (measured 9.1-11.4) and over
 # the one-body UKF's (5.0-6.2); wall-clock, so generous
