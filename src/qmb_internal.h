@@ -83,7 +83,8 @@ int qmb_cov_hygiene(const qmb_options *o, qmb_real P[QMB_NX * QMB_NX]);
  * keep the old one, flag QMB_FAULT_UPDATE); returns 1 if accepted */
 int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn);
 /* the same for Nn = N_b - N6 M N6^T, an update of the pose's information
- * (N6: N_b's first six columns): its leading 6 x 6 block decides */
+ * (N6: N_b's first six columns; the upper triangle counts): its leading
+ * 6 x 6 block decides */
 int qmb_accept_cov_pose(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn);
 int qmb_state_finite(const qmb_state *x);
 

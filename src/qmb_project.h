@@ -31,6 +31,16 @@ void qmb_prj_jsj_times(qmb_data *d, int nblk, int n, const qmb_real *lam, qmb_re
 int qmb_prj_motion_solve(const qmb_model *m, qmb_data *d, int nblk, int nrow);
 
 /* --- qmb_project_cov.c: the covariance updates ----------------------------- */
+/* the block sides at each body, in block order: (head[b], hs[b]) the
+ * first, (nx[k][side], ns[k][side]) the one after block k's side (-1:
+ * none) */
+typedef struct {
+  signed char head[QMB_MAX_BODIES], hs[QMB_MAX_BODIES];
+  signed char nx[QMB_MAX_BLOCKS][2], ns[QMB_MAX_BLOCKS][2];
+} qmb_body_lists;
+_Static_assert(QMB_MAX_BLOCKS <= 127, "block indices fit a signed char");
+void qmb_prj_body_lists(const qmb_scratch *s, int nblk, qmb_body_lists *bl);
+
 /* every body's own part: N_b -= G_b A^-1 G_b^T */
 void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n);
 /* the common mode: Pc -= Gc A^-1 Gc^T (the last use of A in a projection) */

@@ -100,7 +100,7 @@ static void body_information(const qmb_scratch *s, int n, const int *kb, const i
  * decides: qmb_accept_cov_pose) */
 static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]) {
   qmb_scratch *s = &d->scratch;
-  /* X = N6 M, then N_b - X N6^T (upper triangle, mirrored) */
+  /* X = N6 M, then N_b - X N6^T (upper triangle) */
   const qmb_real *N = d->N[b];
   qmb_real X[NX][6];
   for (int r = 0; r < NX; r++) {
@@ -118,8 +118,7 @@ static void body_update(const qmb_model *m, qmb_data *d, int b, qmb_real M[6][6]
       Pn[r * NX + c] = N[r * NX + c] - t;
     }
   }
-  qmb_la_mirror(Pn, NX);
-  qmb_accept_cov_pose(m, d, b, Pn);
+  qmb_accept_cov_pose(m, d, b, Pn); /* (its upper triangle) */
 }
 
 /* the blocks of kb, sb that are not a slipped contact's (theirs are zero
@@ -145,12 +144,15 @@ static int kept(const qmb_scratch *s, int *kb, int *sb, int nk) {
 void qmb_prj_cov_update_bodies(const qmb_model *m, qmb_data *d, int nblk, int n) {
   qmb_scratch *s = &d->scratch;
   inverse(d, n, 0);
+  qmb_body_lists L;
+  qmb_prj_body_lists(s, nblk, &L);
   for (int b = 1; b < m->nbody; b++) {
     int kb[QMB_MAX_BLOCKS], sb[QMB_MAX_BLOCKS], nk = 0;
-    for (int k = 0; k < nblk; k++) {
-      for (int side = 0; side < 2; side++) {
-        if (s->blk[k].body[side] == b) kb[nk] = k, sb[nk++] = side;
-      }
+    for (int k = L.head[b], sk = L.hs[b]; k >= 0;) {
+      kb[nk] = k, sb[nk++] = sk;
+      const int k2 = L.nx[k][sk];
+      sk = L.ns[k][sk];
+      k = k2;
     }
     if (s->drop) nk = kept(s, kb, sb, nk);
     if (nk == 0) continue; /* body not constrained */

@@ -184,16 +184,7 @@ static qmb_real upu(const qmb_block *bk, const qmb_cblock *ck, const qmb_unz *z,
   return t;
 }
 
-/* the block sides at each body, in block order: (head[b], hs[b]) the
- * first, (nx[k][side], ns[k][side]) the one after block k's side (-1:
- * none) */
-typedef struct {
-  signed char head[QMB_MAX_BODIES], hs[QMB_MAX_BODIES];
-  signed char nx[QMB_MAX_BLOCKS][2], ns[QMB_MAX_BLOCKS][2];
-} qmb_body_lists;
-_Static_assert(QMB_MAX_BLOCKS <= 127, "block indices fit a signed char");
-
-static void body_lists(const qmb_scratch *s, int nblk, qmb_body_lists *bl) {
+void qmb_prj_body_lists(const qmb_scratch *s, int nblk, qmb_body_lists *bl) {
   signed char tl[QMB_MAX_BODIES], ts[QMB_MAX_BODIES];
   for (int b = 0; b < QMB_MAX_BODIES; b++) bl->head[b] = -1;
   for (int k = 0; k < nblk; k++) {
@@ -223,7 +214,7 @@ static void assemble(qmb_data *d, int nblk, int n, int from) {
   qmb_scratch *s = &d->scratch;
   qmb_real *A = s->A;
   qmb_body_lists L;
-  body_lists(s, nblk, &L);
+  qmb_prj_body_lists(s, nblk, &L);
   int first_contact = n;
   for (int k = 0; k < s->ncblk; k++) {
     const int r = s->blk[s->cblk[k].blk].row0;

@@ -73,14 +73,17 @@ int qmb_accept_cov(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn) {
  * N^1/2, and the eigenvalues of N^1/2 E M E^T N^1/2 other than zero are
  * those of N66^1/2 M N66^1/2, so both factors in the middle are positive
  * definite together (the velocities' covariance given the pose is N's).
- * A 6 x 6 factorisation of the update as it came (every entry finite)
+ * A 6 x 6 factorisation of the update as it came (its upper triangle, as
+ * the hygiene's; every entry finite)
  * decides, then the floors and the hygiene; if it fails, the whole matrix
  * after them, as qmb_accept_cov (an eighth of its products when it holds:
  * 3 % of a nao step on the Geode estimate) */
 int qmb_accept_cov_pose(const qmb_model *m, qmb_data *d, int b, qmb_real *Nn) {
-  qmb_real L[6 * NX];
-  qmb_la_copy(L, Nn, 6 * NX);
-  const int pd = qmb_la_finite_upper(Nn, NX) && qmb_la_chol(L, 6, NX, NULL) == 0;
+  qmb_real L[6 * 6]; /* the pose block's lower triangle, from Nn's upper one */
+  for (int i = 0; i < 6; i++) {
+    for (int j = 0; j <= i; j++) L[i * 6 + j] = Nn[j * NX + i];
+  }
+  const int pd = qmb_la_finite_upper(Nn, NX) && qmb_la_chol(L, 6, 6, NULL) == 0;
   return accept_checked(m, d, b, Nn, pd);
 }
 

@@ -22,7 +22,7 @@ set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step"
 # covariance updates still ran over a slipped contact's rows); missed
 # targets, held at the measured value + 10 % (recorded walk unless named;
 # Geode build -O3, port/toolchain-geode.cmake): all branches mispredicted
-# 5.21, cold and all mispredicted at once 5.71; cold caches 4.26 and a
+# 5.20, cold and all mispredicted at once 5.69; cold caches 4.26 and a
 # bimodal predictor's mispredictions 3.93 (met). Before the body update's
 # 6 x 6 check (qmb_accept_cov_pose): worst 3.86, bound 4.12, 4.39 with slips
 set(QMB_BUDGET_GEODE_BOUND_MS 5.0 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
@@ -31,7 +31,7 @@ set(QMB_BUDGET_GEODE_BPRED_MS 5.0 CACHE STRING "nao: worst step, bimodal predict
 set(QMB_BUDGET_GEODE_COLD_MS 5.0 CACHE STRING "nao: worst step, caches cold (ms)")
 set(QMB_BUDGET_GEODE_BRANCH_MS 5.75 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
 set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.3 CACHE STRING "nao: worst step, all of the above (ms)")
-# nao_full: worst 4.87 ms, bound 5.29, cold 5.45 (5.05, 5.46, 5.62 before the
+# nao_full: worst 4.87 ms, bound 5.28, cold 5.44 (5.05, 5.46, 5.62 before the
 # 6 x 6 check)
 set(QMB_BUDGET_FULL_WORST_MS 5.4 CACHE STRING "nao_full: worst step (ms)")
 set(QMB_BUDGET_FULL_BOUND_MS 5.8 CACHE STRING "nao_full: forced-iteration bound (ms)")
@@ -44,6 +44,19 @@ set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
 set(QMB_BUDGET_REAL_BOUND_SLIP_MS 4.55 CACHE STRING "nao, realistic walk and collision: with slips")
 set(QMB_BUDGET_REAL_COLD_MS 5.0 CACHE STRING "nao, realistic walk and collision: cold (ms)")
+# the figures of the README's table whose target is met (or that have none),
+# held at their measured value + 10 % as well, so that a regression fails
+# before it reaches the target: nao, recorded walk, median 2.74 ms, worst
+# 3.76, bound 4.03, cold 4.26, bimodal 3.93, instructions 570,466 / 772,248 /
+# 819,813 (median / worst / bound); nao_full median 3.84, with slips 5.65,
+# bimodal 5.09, instructions 791,355 / 994,827 / 1,068,332; the realistic walk
+# and the collision worst and bound 4.11 / 4.16 ms
+set(QMB_BUDGET_HOLD_NAO "geode_ms_median=3.0;geode_ms_worst=4.15;geode_ms_bound=4.45;geode_ms_worst_cold=4.7;geode_ms_worst_bpred=4.35;instr_median=628000;instr_worst=850000;instr_bound=902000"
+    CACHE STRING "nao, recorded walk: the measured figures + 10 % (KEY=LIMIT list)")
+set(QMB_BUDGET_HOLD_FULL "geode_ms_median=4.25;geode_ms_bound_slip=6.25;geode_ms_worst_bpred=5.6;instr_median=875000;instr_worst=1098000;instr_bound=1179000"
+    CACHE STRING "nao_full, recorded walk: the measured figures + 10 % (KEY=LIMIT list)")
+set(QMB_BUDGET_HOLD_REAL "geode_ms_worst=4.6;geode_ms_bound=4.6"
+    CACHE STRING "nao, realistic walk and collision: the measured figures + 10 % (KEY=LIMIT list)")
 # host: nao's median step over the leg odometry's (measured 9.1-11.4) and over
 # the one-body UKF's (5.0-6.2); wall-clock, so generous
 set(QMB_BUDGET_RATIO_LEGODO 20 CACHE STRING "nao: host median / leg odometry's")
@@ -75,6 +88,12 @@ if(QMB_BENCH)
 endif()
 
 if(QMB_BENCH AND QMB_GEODE_RUN)
+  foreach(h NAO FULL REAL)
+    set(hold_${h})
+    foreach(c ${QMB_BUDGET_HOLD_${h}})
+      list(APPEND hold_${h} --check ${c})
+    endforeach()
+  endforeach()
   # the target: warm caches, the recorded walk, the worst step and its x87
   # latency range (add/mul 3/4 .. 6/11 cycles: the high end)
   add_test(NAME budget_geode_nao_worst
@@ -89,12 +108,14 @@ if(QMB_BENCH AND QMB_GEODE_RUN)
             --check geode_ms_worst_cold=${QMB_BUDGET_GEODE_COLD_MS}
             --check geode_ms_worst_branch=${QMB_BUDGET_GEODE_BRANCH_MS}
             --check geode_ms_worst_bpred=${QMB_BUDGET_GEODE_BPRED_MS}
-            --check geode_ms_worst_pessimistic=${QMB_BUDGET_GEODE_PESSIMISTIC_MS})
+            --check geode_ms_worst_pessimistic=${QMB_BUDGET_GEODE_PESSIMISTIC_MS}
+            ${hold_NAO})
   add_test(NAME budget_geode_nao_full
     COMMAND ${QMB_BENCH} --models nao_full --no-host --quiet --check-models nao_full
             --check geode_ms_worst=${QMB_BUDGET_FULL_WORST_MS}
             --check geode_ms_bound=${QMB_BUDGET_FULL_BOUND_MS}
-            --check geode_ms_worst_cold=${QMB_BUDGET_FULL_COLD_MS})
+            --check geode_ms_worst_cold=${QMB_BUDGET_FULL_COLD_MS}
+            ${hold_FULL})
   foreach(w regress_walk bench_collision)
     add_test(NAME budget_geode_nao_${w}
       COMMAND ${QMB_BENCH} --models nao --no-host --quiet --check-models nao
@@ -102,7 +123,8 @@ if(QMB_BENCH AND QMB_GEODE_RUN)
               --check geode_ms_worst=${QMB_BUDGET_REAL_WORST_MS}
               --check geode_ms_bound=${QMB_BUDGET_REAL_BOUND_MS}
               --check geode_ms_bound_slip=${QMB_BUDGET_REAL_BOUND_SLIP_MS}
-              --check geode_ms_worst_cold=${QMB_BUDGET_REAL_COLD_MS})
+              --check geode_ms_worst_cold=${QMB_BUDGET_REAL_COLD_MS}
+              ${hold_REAL})
   endforeach()
   set_tests_properties(budget_geode_nao_worst budget_geode_nao_bounds budget_geode_nao_full
                        budget_geode_nao_regress_walk budget_geode_nao_bench_collision
