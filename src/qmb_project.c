@@ -179,14 +179,17 @@ static int relinearize(const qmb_model *m, qmb_data *d, int nblk, int nrow, int 
 }
 
 /* a chord iteration, rhs = -C(x_j) + J Sigma J^T lambda_{j-1}, solved with
- * the last factor; 0 on success */
+ * the last factor; 0 on success. The last solve had (J Sigma J^T +
+ * diag(comp)) lambda = rhs, so J Sigma J^T lambda = rhs - comp lambda
+ * (to the solve's rounding: no product with the factor) */
 static int chord(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   qmb_scratch *s = &d->scratch;
-  qmb_real jl[QMB_MAX_ROWS];
-  qmb_prj_jsj_times(d, nblk, nrow, s->lam, jl);
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
-    for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = jl[bk->row0 + i] - bk->c[i];
+    for (int i = 0; i < bk->nrow; i++) {
+      const int r = bk->row0 + i;
+      bk->rhs[i] = (s->rhs_solved[r] - s->comp_solved[r] * s->lam[r]) - bk->c[i];
+    }
   }
   return qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc);
 }

@@ -24,8 +24,6 @@ int qmb_prj_linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow);
  * again, with the blocks as they are now (a dropped contact's rows
  * decoupled); the rows before are kept. 0 on success */
 int qmb_prj_refactor(const qmb_model *m, qmb_data *d, int nblk, int n, int from);
-/* out = J0 Sigma J0^T lam from the factor in s->A (the chord iterations) */
-void qmb_prj_jsj_times(qmb_data *d, int nblk, int n, const qmb_real *lam, qmb_real *out);
 /* the motion system of the current blocks, factored and solved; 0 on
  * success */
 int qmb_prj_motion_solve(const qmb_model *m, qmb_data *d, int nblk, int nrow);

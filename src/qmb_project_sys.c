@@ -313,7 +313,11 @@ int qmb_prj_solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*d
                   qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
-    for (int i = 0; i < s->blk[k].nrow; i++) s->lam[s->blk[k].row0 + i] = s->blk[k].rhs[i];
+    const qmb_block *bk = &s->blk[k];
+    for (int i = 0; i < bk->nrow; i++) {
+      s->lam[bk->row0 + i] = s->rhs_solved[bk->row0 + i] = bk->rhs[i];
+      s->comp_solved[bk->row0 + i] = bk->comp[i];
+    }
   }
   qmb_la_chol_solve_env(s->A, n, QMB_LA_PACKED, s->first, s->rdiag, s->lam);
   if (!qmb_la_finite(s->lam, n)) return -1;
@@ -430,29 +434,6 @@ int qmb_prj_linearize(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   assemble(d, nblk, nrow, 0);
   return factor(m, d, nrow, 0) != 0 || qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc) != 0 ? -1
                                                                                              : 0;
-}
-
-/* A0 lambda - alpha lambda with A0 = L L^T (the factor in s->A): the
- * J0 Sigma J0^T lambda of the chord iterations */
-void qmb_prj_jsj_times(qmb_data *d, int nblk, int n, const qmb_real *lam, qmb_real *out) {
-  qmb_scratch *s = &d->scratch;
-  qmb_real t[QMB_MAX_ROWS];
-  /* t = L^T lam, then out = L t (row by row of L, on the envelope) */
-  qmb_la_zero(t, n);
-  for (int i = 0; i < n; i++) {
-    const qmb_real *ri = s->A + AT(i, 0);
-    for (int k = s->first[i]; k <= i; k++) t[k] += ri[k] * lam[i];
-  }
-  for (int i = 0; i < n; i++) {
-    const qmb_real *ri = s->A + AT(i, 0);
-    qmb_real u = 0;
-    for (int k = s->first[i]; k <= i; k++) u += ri[k] * t[k];
-    out[i] = u;
-  }
-  for (int k = 0; k < nblk; k++) {
-    const qmb_block *bk = &s->blk[k];
-    for (int i = 0; i < bk->nrow; i++) out[bk->row0 + i] -= bk->comp[i] * lam[bk->row0 + i];
-  }
 }
 
 /* the motion system of the current blocks, factored and solved; 0 on
