@@ -114,9 +114,30 @@ static void anchor(const qmb_model *m, const qmb_data *d, int b, const qmb_real 
 /* hinge chain of joint jt at the current state: the world orientation of
  * the joint frame before hinge k, for every k (qpre[k]), the free angle of
  * an unmeasured hinge (index *ufree, -1 if none) */
-static void joint_chain(const qmb_joint *jt, const qmb_data *d,
+void qmb_hinge_cache_clear(qmb_data *d) {
+  for (int j = 0; j < QMB_MAX_JOINTS; j++) {
+    for (int k = 0; k < QMB_MAX_HINGES; k++) d->scratch.hinge_q[j][k].ok = 0;
+  }
+}
+
+/* hinge k of joint j, measured (qmb_model_check: at most one hinge of a
+ * joint is not), turned by its encoder's angle: made again only when the
+ * encoder reads differently (bit for bit: the same reading gives the same
+ * rotation) */
+static const qmb_real *hinge_quat(qmb_data *d, const qmb_joint *jt, int j, int k) {
+  const qmb_hinge *h = &jt->hinge[k];
+  qmb_hinge_q *c = &d->scratch.hinge_q[j][k];
+  if (!c->ok || memcmp(&c->enc, &d->enc[h->encoder], sizeof c->enc) != 0) {
+    qmb_quat_axis_angle(c->q, h->axis, qmb_hinge_angle(h, d->enc));
+    c->enc = d->enc[h->encoder];
+    c->ok = 1;
+  }
+  return c->q;
+}
+
+static void joint_chain(const qmb_model *m, const qmb_joint *jt, qmb_data *d,
                         qmb_real qpre[QMB_MAX_HINGES + 1][4], int *ufree, qmb_real *free_angle) {
-  const qmb_real *enc = d->enc;
+  const int jj = (int)(jt - m->joint);
   *ufree = -1;
   *free_angle = 0;
   for (int k = 0; k < jt->nhinge; k++) {
@@ -126,15 +147,11 @@ static void joint_chain(const qmb_joint *jt, const qmb_data *d,
     /* twist of the hinge that explains the current relative rotation:
      * M = (q_a q_p H_1..H_{k-1})^-1 q_b q_c (H_{k+1}..H_n)^-1 */
     int f = *ufree;
-    qmb_real ql[4], qr[4] = {1, 0, 0, 0}, hq[4], M[4], t[4];
+    qmb_real ql[4], qr[4] = {1, 0, 0, 0}, M[4], t[4];
     qmb_quat_mul(ql, d->x[jt->parent].q, jt->quat_parent);
-    for (int k = 0; k < f; k++) {
-      qmb_quat_axis_angle(hq, jt->hinge[k].axis, qmb_hinge_angle(&jt->hinge[k], enc));
-      qmb_quat_mul(ql, ql, hq);
-    }
-    for (int k = f + 1; k < jt->nhinge; k++) {
-      qmb_quat_axis_angle(hq, jt->hinge[k].axis, qmb_hinge_angle(&jt->hinge[k], enc));
-      qmb_quat_mul(qr, qr, hq);
+    for (int k = 0; k < f && k < QMB_MAX_HINGES; k++) qmb_quat_mul(ql, ql, hinge_quat(d, jt, jj, k));
+    for (int k = f + 1; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
+      qmb_quat_mul(qr, qr, hinge_quat(d, jt, jj, k));
     }
     qmb_quat_mul(t, d->x[jt->child].q, jt->quat_child);
     qmb_quat_mul_conj(t, t, qr);
@@ -146,10 +163,13 @@ static void joint_chain(const qmb_joint *jt, const qmb_data *d,
   /* nhinge <= QMB_MAX_HINGES (qmb_model_check); the bound is repeated so
    * the compiler can see the array stays in range */
   for (int k = 0; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
-    const qmb_hinge *h = &jt->hinge[k];
-    qmb_real th = h->encoder >= 0 ? qmb_hinge_angle(h, enc) : *free_angle, hq[4];
-    qmb_quat_axis_angle(hq, h->axis, th);
-    qmb_quat_mul(qpre[k + 1], qpre[k], hq);
+    if (jt->hinge[k].encoder >= 0) {
+      qmb_quat_mul(qpre[k + 1], qpre[k], hinge_quat(d, jt, jj, k));
+    } else {
+      qmb_real hq[4];
+      qmb_quat_axis_angle(hq, jt->hinge[k].axis, *free_angle);
+      qmb_quat_mul(qpre[k + 1], qpre[k], hq);
+    }
   }
 }
 
@@ -183,7 +203,7 @@ static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
     int a = jt->parent, b = jt->child;
     qmb_real qpre[QMB_MAX_HINGES + 1][4], fa, ra[3], rb[3];
     int uf;
-    joint_chain(jt, d, qpre, &uf, &fa);
+    joint_chain(m, jt, d, qpre, &uf, &fa);
     joint_anchor(m, d, jt, qpre, ra, NULL);
     anchor(m, d, b, jt->pos_child, rb);
 
@@ -283,7 +303,7 @@ static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
     const qmb_state *xa = &d->x[a], *xb = &d->x[b];
     qmb_real qpre[QMB_MAX_HINGES + 1][4], fa, ra[3], rb[3], wa[3], wb[3], down[QMB_MAX_HINGES][3];
     int uf;
-    joint_chain(jt, d, qpre, &uf, &fa);
+    joint_chain(m, jt, d, qpre, &uf, &fa);
     joint_anchor(m, d, jt, qpre, ra, down);
     anchor(m, d, b, jt->pos_child, rb);
     qmb_v3_cross(wa, xa->w, ra);

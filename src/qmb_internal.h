@@ -178,6 +178,9 @@ enum {
 };
 /* position blocks (joint position, joint orientation, contact anchor pose)
  * at the current state; returns the number of blocks, rows in *nrow */
+/* forget the hinges' rotations kept from the last step (every qmb_step
+ * and qmb_reset: the model may not be the last step's) */
+void qmb_hinge_cache_clear(qmb_data *d);
 int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow);
 /* motion blocks (joint linear / angular velocity, foot at rest), the
  * contacts in skip (bit c) left out */

@@ -666,6 +666,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   d->min_pivot = 1;
   d->iter = 0;
   for (int b = 0; b < m->nbody; b++) d->body_faults[b] = 0;
+  qmb_hinge_cache_clear(d);
   const qmb_state root0 = d->x[0];
 
   /* 1. input */

@@ -55,6 +55,13 @@ typedef struct qmb_block_ {
   qmb_real comp[3];       /* compliance added on the diagonal */
 } qmb_block;
 
+/* a hinge's rotation by its encoder's angle (internal scratch) */
+typedef struct qmb_hinge_q_ {
+  qmb_real enc; /* the encoder reading q was made from */
+  qmb_real q[4];
+  int ok;
+} qmb_hinge_q;
+
 /* the common-mode columns of a contact block: U = dC / d(common state)
  * (root columns and the anchor's own), Gc = Pc U^T (internal scratch) */
 typedef struct qmb_cblock_ {
@@ -99,6 +106,11 @@ typedef struct qmb_scratch_ {
   qmb_real dc[QMB_NC]; /* common-mode displacement from the step's start */
   qmb_real dc_prev[QMB_NC];
   qmb_real Pn[QMB_NX * QMB_NX]; /* a body's updated covariance before acceptance */
+  /* every hinge's rotation by its encoder's angle (qmb_constraint.c), kept
+   * for the reading it was made from: the step's constraint evaluations
+   * turn the hinges by the same angles, so sin and cos are taken once a
+   * step; qmb_step and qmb_reset clear it (the model may differ) */
+  qmb_hinge_q hinge_q[QMB_MAX_JOINTS][QMB_MAX_HINGES];
   /* a slipped contact's rows taken out of the factored system
    * (qmb_project_drop.c) */
   unsigned drop; /* contact bit mask whose rows are out (0: none) */
