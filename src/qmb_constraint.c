@@ -149,7 +149,8 @@ static void joint_chain(const qmb_model *m, const qmb_joint *jt, qmb_data *d,
     int f = *ufree;
     qmb_real ql[4], qr[4] = {1, 0, 0, 0}, M[4], t[4];
     qmb_quat_mul(ql, d->x[jt->parent].q, jt->quat_parent);
-    for (int k = 0; k < f && k < QMB_MAX_HINGES; k++) qmb_quat_mul(ql, ql, hinge_quat(d, jt, jj, k));
+    for (int k = 0; k < f && k < QMB_MAX_HINGES; k++)
+      qmb_quat_mul(ql, ql, hinge_quat(d, jt, jj, k));
     for (int k = f + 1; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
       qmb_quat_mul(qr, qr, hinge_quat(d, jt, jj, k));
     }
