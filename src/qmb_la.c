@@ -17,11 +17,11 @@ int qmb_la_finite_upper(const qmb_real *A, int n) {
   return !bad;
 }
 
-void qmb_la_zero(qmb_real *a, int n) {
+void qmb_la_zero_n(qmb_real *a, int n) {
   if (n > 0) memset(a, 0, (size_t)n * sizeof *a); /* IEEE 754: +0 is all zero bits */
 }
 
-void qmb_la_copy(qmb_real *dst, const qmb_real *src, int n) {
+void qmb_la_copy_n(qmb_real *dst, const qmb_real *src, int n) {
   if (n > 0) memcpy(dst, src, (size_t)n * sizeof *dst); /* string moves: no x87 */
 }
 

@@ -64,8 +64,26 @@ static inline qmb_real qmb_round(qmb_real x) {
   return r;
 }
 
-void qmb_la_zero(qmb_real *a, int n);
-void qmb_la_copy(qmb_real *dst, const qmb_real *src, int n);
+void qmb_la_zero_n(qmb_real *a, int n);
+void qmb_la_copy_n(qmb_real *dst, const qmb_real *src, int n);
+/* a = 0, dst = src (n entries): a short one in place (most are 3 to 12
+ * entries, where a call to memset or memcpy costs more than the stores),
+ * a long one by the string functions; bit patterns kept (memcpy: no x87
+ * load, which would quiet a signalling NaN) */
+static inline void qmb_la_zero(qmb_real *a, int n) {
+  if (n > 16) {
+    qmb_la_zero_n(a, n);
+    return;
+  }
+  for (int i = 0; i < n; i++) a[i] = 0;
+}
+static inline void qmb_la_copy(qmb_real *dst, const qmb_real *src, int n) {
+  if (n > 16) {
+    qmb_la_copy_n(dst, src, n);
+    return;
+  }
+  for (int i = 0; i < n; i++) memcpy(&dst[i], &src[i], sizeof *dst);
+}
 qmb_real qmb_la_maxabs(const qmb_real *a, int n);
 qmb_real qmb_la_dot(const qmb_real *a, const qmb_real *b, int n);
 

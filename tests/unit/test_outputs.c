@@ -149,7 +149,7 @@ START_TEST(test_com_velocity_kinematic_link) {
   x.w[0] = (qmb_real)0.5; /* the torso rolls */
   ck_assert_int_eq(qmb_set_body(&m, &d, 0, &x, NULL), QMB_OK);
   const qmb_real dt = (qmb_real)0.005, rate = (qmb_real)1.5;
-  qmb_real com[3][3], vel[3] = {0, 0, 0};
+  qmb_real com[3][3] = {{0}}, vel[3] = {0, 0, 0};
   double worst = 0, speed = 0;
   for (int k = 0; k < 60; k++) {
     qmb_input in;
