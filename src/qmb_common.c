@@ -480,8 +480,11 @@ void qmb_cm_rigid(int nbody, qmb_state *x, const qmb_real e[NX]) {
    * turn about the root's centre of mass, velocities relative to the
    * rigidly moving root frame turn with it (T linearises this) */
   const qmb_state r = x[0];
-  qmb_real R[4], w2[3];
+  qmb_real R[4], M[9], w2[3];
   qmb_quat_exp(R, e + 3);
+  /* (the three vectors of every body turned by the matrix: 9 products
+   * each, against 18 by the quaternion) */
+  qmb_quat_to_mat(M, R);
   for (int i = 0; i < 3; i++) w2[i] = r.w[i] + e[9 + i];
   for (int b = 0; b < nbody; b++) {
     qmb_real rel[3], u[3], wrel[3], wr[3], rel2[3], u2[3], wrel2[3], t[3];
@@ -491,9 +494,9 @@ void qmb_cm_rigid(int nbody, qmb_state *x, const qmb_real e[NX]) {
       u[i] = x[b].v[i] - r.v[i] - wr[i];
       wrel[i] = x[b].w[i] - r.w[i];
     }
-    qmb_quat_rotate(rel2, R, rel);
-    qmb_quat_rotate(u2, R, u);
-    qmb_quat_rotate(wrel2, R, wrel);
+    qmb_m3_mulv(rel2, M, rel);
+    qmb_m3_mulv(u2, M, u);
+    qmb_m3_mulv(wrel2, M, wrel);
     qmb_v3_cross(t, w2, rel2);
     for (int i = 0; i < 3; i++) {
       x[b].p[i] = r.p[i] + e[i] + rel2[i];
