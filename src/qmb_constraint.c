@@ -38,7 +38,7 @@ static void normal_basis(const qmb_real u[3], qmb_real b1[3], qmb_real b2[3]) {
 }
 
 static qmb_block *new_block(qmb_data *d, int *nblk, int *nrow, int kind, int a, int b, int rows,
-                            qmb_real comp) {
+                            qmb_real comp, int jac) {
   /* qmb_model_check bounds both: 2 blocks and 6 rows per joint and contact */
   QMB_ASSERT(*nblk < QMB_MAX_BLOCKS);
   QMB_ASSERT(*nrow + rows <= QMB_MAX_ROWS);
@@ -52,7 +52,7 @@ static qmb_block *new_block(qmb_data *d, int *nblk, int *nrow, int kind, int a, 
   k->body[0] = a;
   k->body[1] = b;
   k->contact = -1;
-  qmb_la_zero(&k->J[0][0][0], 2 * 3 * 6);
+  if (jac) qmb_la_zero(&k->J[0][0][0], 2 * 3 * 6);
   for (int i = 0; i < 3; i++) {
     k->c[i] = 0;
     k->comp[i] = comp;
@@ -77,11 +77,11 @@ static void set_point_jac(qmb_real J[3][6], const qmb_real r[3], qmb_real sign) 
 }
 
 /* reduce a 3-row block to the 2 rows normal to u */
-static void reduce_rows(qmb_block *k, const qmb_real u[3]) {
+static void reduce_rows(qmb_block *k, const qmb_real u[3], int jac) {
   qmb_real b1[3], b2[3], J[2][3][6], c[3];
   normal_basis(u, b1, b2);
   const qmb_real *B[2] = {b1, b2};
-  for (int s = 0; s < 2; s++) {
+  for (int s = 0; s < 2 && jac; s++) {
     for (int r = 0; r < 2; r++) {
       for (int col = 0; col < 6; col++) {
         J[s][r][col] =
@@ -90,8 +90,8 @@ static void reduce_rows(qmb_block *k, const qmb_real u[3]) {
     }
   }
   for (int r = 0; r < 2; r++) c[r] = qmb_v3_dot(B[r], k->c);
-  qmb_la_zero(&k->J[0][0][0], 2 * 3 * 6);
-  for (int s = 0; s < 2; s++) {
+  if (jac) qmb_la_zero(&k->J[0][0][0], 2 * 3 * 6);
+  for (int s = 0; s < 2 && jac; s++) {
     for (int r = 0; r < 2; r++) {
       for (int col = 0; col < 6; col++) k->J[s][r][col] = J[s][r][col];
     }
@@ -196,7 +196,7 @@ static void joint_anchor(const qmb_model *m, const qmb_data *d, const qmb_joint 
   }
 }
 
-static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow) {
+static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow, int jac) {
   const qmb_options *o = &m->opt;
   int nblk = *nb;
   {
@@ -208,36 +208,40 @@ static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
     joint_anchor(m, d, jt, qpre, ra, NULL);
     anchor(m, d, b, jt->pos_child, rb);
 
-    qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_JPOS, a, b, 3, o->comp_joint_pos);
+    qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_JPOS, a, b, 3, o->comp_joint_pos, jac);
     for (int i = 0; i < 3; i++) k->c[i] = d->x[a].p[i] + ra[i] - d->x[b].p[i] - rb[i];
-    set_point_jac(k->J[0], ra, 1);
-    set_point_jac(k->J[1], rb, -1);
+    if (jac) {
+      set_point_jac(k->J[0], ra, 1);
+      set_point_jac(k->J[1], rb, -1);
+    }
 
     /* orientation: target q_t = q_a q_rel, e = log(q_b q_t^-1) */
     qmb_real qt[4], dq[4], e[3], Jli[9];
     qmb_quat_mul_conj(qt, qpre[jt->nhinge], jt->quat_child);
     qmb_quat_mul_conj(dq, d->x[b].q, qt);
     qmb_quat_log(e, dq);
-    qmb_so3_jl_inv(Jli, e);
-    k = new_block(d, &nblk, nrow, QMB_KIND_JROT, a, b, 3, o->comp_joint_rot);
-    for (int i = 0; i < 3; i++) {
-      k->c[i] = e[i];
-      for (int c = 0; c < 3; c++) {
-        k->J[1][i][3 + c] = Jli[i * 3 + c];
-        k->J[0][i][3 + c] = -Jli[c * 3 + i]; /* -Jr^-1 = -(Jl^-1)^T */
+    k = new_block(d, &nblk, nrow, QMB_KIND_JROT, a, b, 3, o->comp_joint_rot, jac);
+    for (int i = 0; i < 3; i++) k->c[i] = e[i];
+    if (jac) {
+      qmb_so3_jl_inv(Jli, e);
+      for (int i = 0; i < 3; i++) {
+        for (int c = 0; c < 3; c++) {
+          k->J[1][i][3 + c] = Jli[i * 3 + c];
+          k->J[0][i][3 + c] = -Jli[c * 3 + i]; /* -Jr^-1 = -(Jl^-1)^T */
+        }
       }
     }
     if (uf >= 0) {
       qmb_real u[3];
       qmb_quat_rotate(u, qpre[uf], jt->hinge[uf].axis);
       *nrow -= 1;
-      reduce_rows(k, u);
+      reduce_rows(k, u, jac);
     }
   }
   *nb = nblk;
 }
 
-static void contact_pos(const qmb_model *m, qmb_data *d, int c, int *nb, int *nrow) {
+static void contact_pos(const qmb_model *m, qmb_data *d, int c, int *nb, int *nrow, int jac) {
   const qmb_options *o = &m->opt;
   int nblk = *nb;
   {
@@ -245,23 +249,23 @@ static void contact_pos(const qmb_model *m, qmb_data *d, int c, int *nb, int *nr
     int f = ct->body;
     qmb_real s[3];
     anchor(m, d, f, ct->pos, s);
-    qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_CPOS, f, -1, 3, o->comp_contact_pos);
+    qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_CPOS, f, -1, 3, o->comp_contact_pos, jac);
     k->contact = c;
     for (int i = 0; i < 3; i++) {
       k->c[i] = d->x[f].p[i] + s[i] - d->anchor_pos[c][i];
-      k->J[1][i][3 + i] = -1; /* wrt the anchor's position */
+      if (jac) k->J[1][i][3 + i] = -1; /* wrt the anchor's position */
     }
-    set_point_jac(k->J[0], s, 1);
+    if (jac) set_point_jac(k->J[0], s, 1);
 
     qmb_real qs[4], dq[4], e[3], Jli[9];
     qmb_quat_mul(qs, d->x[f].q, ct->quat);
     qmb_quat_mul_conj(dq, qs, d->anchor_quat[c]);
     qmb_quat_log(e, dq);
-    qmb_so3_jl_inv(Jli, e);
-    k = new_block(d, &nblk, nrow, QMB_KIND_CROT, f, -1, 3, o->comp_contact_rot);
+    k = new_block(d, &nblk, nrow, QMB_KIND_CROT, f, -1, 3, o->comp_contact_rot, jac);
     k->contact = c;
-    for (int i = 0; i < 3; i++) {
-      k->c[i] = e[i];
+    for (int i = 0; i < 3; i++) k->c[i] = e[i];
+    if (jac) qmb_so3_jl_inv(Jli, e);
+    for (int i = 0; i < 3 && jac; i++) {
       for (int cc = 0; cc < 3; cc++) {
         k->J[0][i][3 + cc] = Jli[i * 3 + cc];
         k->J[1][i][3 + cc] = -Jli[cc * 3 + i]; /* wrt the anchor's rotation: -Jr^-1 */
@@ -282,15 +286,15 @@ int qmb_cblock_anchor_col(const qmb_block *bk) {
   return -1;
 }
 
-int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow) {
+int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow, int jac) {
   int nblk = 0;
   *nrow = 0;
   for (int i = 0; i < d->norder; i++) {
     int o = d->order[i];
     if (o >= 0)
-      joint_pos(m, d, o, &nblk, nrow);
+      joint_pos(m, d, o, &nblk, nrow, jac);
     else if (d->contact_active[-1 - o])
-      contact_pos(m, d, -1 - o, &nblk, nrow);
+      contact_pos(m, d, -1 - o, &nblk, nrow, jac);
   }
   return nblk;
 }
@@ -314,7 +318,7 @@ static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
       if (h != uf) lever += qmb_v3_dot(down[h], down[h]);
     }
     qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_JVEL, a, b, 3,
-                             o->comp_joint_vel + lever * d->enc_rate_var);
+                             o->comp_joint_vel + lever * d->enc_rate_var, 1);
     for (int i = 0; i < 3; i++) k->c[i] = xa->v[i] + wa[i] - xb->v[i] - wb[i];
     /* the hinges' rates move the offsets downstream of them (an unmeasured
      * hinge has none downstream: qmb_model_check) */
@@ -334,7 +338,7 @@ static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
     int nmeas = 0;
     for (int h = 0; h < jt->nhinge && h < QMB_MAX_HINGES; h++) nmeas += h != uf;
     k = new_block(d, &nblk, nrow, QMB_KIND_JANG, a, b, 3,
-                  o->comp_joint_angvel + (qmb_real)nmeas * d->enc_rate_var);
+                  o->comp_joint_angvel + (qmb_real)nmeas * d->enc_rate_var, 1);
     for (int i = 0; i < 3; i++) {
       k->c[i] = xb->w[i] - xa->w[i];
       k->J[0][i][3 + i] = -1;
@@ -351,7 +355,7 @@ static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
       qmb_real u[3];
       qmb_quat_rotate(u, qpre[uf], jt->hinge[uf].axis);
       *nrow -= 1;
-      reduce_rows(k, u);
+      reduce_rows(k, u, 1);
     }
   }
   *nb = nblk;
@@ -370,12 +374,12 @@ static void contact_vel(const qmb_model *m, qmb_data *d, int c, int *nb, int *nr
     /* softer for a while after a slip (opt.slip_soften_*) */
     const int soft = d->slip_soft[c] > 0;
     qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_CVEL, f, -1, 3,
-                             (soft ? o->slip_soften_vel : QMB_R(1)) * o->comp_contact_vel);
+                             (soft ? o->slip_soften_vel : QMB_R(1)) * o->comp_contact_vel, 1);
     k->contact = c;
     for (int i = 0; i < 3; i++) k->c[i] = xf->v[i] + ws[i];
     set_point_jac(k->J[0], s, 1);
     const qmb_real sa = soft ? o->slip_soften_angvel : QMB_R(1);
-    k = new_block(d, &nblk, nrow, QMB_KIND_CANG, f, -1, 3, sa * o->comp_contact_angvel);
+    k = new_block(d, &nblk, nrow, QMB_KIND_CANG, f, -1, 3, sa * o->comp_contact_angvel, 1);
     k->contact = c;
     k->comp[2] = sa * o->comp_contact_angvel_yaw; /* world z: rows 0, 1 span the horizontal */
     for (int i = 0; i < 3; i++) {

@@ -223,7 +223,18 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
   s->drop = 0;
   save_start(m, d);
   for (int it = 0;; it++) {
-    nblk = qmb_constraint_pos(m, d, &nrow);
+    /* linearise at the start, and at the next max_lin - 1 iterates if the
+     * correction so far turns a body by more than relin_rot: the Jacobians'
+     * change since then is of that order (a chord step with a smaller one
+     * converges about as fast and costs a third); and whenever the factor
+     * has made way for its inverse. (Decided before the evaluation, which
+     * changes none of it: the Jacobians are evaluated only for a
+     * linearisation; a chord step and the last evaluation need the rows'
+     * values alone) */
+    const int relin = factored && ((nlin < m->opt.max_lin && turned(m, d) > m->opt.relin_rot) ||
+                                   s->inv_from < nrow);
+    const int jac = !done && it < m->opt.max_iter && (!factored || relin);
+    nblk = qmb_constraint_pos(m, d, &nrow, jac);
     qmb_prj_drop_zero(d, nblk);
     qmb_real res = max_residual(d, nblk);
     if (it == 0) d->res_pos_before = res;
@@ -236,13 +247,6 @@ qmb_status qmb_project_pos(const qmb_model *m, qmb_data *d) {
       break;
     }
     if (it == m->opt.max_iter) break;
-    /* linearise at the start, and at the next max_lin - 1 iterates if the
-     * correction so far turns a body by more than relin_rot: the Jacobians'
-     * change since then is of that order (a chord step with a smaller one
-     * converges about as fast and costs a third); and whenever the factor
-     * has made way for its inverse */
-    const int relin = factored && ((nlin < m->opt.max_lin && turned(m, d) > m->opt.relin_rot) ||
-                                   s->inv_from < nrow);
     if (!factored || relin) {
       if (relinearize(m, d, nblk, nrow, !gated) != 0) return pos_failed(m, d);
       nlin++;

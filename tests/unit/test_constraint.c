@@ -51,7 +51,7 @@ START_TEST(test_fk_feasible) {
   random_enc(&r, &m, enc);
   rng_quat(&r, q0, 3.0);
   ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, enc), QMB_OK);
-  int nrow, nblk = qmb_constraint_pos(&m, &d, &nrow);
+  int nrow, nblk = qmb_constraint_pos(&m, &d, &nrow, 1);
   ck_assert_int_eq(nrow, 6 * m.njoint);
   ck_assert(max_c(&d, nblk) < TOL(1e-12, 2e-5));
 }
@@ -138,7 +138,7 @@ START_TEST(test_pos_jacobian_numeric) {
     tm_boxplus(&x, &d.x[b], dx);
     d.x[b] = x;
   }
-  int nrow, nblk = qmb_constraint_pos(&m, &d, &nrow);
+  int nrow, nblk = qmb_constraint_pos(&m, &d, &nrow, 1);
   static qmb_block blk[QMB_MAX_BLOCKS];
   memcpy(blk, d.scratch.blk, sizeof blk);
   qmb_state keep[QMB_MAX_BODIES];
@@ -150,7 +150,8 @@ START_TEST(test_pos_jacobian_numeric) {
       dx[c] = (qmb_real)h;
       memcpy(d.x, keep, sizeof keep);
       tm_boxplus(&d.x[b], &keep[b], dx);
-      qmb_constraint_pos(&m, &d, &nrow);
+      /* (the values alone, as the chord steps evaluate them) */
+      qmb_constraint_pos(&m, &d, &nrow, 0);
       for (int k = 0; k < nblk; k++) {
         for (int i = 0; i < blk[k].nrow; i++) {
           double num = ((double)d.scratch.blk[k].c[i] - (double)blk[k].c[i]) / h, an = 0;
@@ -160,6 +161,33 @@ START_TEST(test_pos_jacobian_numeric) {
           ck_assert_msg(fabs(num - an) < 1e-5, "block %d row %d body %d col %d: %g vs %g", k, i, b,
                         c, num, an);
         }
+      }
+    }
+  }
+  /* the values alone at the start: the same rows (to the rounding: x87
+   * registers may keep a different set of intermediates on each path) and
+   * the Jacobians left as they were */
+  memcpy(d.x, keep, sizeof keep);
+  ck_assert_int_eq(qmb_constraint_pos(&m, &d, &nrow, 1), nblk);
+  for (int k = 0; k < nblk; k++) {
+    for (int s = 0; s < 2; s++) {
+      for (int i = 0; i < 3; i++) {
+        for (int c = 0; c < 6; c++) d.scratch.blk[k].J[s][i][c] = (qmb_real)(k + s + i + c);
+      }
+    }
+  }
+  ck_assert_int_eq(qmb_constraint_pos(&m, &d, &nrow, 0), nblk);
+  for (int k = 0; k < nblk; k++) {
+    const qmb_block *bk = &d.scratch.blk[k];
+    ck_assert_int_eq(bk->nrow, blk[k].nrow);
+    ck_assert_int_eq(bk->row0, blk[k].row0);
+    for (int i = 0; i < bk->nrow; i++) {
+      const double c0 = (double)blk[k].c[i];
+      ck_assert_msg(fabs((double)bk->c[i] - c0) <= 1e-12 * (1 + fabs(c0)), "block %d row %d", k, i);
+    }
+    for (int s = 0; s < 2; s++) {
+      for (int i = 0; i < 3; i++) {
+        for (int c = 0; c < 6; c++) ck_assert(bk->J[s][i][c] == (qmb_real)(k + s + i + c));
       }
     }
   }

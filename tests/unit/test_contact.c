@@ -315,7 +315,7 @@ START_TEST(test_slip_chi2_exact) {
   stand_loaded(&m, enc, &in);
   d.anchor_pos[1][1] += (qmb_real)(_i == 0 ? 0 : _i == 1 ? 0.002 : 0.006);
   int nrow = 0;
-  const int nblk = qmb_constraint_pos(&m, &d, &nrow);
+  const int nblk = qmb_constraint_pos(&m, &d, &nrow, 1);
   d.scratch.drop = 0;
   ck_assert_int_eq(qmb_prj_linearize(&m, &d, nblk, nrow), 0);
   const qmb_scratch *s = &d.scratch;

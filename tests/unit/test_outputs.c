@@ -476,7 +476,7 @@ START_TEST(test_contact_velocity_rows) {
     const qmb_block *bk = &d.scratch.blk[k];
     if (bk->kind == QMB_KIND_CVEL && bk->contact == 0) qmb_la_copy(cv, bk->c, 3), found++;
   }
-  nb = qmb_constraint_pos(&m, &d, &nrow);
+  nb = qmb_constraint_pos(&m, &d, &nrow, 1);
   for (int k = 0; k < nb; k++) {
     const qmb_block *bk = &d.scratch.blk[k];
     if (bk->kind == QMB_KIND_CPOS && bk->contact == 0) qmb_la_copy(c0, bk->c, 3), found++;
@@ -488,7 +488,7 @@ START_TEST(test_contact_velocity_rows) {
     hw[i] = h * w[i];
   }
   qmb_quat_boxplus(d.x[f].q, hw); /* world-frame rotation */
-  nb = qmb_constraint_pos(&m, &d, &nrow);
+  nb = qmb_constraint_pos(&m, &d, &nrow, 1);
   for (int k = 0; k < nb; k++) {
     const qmb_block *bk = &d.scratch.blk[k];
     if (bk->kind == QMB_KIND_CPOS && bk->contact == 0) qmb_la_copy(c1, bk->c, 3), found++;

@@ -125,7 +125,7 @@ static void place(const qmb_model *m, const double *xi) {
 static int eval(const qmb_model *m, const double *xi, double *c, double *alpha) {
   int nrow;
   place(m, xi);
-  int nblk = qmb_constraint_pos(m, &d, &nrow);
+  int nblk = qmb_constraint_pos(m, &d, &nrow, 1);
   for (int k = 0; k < nblk; k++) {
     const qmb_block *bk = &d.scratch.blk[k];
     for (int i = 0; i < bk->nrow; i++) {
