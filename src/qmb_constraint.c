@@ -184,7 +184,13 @@ static void joint_anchor(const qmb_model *m, const qmb_data *d, const qmb_joint 
   qmb_real off[QMB_MAX_HINGES][3];
   anchor(m, d, jt->parent, jt->pos_parent, ra);
   for (int k = 0; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
-    qmb_quat_rotate(off[k], qpre[k], jt->hinge[k].pos);
+    const qmb_real *hp = jt->hinge[k].pos;
+    if (hp[0] == 0 && hp[1] == 0 && hp[2] == 0) {
+      /* a hinge at the joint's origin (most are): no offset to turn */
+      qmb_la_zero(off[k], 3);
+      continue;
+    }
+    qmb_quat_rotate(off[k], qpre[k], hp);
     for (int i = 0; i < 3; i++) ra[i] += off[k][i];
   }
   if (!down) return;
