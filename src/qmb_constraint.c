@@ -327,12 +327,15 @@ static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
                              o->comp_joint_vel + lever * d->enc_rate_var, 1);
     for (int i = 0; i < 3; i++) k->c[i] = xa->v[i] + wa[i] - xb->v[i] - wb[i];
     /* the hinges' rates move the offsets downstream of them (an unmeasured
-     * hinge has none downstream: qmb_model_check) */
+     * hinge has none downstream: qmb_model_check); uh: the measured hinges'
+     * axes in the world (for the angular rows too) */
+    qmb_real uh[QMB_MAX_HINGES][3];
     for (int h = 0; h < jt->nhinge && h < QMB_MAX_HINGES; h++) {
       if (h == uf) continue;
-      qmb_real u[3], us[3];
-      qmb_quat_rotate(u, qpre[h], jt->hinge[h].axis);
-      qmb_v3_cross(us, u, down[h]);
+      qmb_quat_rotate(uh[h], qpre[h], jt->hinge[h].axis);
+      if (down[h][0] == 0 && down[h][1] == 0 && down[h][2] == 0) continue; /* (no offset) */
+      qmb_real us[3];
+      qmb_v3_cross(us, uh[h], down[h]);
       qmb_real rate = qmb_hinge_rate(&jt->hinge[h], d->enc_rate);
       for (int i = 0; i < 3; i++) k->c[i] += rate * us[i];
     }
@@ -350,12 +353,10 @@ static void joint_vel(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
       k->J[0][i][3 + i] = -1;
       k->J[1][i][3 + i] = 1;
     }
-    for (int h = 0; h < jt->nhinge; h++) {
+    for (int h = 0; h < jt->nhinge && h < QMB_MAX_HINGES; h++) {
       if (h == uf) continue;
-      qmb_real u[3];
-      qmb_quat_rotate(u, qpre[h], jt->hinge[h].axis);
       qmb_real rate = qmb_hinge_rate(&jt->hinge[h], d->enc_rate);
-      for (int i = 0; i < 3; i++) k->c[i] -= rate * u[i];
+      for (int i = 0; i < 3; i++) k->c[i] -= rate * uh[h][i];
     }
     if (uf >= 0) {
       qmb_real u[3];
