@@ -117,6 +117,7 @@ static void anchor(const qmb_model *m, const qmb_data *d, int b, const qmb_real 
 void qmb_hinge_cache_clear(qmb_data *d) {
   for (int j = 0; j < QMB_MAX_JOINTS; j++) {
     for (int k = 0; k < QMB_MAX_HINGES; k++) d->scratch.hinge_q[j][k].ok = 0;
+    d->scratch.joint_q[j].ok = 0;
   }
 }
 
@@ -130,6 +131,37 @@ static const qmb_real *hinge_quat(qmb_data *d, const qmb_joint *jt, int j, int k
   if (!c->ok || memcmp(&c->enc, &d->enc[h->encoder], sizeof c->enc) != 0) {
     qmb_quat_axis_angle(c->q, h->axis, qmb_hinge_angle(h, d->enc));
     c->enc = d->enc[h->encoder];
+    c->ok = 1;
+  }
+  return c->q;
+}
+
+/* a plain joint: every hinge measured and at the joint's origin (the NAO's
+ * all are), so its position rows need only its relative rotation */
+static int joint_plain(const qmb_joint *jt) {
+  for (int k = 0; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
+    const qmb_hinge *h = &jt->hinge[k];
+    if (h->encoder < 0 || h->pos[0] != 0 || h->pos[1] != 0 || h->pos[2] != 0) return 0;
+  }
+  return 1;
+}
+
+/* quat_parent H_1 .. H_n quat_child^-1 of plain joint j, made again only
+ * when one of its encoders reads differently */
+static const qmb_real *joint_rel(qmb_data *d, const qmb_joint *jt, int j) {
+  qmb_joint_q *c = &d->scratch.joint_q[j];
+  int same = c->ok;
+  for (int k = 0; k < jt->nhinge && k < QMB_MAX_HINGES && same; k++) {
+    same = memcmp(&c->enc[k], &d->enc[jt->hinge[k].encoder], sizeof c->enc[k]) == 0;
+  }
+  if (!same) {
+    qmb_real q[4];
+    qmb_la_copy(q, jt->quat_parent, 4);
+    for (int k = 0; k < jt->nhinge && k < QMB_MAX_HINGES; k++) {
+      qmb_quat_mul(q, q, hinge_quat(d, jt, j, k));
+      c->enc[k] = d->enc[jt->hinge[k].encoder];
+    }
+    qmb_quat_mul_conj(c->q, q, jt->quat_child);
     c->ok = 1;
   }
   return c->q;
@@ -208,10 +240,18 @@ static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
   {
     const qmb_joint *jt = &m->joint[j];
     int a = jt->parent, b = jt->child;
-    qmb_real qpre[QMB_MAX_HINGES + 1][4], fa, ra[3], rb[3];
-    int uf;
-    joint_chain(m, jt, d, qpre, &uf, &fa);
-    joint_anchor(m, d, jt, qpre, ra, NULL);
+    qmb_real qpre[QMB_MAX_HINGES + 1][4], fa, ra[3], rb[3], qt[4];
+    int uf = -1;
+    /* the target orientation q_t = q_a q_rel (q_rel: quat_parent, the
+     * hinges, quat_child^-1) */
+    if (joint_plain(jt)) {
+      anchor(m, d, a, jt->pos_parent, ra);
+      qmb_quat_mul(qt, d->x[a].q, joint_rel(d, jt, j));
+    } else {
+      joint_chain(m, jt, d, qpre, &uf, &fa);
+      joint_anchor(m, d, jt, qpre, ra, NULL);
+      qmb_quat_mul_conj(qt, qpre[jt->nhinge], jt->quat_child);
+    }
     anchor(m, d, b, jt->pos_child, rb);
 
     qmb_block *k = new_block(d, &nblk, nrow, QMB_KIND_JPOS, a, b, 3, o->comp_joint_pos, jac);
@@ -221,9 +261,8 @@ static void joint_pos(const qmb_model *m, qmb_data *d, int j, int *nb, int *nrow
       set_point_jac(k->J[1], rb, -1);
     }
 
-    /* orientation: target q_t = q_a q_rel, e = log(q_b q_t^-1) */
-    qmb_real qt[4], dq[4], e[3], Jli[9];
-    qmb_quat_mul_conj(qt, qpre[jt->nhinge], jt->quat_child);
+    /* orientation: e = log(q_b q_t^-1) */
+    qmb_real dq[4], e[3], Jli[9];
     qmb_quat_mul_conj(dq, d->x[b].q, qt);
     qmb_quat_log(e, dq);
     k = new_block(d, &nblk, nrow, QMB_KIND_JROT, a, b, 3, o->comp_joint_rot, jac);

@@ -62,6 +62,14 @@ typedef struct qmb_hinge_q_ {
   int ok;
 } qmb_hinge_q;
 
+/* a joint's relative rotation quat_parent H_1 .. H_n quat_child^-1 by its
+ * hinges' encoder readings (internal scratch) */
+typedef struct qmb_joint_q_ {
+  qmb_real enc[QMB_MAX_HINGES]; /* the readings q was made from */
+  qmb_real q[4];
+  int ok;
+} qmb_joint_q;
+
 /* the common-mode columns of a contact block: U = dC / d(common state)
  * (root columns and the anchor's own), Gc = Pc U^T (internal scratch) */
 typedef struct qmb_cblock_ {
@@ -111,6 +119,7 @@ typedef struct qmb_scratch_ {
    * turn the hinges by the same angles, so sin and cos are taken once a
    * step; qmb_step and qmb_reset clear it (the model may differ) */
   qmb_hinge_q hinge_q[QMB_MAX_JOINTS][QMB_MAX_HINGES];
+  qmb_joint_q joint_q[QMB_MAX_JOINTS]; /* the same for a plain joint's whole rotation */
   /* a slipped contact's rows taken out of the factored system
    * (qmb_project_drop.c) */
   unsigned drop; /* contact bit mask whose rows are out (0: none) */

@@ -268,6 +268,51 @@ START_TEST(test_block_order) {
 }
 END_TEST
 
+/* the hinges' and the plain joints' rotations kept between evaluations
+ * (qmb_scratch.hinge_q, joint_q) follow the encoders: rows evaluated after
+ * new readings are the rows of a cleared cache (bit for bit: the same
+ * code on the same numbers); _i: offsets (no plain joint) or none */
+START_TEST(test_rotation_cache_follows_encoders) {
+  static qmb_data d2;
+  rng_t r = {505 + (uint64_t)_i};
+  qmb_model m;
+  setup(&r, &m, 5, chain5, _i, 0);
+  qmb_real enc[QMB_MAX_ENCODERS], p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0};
+  random_enc(&r, &m, enc);
+  ck_assert_int_eq(qmb_reset(&m, &d, p0, q0, enc), QMB_OK);
+  int nrow;
+  const int nblk = qmb_constraint_pos(&m, &d, &nrow, 1);
+  const qmb_real c0 = d.scratch.blk[1].c[0];
+  for (int i = 0; i < m.nenc; i++) d.enc[i] += (qmb_real)(0.3 * rng_s(&r));
+  d2 = d;
+  qmb_hinge_cache_clear(&d2);
+  ck_assert_int_eq(qmb_constraint_pos(&m, &d, &nrow, 1), nblk);
+  ck_assert_int_eq(qmb_constraint_pos(&m, &d2, &nrow, 1), nblk);
+  for (int k = 0; k < nblk; k++) {
+    ck_assert(memcmp(d.scratch.blk[k].c, d2.scratch.blk[k].c, sizeof d.scratch.blk[k].c) == 0);
+  }
+  ck_assert(d.scratch.blk[1].c[0] != c0); /* the rows moved */
+}
+END_TEST
+
+/* qmb_step forgets the kept rotations: a model changed in place between
+ * steps (a hinge's offset recalibrated) is used at once, as by a data whose
+ * cache was cleared */
+START_TEST(test_rotation_cache_cleared_by_step) {
+  static qmb_data d2;
+  TM_BIPED_STANDING(m, d, enc, in);
+  tm_biped_input(&in, enc, 20, 20);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  m.joint[1].hinge[0].offset += (qmb_real)0.05;
+  d2 = d;
+  qmb_hinge_cache_clear(&d2);
+  ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+  ck_assert_int_ge(qmb_step(&m, &d2, &in), 0);
+  ck_assert(memcmp(d.x, d2.x, sizeof d.x) == 0);
+  ck_assert(memcmp(d.N, d2.N, sizeof d.N) == 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {
       {test_fk_feasible, 4},
@@ -278,6 +323,8 @@ int main(void) {
       {test_offset_after_unmeasured_refused, 1},
       {test_vel_skip_contact, 2},
       {test_block_order, 2},
+      {test_rotation_cache_follows_encoders, 2},
+      {test_rotation_cache_cleared_by_step, 1},
   };
   return CHECK_RUN_TABLE("constraint", "core", 0, tests);
 }
