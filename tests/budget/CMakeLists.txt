@@ -16,46 +16,47 @@
 set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step (ms)")
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
 # the bound of the iteration limit (opt.max_iter = 2, opt.max_lin = 1: one
-# linearised solve and one chord step), a target: 4.03 ms measured (met), and
-# 4.30 with the slip path on every step (met; also held at that + 5 %, 4.5,
+# linearised solve and one chord step), a target: 3.83 ms measured (met), and
+# 4.10 with the slip path on every step (met; also held at that + 5 %, 4.3,
 # so that the slip path's work cannot grow back unseen: 4.91 when the
 # covariance updates still ran over a slipped contact's rows); missed
 # targets, held at the measured value + 10 % (recorded walk unless named;
 # Geode build -O3, port/toolchain-geode.cmake): all branches mispredicted
-# 5.20, cold and all mispredicted at once 5.69; cold caches 4.26 and a
-# bimodal predictor's mispredictions 3.93 (met). Before the body update's
-# 6 x 6 check (qmb_accept_cov_pose): worst 3.86, bound 4.12, 4.39 with slips
+# 5.10, cold and all mispredicted at once 5.61; cold caches 4.17 and a
+# bimodal predictor's mispredictions 3.82 (met). Before this revision's
+# repeated work was taken out (README, "Budgets on the Geode"): worst 3.76,
+# bound 4.03, 4.30 with slips
 set(QMB_BUDGET_GEODE_BOUND_MS 5.0 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
-set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 4.5 CACHE STRING "nao: the same and every foot slipped (ms)")
+set(QMB_BUDGET_GEODE_BOUND_SLIP_MS 4.3 CACHE STRING "nao: the same and every foot slipped (ms)")
 set(QMB_BUDGET_GEODE_BPRED_MS 5.0 CACHE STRING "nao: worst step, bimodal predictor's misses (ms)")
 set(QMB_BUDGET_GEODE_COLD_MS 5.0 CACHE STRING "nao: worst step, caches cold (ms)")
-set(QMB_BUDGET_GEODE_BRANCH_MS 5.75 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
-set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.3 CACHE STRING "nao: worst step, all of the above (ms)")
-# nao_full: worst 4.87 ms, bound 5.28, cold 5.44 (5.05, 5.46, 5.62 before the
-# 6 x 6 check)
-set(QMB_BUDGET_FULL_WORST_MS 5.4 CACHE STRING "nao_full: worst step (ms)")
-set(QMB_BUDGET_FULL_BOUND_MS 5.8 CACHE STRING "nao_full: forced-iteration bound (ms)")
-set(QMB_BUDGET_FULL_COLD_MS 6.0 CACHE STRING "nao_full: worst step, caches cold (ms)")
+set(QMB_BUDGET_GEODE_BRANCH_MS 5.6 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
+set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.2 CACHE STRING "nao: worst step, all of the above (ms)")
+# nao_full: worst 4.69 ms (goal 2.5: missed), bound 4.95 (goal 5: met, the
+# target asserted), cold 5.28 (4.87, 5.28, 5.44 before this revision)
+set(QMB_BUDGET_FULL_WORST_MS 5.15 CACHE STRING "nao_full: worst step (ms)")
+set(QMB_BUDGET_FULL_BOUND_MS 5.0 CACHE STRING "nao_full: forced-iteration bound (ms)")
+set(QMB_BUDGET_FULL_COLD_MS 5.8 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
-# worst 4.11 / 4.16 ms, bound 4.11 / 4.16, with slips 4.31 / 4.31 (also held
-# at + 5 %, as above) and cold 4.63 / 4.67 (met: the 5 ms target; 4.49 / 4.50,
-# 4.92 and 4.99 / 5.00 before the slipped rows left the covariance updates)
+# worst 3.92 / 3.95 ms, bound 3.92 / 3.95, with slips 4.11 / 4.11 (also held
+# at + 5 %, as above) and cold 4.44 / 4.48 (met: the 5 ms target; 4.11 /
+# 4.16, 4.31 and 4.63 / 4.67 before this revision)
 set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
-set(QMB_BUDGET_REAL_BOUND_SLIP_MS 4.55 CACHE STRING "nao, realistic walk and collision: with slips")
+set(QMB_BUDGET_REAL_BOUND_SLIP_MS 4.35 CACHE STRING "nao, realistic walk and collision: with slips")
 set(QMB_BUDGET_REAL_COLD_MS 5.0 CACHE STRING "nao, realistic walk and collision: cold (ms)")
 # the figures of the README's table whose target is met (or that have none),
 # held at their measured value + 10 % as well, so that a regression fails
-# before it reaches the target: nao, recorded walk, median 2.74 ms, worst
-# 3.76, bound 4.03, cold 4.26, bimodal 3.93, instructions 570,466 / 772,248 /
-# 819,813 (median / worst / bound); nao_full median 3.84, with slips 5.65,
-# bimodal 5.09, instructions 791,355 / 994,827 / 1,068,332; the realistic walk
-# and the collision worst and bound 4.11 / 4.16 ms
-set(QMB_BUDGET_HOLD_NAO "geode_ms_median=3.0;geode_ms_worst=4.15;geode_ms_bound=4.45;geode_ms_worst_cold=4.7;geode_ms_worst_bpred=4.35;instr_median=628000;instr_worst=850000;instr_bound=902000"
+# before it reaches the target: nao, recorded walk, median 2.64 ms, worst
+# 3.66, bound 3.83, cold 4.17, bimodal 3.82, instructions 554,898 / 756,388 /
+# 788,207 (median / worst / bound); nao_full median 3.66, with slips 5.32,
+# bimodal 4.91, instructions 765,064 / 967,974 / 1,016,449; the realistic walk
+# and the collision worst and bound 3.92 / 3.95 ms
+set(QMB_BUDGET_HOLD_NAO "geode_ms_median=2.9;geode_ms_worst=4.0;geode_ms_bound=4.2;geode_ms_worst_cold=4.6;geode_ms_worst_bpred=4.2;instr_median=610000;instr_worst=832000;instr_bound=867000"
     CACHE STRING "nao, recorded walk: the measured figures + 10 % (KEY=LIMIT list)")
-set(QMB_BUDGET_HOLD_FULL "geode_ms_median=4.25;geode_ms_bound_slip=6.25;geode_ms_worst_bpred=5.6;instr_median=875000;instr_worst=1098000;instr_bound=1179000"
+set(QMB_BUDGET_HOLD_FULL "geode_ms_median=4.0;geode_ms_bound_slip=5.85;geode_ms_worst_bpred=5.4;instr_median=842000;instr_worst=1065000;instr_bound=1118000"
     CACHE STRING "nao_full, recorded walk: the measured figures + 10 % (KEY=LIMIT list)")
-set(QMB_BUDGET_HOLD_REAL "geode_ms_worst=4.6;geode_ms_bound=4.6"
+set(QMB_BUDGET_HOLD_REAL "geode_ms_worst=4.35;geode_ms_bound=4.35"
     CACHE STRING "nao, realistic walk and collision: the measured figures + 10 % (KEY=LIMIT list)")
 # host: nao's median step over the leg odometry's (measured 9.1-11.4) and over
 # the one-body UKF's (5.0-6.2); wall-clock, so generous
