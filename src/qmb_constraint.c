@@ -111,9 +111,6 @@ static void anchor(const qmb_model *m, const qmb_data *d, int b, const qmb_real 
   qmb_quat_rotate(r, d->x[b].q, t);
 }
 
-/* hinge chain of joint jt at the current state: the world orientation of
- * the joint frame before hinge k, for every k (qpre[k]), the free angle of
- * an unmeasured hinge (index *ufree, -1 if none) */
 void qmb_hinge_cache_clear(qmb_data *d) {
   for (int j = 0; j < QMB_MAX_JOINTS; j++) {
     for (int k = 0; k < QMB_MAX_HINGES; k++) d->scratch.hinge_q[j][k].ok = 0;
@@ -167,6 +164,9 @@ static const qmb_real *joint_rel(qmb_data *d, const qmb_joint *jt, int j) {
   return c->q;
 }
 
+/* hinge chain of joint jt at the current state: the world orientation of
+ * the joint frame before hinge k, for every k (qpre[k]), the free angle of
+ * an unmeasured hinge (index *ufree, -1 if none) */
 static void joint_chain(const qmb_model *m, const qmb_joint *jt, qmb_data *d,
                         qmb_real qpre[QMB_MAX_HINGES + 1][4], int *ufree, qmb_real *free_angle) {
   const int jj = (int)(jt - m->joint);

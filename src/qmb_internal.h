@@ -176,13 +176,13 @@ enum {
   QMB_KIND_CVEL, /* foot at rest: velocity */
   QMB_KIND_CANG  /* foot at rest: angular velocity */
 };
+/* forget the hinges' rotations kept from the last step (every qmb_step
+ * and qmb_reset: the model may not be the last step's) */
+void qmb_hinge_cache_clear(qmb_data *d);
 /* position blocks (joint position, joint orientation, contact anchor pose)
  * at the current state; returns the number of blocks, rows in *nrow. With
  * jac = 0 only the rows' values c: the blocks' J keep what the last
  * evaluation with Jacobians (and its linearisation) left in them */
-/* forget the hinges' rotations kept from the last step (every qmb_step
- * and qmb_reset: the model may not be the last step's) */
-void qmb_hinge_cache_clear(qmb_data *d);
 int qmb_constraint_pos(const qmb_model *m, qmb_data *d, int *nrow, int jac);
 /* motion blocks (joint linear / angular velocity, foot at rest), the
  * contacts in skip (bit c) left out */
