@@ -181,15 +181,15 @@ static int relinearize(const qmb_model *m, qmb_data *d, int nblk, int nrow, int 
 /* a chord iteration, rhs = -C(x_j) + J Sigma J^T lambda_{j-1}, solved with
  * the last factor; 0 on success. The last solve had (J Sigma J^T +
  * diag(comp)) lambda = rhs, so J Sigma J^T lambda = rhs - comp lambda
- * (to the solve's rounding: no product with the factor) */
+ * (to the solve's rounding: no product with the factor). The blocks still
+ * hold that solve's rhs and comp: a constraint evaluation writes no rhs,
+ * and a position row's compliance is its option's (a dropped row's 1) */
 static int chord(const qmb_model *m, qmb_data *d, int nblk, int nrow) {
   qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
     qmb_block *bk = &s->blk[k];
-    for (int i = 0; i < bk->nrow; i++) {
-      const int r = bk->row0 + i;
-      bk->rhs[i] = (s->rhs_solved[r] - s->comp_solved[r] * s->lam[r]) - bk->c[i];
-    }
+    const qmb_real *lam = s->lam + bk->row0;
+    for (int i = 0; i < bk->nrow; i++) bk->rhs[i] = (bk->rhs[i] - bk->comp[i] * lam[i]) - bk->c[i];
   }
   return qmb_prj_solve(m, d, nblk, nrow, s->delta, s->dc);
 }

@@ -313,11 +313,7 @@ int qmb_prj_solve(const qmb_model *m, qmb_data *d, int nblk, int n, qmb_real (*d
                   qmb_real *dc) {
   qmb_scratch *s = &d->scratch;
   for (int k = 0; k < nblk; k++) {
-    const qmb_block *bk = &s->blk[k];
-    for (int i = 0; i < bk->nrow; i++) {
-      s->lam[bk->row0 + i] = s->rhs_solved[bk->row0 + i] = bk->rhs[i];
-      s->comp_solved[bk->row0 + i] = bk->comp[i];
-    }
+    for (int i = 0; i < s->blk[k].nrow; i++) s->lam[s->blk[k].row0 + i] = s->blk[k].rhs[i];
   }
   qmb_la_chol_solve_env(s->A, n, QMB_LA_PACKED, s->first, s->rdiag, s->lam);
   if (!qmb_la_finite(s->lam, n)) return -1;

@@ -104,10 +104,6 @@ typedef struct qmb_scratch_ {
   int inv_from;                 /* A's rows and columns from here on hold the inverse (n: none) */
   qmb_real rdiag[QMB_MAX_ROWS]; /* 1 / the diagonal of A's factor */
   qmb_real lam[QMB_MAX_ROWS];
-  /* the last solve's right-hand side and compliance: A lam = rhs gives
-   * J Sigma J^T lam = rhs - comp lam for the chord iterations */
-  qmb_real rhs_solved[QMB_MAX_ROWS];
-  qmb_real comp_solved[QMB_MAX_ROWS];
   int first[QMB_MAX_ROWS];                /* envelope of A: first non-zero column per row */
   qmb_real delta[QMB_MAX_BODIES][QMB_NX]; /* displacement from x0 */
   qmb_real delta_prev[QMB_MAX_BODIES][QMB_NX];
