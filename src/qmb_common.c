@@ -511,7 +511,7 @@ void qmb_cm_rigid(int nbody, qmb_state *x, const qmb_real e[NX]) {
 void qmb_cm_apply(const qmb_model *m, qmb_data *d, const qmb_real dc[NC]) {
   qmb_cm_rigid(m->nbody, d->x, dc);
   for (int i = 0; i < 3; i++) {
-    d->gyro_bias[i] += dc[QMB_CM_BG + i];
+    d->gyro_bias[i] += qmb_cm_bg_step(d, dc, i);
     if (!(d->ba_hold > 0)) d->acc_bias[i] += dc[QMB_CM_BA + i];
   }
   for (int c = 0; c < m->ncontact; c++) {

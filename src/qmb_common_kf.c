@@ -255,16 +255,18 @@ static void cm_downdate(qmb_data *d, int fb, int own, int nz, const int *act, in
                         const qmb_real Kn[NX][3], const qmb_real NHt[NX][3]) {
   qmb_real *Pn = d->scratch.cm.Pn;
   qmb_la_copy(Pn, d->Pc, NC * NC);
+  qmb_cm_keep keep;
+  qmb_cm_keep_save(d, d->Pc, &keep);
   for (int a = 0; a < na; a++) {
     const int i = act[a];
     for (int b2 = a; b2 < na; b2++) {
       const int j = act[b2];
-      if (qmb_cm_ba_frozen(d, i, j)) continue;
       qmb_real t = 0;
       for (int r = 0; r < nz; r++) t += Kc[i][r] * PHt[j][r];
       Pn[i * NC + j] -= t;
     }
   }
+  qmb_cm_keep_restore(&keep, Pn);
   const qmb_real *N = d->N[fb];
   qmb_real *Nn = d->scratch.Pn;
   for (int i = 0; i < NX && own; i++) {

@@ -145,12 +145,32 @@ void qmb_state_boxplus(qmb_state *x, const qmb_real e[QMB_NX]);
  * anchors, biases not estimated - have zero rows and columns) into act;
  * returns their number */
 int qmb_cm_active(const qmb_data *d, int *act);
-/* while d->ba_hold > 0 the accelerometer bias is a consider state (Schmidt):
- * updates leave its mean and its own covariance block as they are and
- * update its cross covariances as usual */
-static inline int qmb_cm_ba_frozen(const qmb_data *d, int i, int j) {
-  return d->ba_hold > 0 && i >= QMB_CM_BA && i < QMB_CM_BA + 3 && j >= QMB_CM_BA &&
-         j < QMB_CM_BA + 3;
+/* while d->ba_hold > 0 the accelerometer bias is a consider state (Schmidt),
+ * and while d->bg_hold > 0 the gyro bias on axis d->bg_axis: updates leave
+ * its mean and its own covariance block as they are and update its cross
+ * covariances as usual. An update saves the frozen blocks' entries of the
+ * common mode's covariance P (NC x NC) before and puts them back after. */
+typedef struct qmb_cm_keep_ {
+  int n;
+  int idx[10]; /* the accelerometer bias's 3 x 3, the gyro axis's variance */
+  qmb_real v[10];
+} qmb_cm_keep;
+static inline void qmb_cm_keep_save(const qmb_data *d, const qmb_real *P, qmb_cm_keep *k) {
+  k->n = 0;
+  if (d->ba_hold > 0) {
+    for (int i = 0; i < 3; i++) {
+      for (int j = 0; j < 3; j++) k->idx[k->n++] = (QMB_CM_BA + i) * QMB_NC + QMB_CM_BA + j;
+    }
+  }
+  if (d->bg_hold > 0) k->idx[k->n++] = (QMB_CM_BG + d->bg_axis) * (QMB_NC + 1);
+  for (int i = 0; i < k->n; i++) k->v[i] = P[k->idx[i]];
+}
+static inline void qmb_cm_keep_restore(const qmb_cm_keep *k, qmb_real *P) {
+  for (int i = 0; i < k->n; i++) P[k->idx[i]] = k->v[i];
+}
+/* the gyro bias's displacement on axis i that an update applies */
+static inline qmb_real qmb_cm_bg_step(const qmb_data *d, const qmb_real *dc, int i) {
+  return d->bg_hold > 0 && i == d->bg_axis ? 0 : dc[QMB_CM_BG + i];
 }
 int qmb_cm_hygiene(const qmb_options *o, qmb_real *P, int n, const unsigned char *vel);
 /* hygiene of d->Pc: -1 if it is not finite or has a negative variance, 1

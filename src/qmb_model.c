@@ -108,6 +108,17 @@ static void consider_defaults(qmb_options *o) {
   o->vel_noise_std = QMB_R(0.007);
 }
 
+/* moving, the contacts' heading errs like a gyro bias; standing still it
+ * is right (qmb_step.c, walk_hold and standstill): the vertical gyro bias
+ * is held for 1 s after a lift-off, a slip or a joint turned by 0.01 rad
+ * (23 x enc_noise: no encoder's noise), and standing still the root's
+ * vertical rate is 0 within 0.005 rad/s (a standing NAO's servos) */
+static void still_defaults(qmb_options *o) {
+  o->gyro_bias_hold_time = QMB_R(1.0);
+  o->still_enc = QMB_R(0.01);
+  o->still_rate = QMB_R(0.005);
+}
+
 void qmb_default_options(qmb_options *o) {
   if (!o) return;
   o->dt_min = QMB_R(1e-4);
@@ -173,6 +184,7 @@ void qmb_default_options(qmb_options *o) {
    * realistic profile's hardest landings), below an impact's 9 */
   o->acc_bias_learn_acc = QMB_R(4.0);
   o->acc_bias_learn_time = QMB_R(0.5);
+  still_defaults(o);
   /* a walking biped is never airborne for long: without any contact for
    * 0.5 s it is lifted or lying on the floor, and inertial integration alone
    * would run away (the one-body UKF: tens of metres in 20 s) */
@@ -325,6 +337,15 @@ static qmb_status check_sensors(const qmb_model *m) {
   return QMB_OK;
 }
 
+/* the standstill's options (still_defaults) */
+static int still_ok(const qmb_options *o) {
+  const qmb_real v[] = {o->gyro_bias_hold_time, o->still_enc, o->still_rate};
+  for (int i = 0; i < 3; i++) {
+    if (!(v[i] >= 0) || !qmb_finite(v[i])) return 0;
+  }
+  return 1;
+}
+
 /* the options */
 static qmb_status check_options(const qmb_options *o) {
   if (!(o->dt_min > 0) || !(o->dt_max >= o->dt_min) || !(o->dt_sub > 0) ||
@@ -379,6 +400,7 @@ static qmb_status check_options(const qmb_options *o) {
   for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
     if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
   }
+  if (!still_ok(o)) return QMB_ERR_MODEL;
   if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX) || !(o->vel_lag_std <= 1)) return QMB_ERR_MODEL;
   if (!(o->vel_noise_std <= 10)) return QMB_ERR_MODEL; /* m/s: more is no walking robot's */
   if (!(o->slip_soften_vel >= 1) || !(o->slip_soften_vel <= QMB_R(1e6)) ||

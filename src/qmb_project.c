@@ -85,7 +85,7 @@ static void apply_delta(const qmb_model *m, qmb_data *d, qmb_real (*delta)[NX],
   }
   qmb_cm_rigid(m->nbody, d->x, dc);
   for (int i = 0; i < 3; i++) {
-    d->gyro_bias[i] = s->bias0[i] + dc[QMB_CM_BG + i];
+    d->gyro_bias[i] = s->bias0[i] + qmb_cm_bg_step(d, dc, i);
     d->acc_bias[i] = s->bias0[3 + i] + (d->ba_hold > 0 ? 0 : dc[QMB_CM_BA + i]);
   }
   for (int c = 0; c < m->ncontact; c++) {

@@ -209,16 +209,18 @@ void qmb_prj_cov_update_common(const qmb_model *m, qmb_data *d, int n) {
       Y[a][j] = t;
     }
   }
+  qmb_cm_keep keep;
+  qmb_cm_keep_save(d, d->Pc, &keep);
   for (int a = 0; a < na; a++) {
     qmb_real *pa = &d->Pc[act[a] * NC];
     for (int b = a; b < na; b++) {
-      if (qmb_cm_ba_frozen(d, act[a], act[b])) continue;
       qmb_real t = 0;
       for (int j = 0; j < nr; j++) t += Y[a][j] * Y[b][j];
       pa[act[b]] -= t;
       if (b != a) d->Pc[act[b] * NC + act[a]] = pa[act[b]];
     }
   }
+  qmb_cm_keep_restore(&keep, d->Pc);
   int st = qmb_cm_check(m, d);
   if (st < 0) {
     /* cannot happen for a consistent factor; never keep a broken matrix */

@@ -482,6 +482,28 @@ static qmb_status no_support(const qmb_model *m, qmb_data *d, const qmb_input *i
   return st;
 }
 
+/* standing still on its feet (no lift-off, slip or joint motion for
+ * opt.gyro_bias_hold_time: walk_hold), the root does not turn about the
+ * vertical: its rate there is 0 within opt.still_rate, which teaches a
+ * vertical gyro its bias (the horizontal axes have the tilt: gravity and
+ * the feet; a robot still settling on a slope turns about them). Without a
+ * gyro axis near the vertical (the NAO V3/V4's) there is no bias to learn,
+ * and the contacts hold the heading: not used. */
+static qmb_status standstill(const qmb_model *m, qmb_data *d) {
+  const qmb_imu *ri = qmb_root_imu(m);
+  if (!ri || !(ri->gyro_axes & (1u << d->bg_axis)) || !(m->opt.still_rate > 0) ||
+      !(m->opt.gyro_bias_hold_time > 0) || d->bg_hold > 0 || !d->still_ref_valid || d->no_support ||
+      !(d->supported > 0))
+    return QMB_OK;
+  qmb_real Hc[1][QMB_NC], nu[1], rv[1];
+  qmb_la_zero(Hc[0], QMB_NC);
+  Hc[0][11] = 1; /* the root's angular velocity about the world's z */
+  nu[0] = -d->x[0].w[2];
+  rv[0] = m->opt.still_rate * m->opt.still_rate;
+  qmb_count(&d->count.still);
+  return qmb_cm_update_common(m, d, 1, (const qmb_real(*)[QMB_NC])Hc, nu, rv);
+}
+
 /* whether the step is taken; a refused one changes only the status and the
  * refusal counter, and nothing at all when d is not ours to write */
 static qmb_status step_admit(const qmb_model *m, qmb_data *d, const qmb_input *in) {
@@ -499,7 +521,7 @@ static qmb_status step_admit(const qmb_model *m, qmb_data *d, const qmb_input *i
   return chk;
 }
 
-/* a shock freezes the accelerometer bias (qmb_cm_ba_frozen) */
+/* a shock freezes the accelerometer bias (qmb_cm_keep_save) */
 static void shock_hold(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb_real dt) {
   const qmb_imu *ri = qmb_root_imu(m);
   const int k = ri ? (int)(ri - m->imu) : -1;
@@ -508,6 +530,41 @@ static void shock_hold(const qmb_model *m, qmb_data *d, const qmb_input *in, qmb
       QMB_FABS(qmb_v3_norm(in->imu[k].acc) - qmb_v3_norm(m->gravity)) > m->opt.acc_bias_learn_acc)
     d->ba_hold = m->opt.acc_bias_learn_time;
   if (d->ba_hold > 0) qmb_count(&d->count.ba_frozen);
+}
+
+/* moving freezes the gyro bias about the axis nearest the vertical
+ * (qmb_cm_keep_save) for opt.gyro_bias_hold_time after every lift-off, slip
+ * and joint motion (an encoder opt.still_enc from where it stood): the
+ * contacts' heading comes through the kinematics, whose errors (link
+ * lengths, encoder offsets, soles that twist) turn it as the joints move, at
+ * a rate a bias learnt from it would take up; standing still, the contacts'
+ * heading is right and the gyro's vertical reading is its bias */
+static void walk_hold(const qmb_model *m, qmb_data *d, qmb_real dt) {
+  const qmb_imu *ri = qmb_root_imu(m);
+  d->bg_hold = d->bg_hold > dt ? d->bg_hold - dt : 0;
+  const unsigned long ev = d->count.liftoffs + d->count.slips;
+  int moved = ev != d->bg_events;
+  d->bg_events = ev;
+  for (int i = 0; i < m->nenc && d->still_ref_valid && !moved; i++) {
+    moved = QMB_FABS(d->enc[i] - d->still_ref[i]) > m->opt.still_enc;
+  }
+  if (moved || !d->still_ref_valid) {
+    qmb_la_copy_n(d->still_ref, d->enc, m->nenc);
+    d->still_ref_valid = d->enc_seen;
+  }
+  if (moved) d->bg_hold = m->opt.gyro_bias_hold_time;
+  if (!ri) return;
+  /* the world's up in the gyro's axes */
+  qmb_real q[4], up[3], u[3];
+  qmb_quat_mul(q, d->x[ri->body].q, ri->quat);
+  for (int i = 0; i < 3; i++) u[i] = -m->gravity[i];
+  qmb_quat_rotate_inv(up, q, u);
+  int k = 0;
+  for (int i = 1; i < 3; i++) {
+    if (QMB_FABS(up[i]) > QMB_FABS(up[k])) k = i;
+  }
+  d->bg_axis = k;
+  if (d->bg_hold > 0) qmb_count(&d->count.bg_frozen);
 }
 
 /* the root gyro's rate of change on the axes accepted this step and the
@@ -677,6 +734,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   /* 2. the feet's loads (lift-off) */
   qmb_contact_loads(m, d, in, cell_ok);
   shock_hold(m, d, in, dt);
+  walk_hold(m, d, dt);
 
   /* 3. predict */
   st = worse(st, predict(m, d, in, &f));
@@ -685,6 +743,7 @@ qmb_status qmb_step(const qmb_model *m, qmb_data *d, const qmb_input *in) {
   st = worse(st, measure(m, d, in, dt, &f));
   gyro_rate(m, d, in, dt);
   st = worse(st, no_support(m, d, in, dt));
+  st = worse(st, standstill(m, d));
 
   /* 5.-6. constraints */
   d->res_pos_before = d->res_pos_after = 0;

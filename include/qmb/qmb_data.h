@@ -137,6 +137,8 @@ typedef struct qmb_counters_ {
   unsigned long stuck;          /* steps with a contact that its kinematics contradicts */
   unsigned long reinit;         /* bodies re-initialised from the kinematics */
   unsigned long ba_frozen;      /* steps the accelerometer bias was not learnt (shocks) */
+  unsigned long bg_frozen;      /* steps the vertical gyro bias was not learnt (walking) */
+  unsigned long still;          /* steps standing still (the root's rate 0: opt.still_rate) */
 } qmb_counters;
 
 typedef struct qmb_data_ {
@@ -189,11 +191,16 @@ typedef struct qmb_data_ {
   qmb_real swing_time[QMB_MAX_CONTACTS];     /* s the foot's kinematics has said "swing" */
   qmb_real slip_soft[QMB_MAX_CONTACTS];      /* s left of a slipped foot's softer motion rows */
   qmb_real fsr_zero[QMB_MAX_FSR];            /* N, tracked zero offset of every sensor */
-  qmb_real ba_hold;     /* s the accelerometer bias stays frozen (opt.acc_bias_learn_*) */
-  qmb_real unsupported; /* s since the last step with a contact */
-  qmb_real supported;   /* s of contact without a break */
-  int no_support;       /* latched: QMB_FAULT_NO_SUPPORT */
-  qmb_real up_root[3];  /* the world's up in root axes at qmb_reset ("upright") */
+  qmb_real ba_hold; /* s the accelerometer bias stays frozen (opt.acc_bias_learn_*) */
+  qmb_real bg_hold; /* s the gyro bias on axis bg_axis stays frozen (opt.gyro_bias_hold_time) */
+  int bg_axis;      /* the root gyro's axis nearest the vertical, 0..2 */
+  unsigned long bg_events;              /* lift-offs + slips when last looked at */
+  qmb_real still_ref[QMB_MAX_ENCODERS]; /* the encoders where the robot last stood still */
+  int still_ref_valid;
+  qmb_real unsupported;                   /* s since the last step with a contact */
+  qmb_real supported;                     /* s of contact without a break */
+  int no_support;                         /* latched: QMB_FAULT_NO_SUPPORT */
+  qmb_real up_root[3];                    /* the world's up in root axes at qmb_reset ("upright") */
   qmb_real sole_rel[QMB_MAX_CONTACTS][3]; /* kinematic sole relative to the lowest other */
   int sole_rel_valid;
   /* the frame drift (opt.drift_*, qmb_common.c): the covariance of (dx, dy,

@@ -162,6 +162,13 @@ typedef struct qmb_options_ {
   qmb_real slip_yaw;         /* rad/sqrt(s): about the vertical */
   qmb_real acc_bias_learn_acc;  /* m/s^2: | |acc| - g | above which the acc bias is frozen */
   qmb_real acc_bias_learn_time; /* s it stays frozen after that */
+  qmb_real gyro_bias_hold_time; /* s the root gyro's bias about its axis nearest the vertical
+                                   stays frozen after the robot moved: a lift-off, a slip, or
+                                   an encoder turned by more than still_enc (the kinematics'
+                                   heading then errs like a bias; standing it is right; 0: off) */
+  qmb_real still_enc;           /* rad: a joint turned this much from where it stood moves */
+  qmb_real still_rate;          /* rad/s: standing still on its feet (no motion for
+                                   gyro_bias_hold_time) the root turns within this (0: off) */
   qmb_real support_gap;         /* s without any contact after which the robot is not walking */
   qmb_real no_support_vel;      /* m/s: then its root velocity is 0 within this (0: off) */
   qmb_real no_support_acc;      /* m/s^2: and its specific force is gravity within this (0: off) */

@@ -186,6 +186,20 @@ START_TEST(test_options_slip_soften) {
 }
 END_TEST
 
+/* the standstill's options (the vertical gyro bias held while moving, the
+ * root's rate standing still): at least 0 and finite; 0 turns them off */
+START_TEST(test_options_still) {
+  base();
+  EXPECT(QMB_ERR_MODEL, bad.opt.gyro_bias_hold_time = -1);
+  EXPECT(QMB_ERR_MODEL, bad.opt.gyro_bias_hold_time = (qmb_real)INFINITY);
+  EXPECT(QMB_ERR_MODEL, bad.opt.still_enc = (qmb_real)NAN);
+  EXPECT(QMB_ERR_MODEL, bad.opt.still_enc = (qmb_real)-0.01);
+  EXPECT(QMB_ERR_MODEL, bad.opt.still_rate = (qmb_real)-1e-3);
+  EXPECT(QMB_ERR_MODEL, bad.opt.still_rate = (qmb_real)INFINITY);
+  EXPECT(QMB_OK, bad.opt.gyro_bias_hold_time = bad.opt.still_enc = bad.opt.still_rate = 0);
+}
+END_TEST
+
 START_TEST(test_options) {
   base();
   EXPECT(QMB_ERR_MODEL, bad.opt.dt_min = 0);
@@ -279,8 +293,12 @@ START_TEST(test_defaults) {
 END_TEST
 
 int main(void) {
-  const check_test tests[] = {{test_counts_and_capacities, 1},  {test_bodies_and_joints, 1},
-                              {test_links_sensors_contacts, 1}, {test_options, 1},
-                              {test_options_slip_soften, 1},    {test_defaults, 1}};
+  const check_test tests[] = {{test_counts_and_capacities, 1},
+                              {test_bodies_and_joints, 1},
+                              {test_links_sensors_contacts, 1},
+                              {test_options, 1},
+                              {test_options_slip_soften, 1},
+                              {test_options_still, 1},
+                              {test_defaults, 1}};
   return CHECK_RUN_TABLE("model", "core", 0, tests);
 }

@@ -1047,8 +1047,97 @@ START_TEST(test_gyro_beyond_bound_rejected) {
 }
 END_TEST
 
+/* the biped with a 3-axis gyro standing still, its vertical axis reading a
+ * bias b; steps n samples, returns the error of the vertical bias estimate */
+static double still_bias_error(qmb_model *m, qmb_data *dd, double b, int n) {
+  qmb_real enc[12];
+  m->imu[0].gyro_axes = 7;
+  tm_biped_stand(m, dd, enc);
+  qmb_input in;
+  for (int k = 0; k < n; k++) {
+    tm_biped_input(&in, enc, 30, 30);
+    in.imu[0].gyro_valid = 7;
+    in.imu[0].gyro[2] = (qmb_real)b;
+    ck_assert_int_ge(qmb_step(m, dd, &in), 0);
+    ck_assert(all_finite(m, dd));
+  }
+  return (double)dd->gyro_bias[2] - b;
+}
+
+/* standing still, the root's vertical rate is 0 (opt.still_rate): a
+ * vertical gyro learns its bias from it, within 2e-4 rad/s in 1 s (measured
+ * 2.7e-5 off, std 1.1e-3); the contacts alone teach it more slowly
+ * (measured 1.9e-4 off, std 2.9e-3) */
+START_TEST(test_standstill_teaches_vertical_bias) {
+  qmb_model m;
+  tm_biped(&m);
+  const double e = still_bias_error(&m, &d, 0.01, 200);
+  ck_assert_msg(fabs(e) < 2e-4, "bias error %g", e);
+  ck_assert_int_eq((int)d.count.still, 199); /* from the touchdown at the first step on */
+  ck_assert_int_eq((int)d.count.bg_frozen, 0);
+  const double sd = sqrt((double)d.Pc[(QMB_CM_BG + 2) * QMB_NC + QMB_CM_BG + 2]);
+  ck_assert_msg(sd < 1.5e-3, "bias std %g", sd);
+  tm_biped(&m);
+  m.opt.still_rate = 0; /* off: the contacts alone */
+  const double e0 = still_bias_error(&m, &d, 0.01, 200);
+  const double sd0 = sqrt((double)d.Pc[(QMB_CM_BG + 2) * QMB_NC + QMB_CM_BG + 2]);
+  ck_assert_msg(fabs(e0) > 4 * fabs(e) && sd0 > 2 * sd, "without: %g (std %g), with: %g (std %g)",
+                e0, sd0, e, sd);
+  ck_assert_int_eq((int)d.count.still, 0);
+}
+END_TEST
+
+/* moving (here: a joint turned by 2 * still_enc, then a lift-off), the
+ * vertical gyro bias is a consider state for gyro_bias_hold_time: its
+ * estimate stays bit for bit while the gyro reads another bias and its
+ * variance only grows by the bias walk; standing still again it is learnt */
+START_TEST(test_vertical_bias_held_while_moving) {
+  qmb_model m;
+  tm_biped(&m);
+  (void)still_bias_error(&m, &d, 0.01, 200);
+  const qmb_real b0 = d.gyro_bias[2];
+  qmb_real enc[12];
+  tm_biped_stand(&m, &d, enc); /* (the encoders; d is reset below) */
+  tm_biped(&m);
+  (void)still_bias_error(&m, &d, 0.01, 200);
+  ck_assert(d.gyro_bias[2] == b0);
+  ck_assert(d.bg_axis == 2 && !(d.bg_hold > 0));
+  const int gi = (QMB_CM_BG + 2) * QMB_NC + QMB_CM_BG + 2;
+  qmb_input in;
+  const int nhold = (int)(m.opt.gyro_bias_hold_time / (qmb_real)0.005);
+  for (int k = 0; k < nhold + 200; k++) {
+    tm_biped_input(&in, enc, k >= 50 && k < 60 ? 0 : 30, 30); /* a lift-off at 50 */
+    in.imu[0].gyro_valid = 7;
+    in.imu[0].gyro[2] = (qmb_real)0.02;
+    if (k == 0) in.enc[0] += 2 * m.opt.still_enc; /* the left hip turns */
+    const qmb_real v0 = d.Pc[gi];
+    ck_assert_int_ge(qmb_step(&m, &d, &in), 0);
+    ck_assert(all_finite(&m, &d));
+    const int held = k < 50 + nhold; /* from the lift-off's step on */
+    if (held) {
+      ck_assert_msg(d.gyro_bias[2] == b0, "step %d: bias %g", k, (double)d.gyro_bias[2]);
+      ck_assert_msg(d.Pc[gi] >= v0, "step %d: variance %g < %g", k, (double)d.Pc[gi], (double)v0);
+      ck_assert(d.bg_hold > 0 || k == 50 + nhold - 1);
+    }
+  }
+  ck_assert_int_ge((int)d.count.bg_frozen, 50 + nhold - 1);
+  /* standing still again: learnt (towards the new reading, at the rate its
+   * small variance allows) */
+  ck_assert_msg(d.gyro_bias[2] > b0 + (qmb_real)3e-3, "bias %g", (double)d.gyro_bias[2]);
+  /* an IMU mounted on its side (its x axis up) holds its x axis */
+  tm_biped(&m);
+  const qmb_real s = (qmb_real)0.70710678118654752;
+  const qmb_real qy[4] = {s, 0, -s, 0}; /* -90 degrees about y: sensor x = body z */
+  qmb_la_copy(m.imu[0].quat, qy, 4);
+  (void)still_bias_error(&m, &d, 0, 2);
+  ck_assert_int_eq(d.bg_axis, 0);
+}
+END_TEST
+
 int main(void) {
   const check_test tests[] = {{test_null_and_init, 1},
+                              {test_standstill_teaches_vertical_bias, 1},
+                              {test_vertical_bias_held_while_moving, 1},
                               {test_lying_bias_bound, 1},
                               {test_gyro_beyond_bound_rejected, 1},
                               {test_configuration_mismatch, 1},

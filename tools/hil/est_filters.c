@@ -198,7 +198,8 @@ static void legodo_states(const est_filter *f, est_states *x, qmb_estimate_t *e)
   memcpy(e->gyro_bias, o.gyro_bias, sizeof e->gyro_bias);
   e->faults = (int32_t)f->lo->faults;
   e->has_cov = 0; /* no covariance: root_cov and cov_diag are zeros */
-  for (int c = 0; c < m->ncontact; c++) x->contact[c] = (int8_t)(c == o.support);
+  for (int c = 0; c < m->ncontact && c < QMB_MAX_CONTACTS; c++)
+    x->contact[c] = (int8_t)(c == o.support);
 }
 
 static void publish(est_node *n, est_filter *f, const est_sample *s, int st, int64_t ns) {

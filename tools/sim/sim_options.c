@@ -77,6 +77,7 @@ static void usage_walk_floor(FILE *f) {
       "walking:\n"
       "  --speed V               m/s (default 0.07)\n"
       "  --step-duration S       one step (default 0.5)\n"
+      "  --stand-time S          standing still before the first step (default 0.5)\n"
       "  --step-length M         per step; overrides --speed (speed = length / duration)\n"
       "  --step-height M         swing-foot lift (default 0.02)\n"
       "  --max-steps N           stop after N steps (default: walk to the end)\n"
@@ -204,6 +205,7 @@ static int numeric_table(sim_options *o, num_opt *t) {
       {"settle", &o->settle, 0, 0, 10, 1},
       {"speed", &o->walk.speed, 0, 0, 0.5, 1},
       {"step-duration", &o->walk.step_duration, 0, 0.2, 2, 1},
+      {"stand-time", &o->walk.t_start, 0, 0, 3600, 1},
       {"step-length", &o->walk.step_length, 0, 0, 0.2, 1},
       {"step-height", &o->walk.step_height, 0, 0, 0.06, 1},
       {"max-steps", 0, &o->walk.max_steps, 0, SIM_WALK_MAX_STEPS - 1, 1},
@@ -523,7 +525,8 @@ void sim_options_string(const sim_options *o, double physics_dt, char *buf, int 
   put(&k, "speed=%g step_duration=%g step_length=%g step_height=%g com_height=%g ds_ratio=%g",
       w->speed, w->step_duration, w->step_length > 0 ? w->step_length : w->speed * w->step_duration,
       w->step_height, w->com_height, w->ds_ratio);
-  put(&k, "torso_pitch=%g max_steps=%d gait_var=%g", o->torso_pitch, w->max_steps, o->gait_var);
+  put(&k, "torso_pitch=%g max_steps=%d gait_var=%g stand_time=%g", o->torso_pitch, w->max_steps,
+      o->gait_var, w->t_start);
   put(&k, "acc_noise=%g acc_bias=%g acc_quant=%g acc_range=%g acc_scale=%g", s->acc_noise,
       s->acc_bias, s->acc_quant, s->acc_range, s->acc_scale);
   put(&k,
