@@ -16,14 +16,14 @@
 set(QMB_BUDGET_GEODE_WORST_MS 5.0 CACHE STRING "nao: Geode estimate, worst step (ms)")
 set(QMB_BUDGET_HOST_MEDIAN_NS 250000 CACHE STRING "nao: host median ns per step")
 # the bound of the iteration limit (opt.max_iter = 2, opt.max_lin = 1: one
-# linearised solve and one chord step), a target: 3.83 ms measured (met), and
-# 4.09 with the slip path on every step (met; also held at that + 5 %, 4.3,
+# linearised solve and one chord step), a target: 3.81 ms measured (met), and
+# 4.08 with the slip path on every step (met; also held at that + 5 %, 4.3,
 # so that the slip path's work cannot grow back unseen: 4.91 when the
 # covariance updates still ran over a slipped contact's rows); missed
 # targets, held at the measured value + 10 % (recorded walk unless named;
 # Geode build -O3, port/toolchain-geode.cmake): all branches mispredicted
-# 5.09, cold and all mispredicted at once 5.60; cold caches 4.16 and a
-# bimodal predictor's mispredictions 3.82 (met). Before this revision's
+# 5.05, cold and all mispredicted at once 5.57; cold caches 4.16 and a
+# bimodal predictor's mispredictions 3.81 (met). Before this revision's
 # repeated work was taken out (README, "Budgets on the Geode"): worst 3.76,
 # bound 4.03, 4.30 with slips
 set(QMB_BUDGET_GEODE_BOUND_MS 5.0 CACHE STRING "nao: worst step, all max_iter iterations (ms)")
@@ -32,14 +32,14 @@ set(QMB_BUDGET_GEODE_BPRED_MS 5.0 CACHE STRING "nao: worst step, bimodal predict
 set(QMB_BUDGET_GEODE_COLD_MS 5.0 CACHE STRING "nao: worst step, caches cold (ms)")
 set(QMB_BUDGET_GEODE_BRANCH_MS 5.6 CACHE STRING "nao: worst step, all branches mispredicted (ms)")
 set(QMB_BUDGET_GEODE_PESSIMISTIC_MS 6.2 CACHE STRING "nao: worst step, all of the above (ms)")
-# nao_full: worst 4.68 ms (goal 2.5: missed), bound 4.94 (goal 5: met, the
-# target asserted), cold 5.27 (4.87, 5.28, 5.44 before this revision)
+# nao_full: worst 4.66 ms (goal 2.5: missed), bound 4.93 (goal 5: met, the
+# target asserted), cold 5.26 (4.87, 5.28, 5.44 before this revision)
 set(QMB_BUDGET_FULL_WORST_MS 5.15 CACHE STRING "nao_full: worst step (ms)")
 set(QMB_BUDGET_FULL_BOUND_MS 5.0 CACHE STRING "nao_full: forced-iteration bound (ms)")
 set(QMB_BUDGET_FULL_COLD_MS 5.8 CACHE STRING "nao_full: worst step, caches cold (ms)")
 # nao on the realistic walk (regress_walk) and the collision (bench_collision):
-# worst 3.91 / 3.95 ms, bound 3.91 / 3.95, with slips 4.10 / 4.10 (also held
-# at + 5 %, as above) and cold 4.43 / 4.47 (met: the 5 ms target; 4.11 /
+# worst 3.89 / 3.93 ms, bound 3.89 / 3.93, with slips 4.08 / 4.08 (also held
+# at + 5 %, as above) and cold 4.42 / 4.46 (met: the 5 ms target; 4.11 /
 # 4.16, 4.31 and 4.63 / 4.67 before this revision)
 set(QMB_BUDGET_REAL_WORST_MS 5.0 CACHE STRING "nao, realistic walk and collision: worst step (ms)")
 set(QMB_BUDGET_REAL_BOUND_MS 5.0 CACHE STRING "nao, realistic walk and collision: bound (ms)")
@@ -47,11 +47,12 @@ set(QMB_BUDGET_REAL_BOUND_SLIP_MS 4.35 CACHE STRING "nao, realistic walk and col
 set(QMB_BUDGET_REAL_COLD_MS 5.0 CACHE STRING "nao, realistic walk and collision: cold (ms)")
 # the figures of the README's table whose target is met (or that have none),
 # held at their measured value + 10 % as well, so that a regression fails
-# before it reaches the target: nao, recorded walk, median 2.63 ms, worst
-# 3.65, bound 3.83, cold 4.16, bimodal 3.82, instructions 553,081 / 754,311 /
-# 785,091 (median / worst / bound); nao_full median 3.65, with slips 5.31,
-# bimodal 4.90, instructions 761,947 / 964,597 / 1,011,385; the realistic walk
-# and the collision worst and bound 3.91 / 3.95 ms
+# before it reaches the target: nao, recorded walk, median 2.62 ms, worst
+# 3.64, bound 3.81, cold 4.16, bimodal 3.81, instructions 548,240 / 746,329 /
+# 777,119 (median / worst / bound); nao_full median 3.64, with slips 5.29,
+# bimodal 4.89, instructions 757,222 / 956,669 / 1,003,468; the realistic walk
+# and the collision worst and bound 3.89 / 3.93 ms (the limits below were set
+# from the last revision's figures, 0-1 % higher)
 set(QMB_BUDGET_HOLD_NAO "geode_ms_median=2.9;geode_ms_worst=4.0;geode_ms_bound=4.2;geode_ms_worst_cold=4.6;geode_ms_worst_bpred=4.2;instr_median=610000;instr_worst=832000;instr_bound=867000"
     CACHE STRING "nao, recorded walk: the measured figures + 10 % (KEY=LIMIT list)")
 set(QMB_BUDGET_HOLD_FULL "geode_ms_median=4.0;geode_ms_bound_slip=5.85;geode_ms_worst_bpred=5.4;instr_median=842000;instr_worst=1065000;instr_bound=1118000"
