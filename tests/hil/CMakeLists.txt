@@ -154,6 +154,19 @@ ${_check} walk '${_hil}/mismatch' --filters ${QMB_HIL_FILTERS} ${_mis_limits}")
     COMMAND sh -c "rm -rf '${_hil}/rcollision' && '${QMB_HIL_RUNNER}' --experiment collision --out '${_hil}/rcollision' --seed ${QMB_HIL_TEST_SEED} --duration 20 --impact-time ${QMB_HIL_TEST_IMPACT} --no-plots && ${_check} collision '${_hil}/rcollision' --walk '${_hil}/rwalk' --impact ${QMB_HIL_TEST_IMPACT} --filters ${QMB_HIL_FILTERS} ${_rcoll_limits}")
   set_tests_properties(hil_collision_realistic PROPERTIES LABELS integration TIMEOUT 240
     FIXTURES_REQUIRED hil_rwalk_run RUN_SERIAL TRUE)
+  # the NAO V5/V6's 3-axis gyro (model set nao_v5) after a 3 s stand, seed 1,
+  # realistic profile: the vertical gyro bias learnt standing still and held
+  # while walking (README, Choices). Measured: QMB 77.3 mm end, 37.5 mm RMS,
+  # yaw 4.34 deg, tilt 0.88 deg RMS, 18.0 mm/s; NEES position 1.65,
+  # orientation 2.40, velocity 1.54 (97.7 %), angular velocity 2.49 (95.5 %);
+  # leg odometry 46 mm, yaw 0.10 deg, tilt 1.20 deg, 42 mm/s. Without the hold
+  # and the standstill (gyro_bias_hold_time = still_rate = 0): 90.6 mm and
+  # 5.99 deg, so those two limits are the measured values + 10 % and + 15 %
+  # (the others 1.5x, as the tables'); tilt and velocity below leg odometry's
+  set(_gyro3_limits "--max qmb.com_pos_err_final_m=0.085 --max qmb.yaw_err_final_rad=0.0871 --max qmb.com_pos_err_rms_m=0.056 --max qmb.tilt_err_rms_rad=0.0229 --max qmb.com_vel_err_rms_mps=0.027 --max qmb.nees.position.mean=6 --min qmb.nees.position.mean=1 --min qmb.nees.position.share_within_bound=0.9 --max qmb.nees.orientation.mean=6 --min qmb.nees.orientation.mean=1 --min qmb.nees.orientation.share_within_bound=0.9 --max qmb.nees.velocity.mean=6 --min qmb.nees.velocity.mean=1 --min qmb.nees.velocity.share_within_bound=0.9 --max qmb.nees.angular_velocity.mean=6 --min qmb.nees.angular_velocity.mean=1 --min qmb.nees.angular_velocity.share_within_bound=0.9 --less qmb.tilt_err_rms_rad,leg_odometry.tilt_err_rms_rad --less qmb.com_vel_err_rms_mps,leg_odometry.com_vel_err_rms_mps")
+  add_test(NAME hil_walk_gyro3
+    COMMAND sh -c "rm -rf '${_hil}/gyro3' && '${QMB_HIL_RUNNER}' --experiment walk --out '${_hil}/gyro3' --seed ${QMB_HIL_TEST_SEED} --duration 20 --no-plots --sim-arg --gyro-axes --sim-arg 3 --sim-arg --stand-time --sim-arg 3 --est-arg --model --est-arg nao_v5 && ${_check} walk '${_hil}/gyro3' --filters ${QMB_HIL_FILTERS} ${_gyro3_limits}")
+  set_tests_properties(hil_walk_gyro3 PROPERTIES LABELS integration TIMEOUT 240 RUN_SERIAL TRUE)
   # the fallback without network namespaces: replay of the simulator's own log
   add_test(NAME hil_replay_fallback
     COMMAND sh -c "rm -rf '${_hil}/replay' && '${QMB_HIL_RUNNER}' --experiment walk --mode replay \

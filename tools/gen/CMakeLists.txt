@@ -109,6 +109,10 @@ if(EXISTS ${QMB_NAO_XML})
   # full body: torso, head, upper arms, forearms, legs (12 bodies)
   qmb_generate_model(NAME nao_full MODEL ${QMB_NAO_XML} DEPENDS ${qmb_nao_model_files}
     ARGS --bodies torso,Head,LBicep,LForeArm,RBicep,RForeArm,${legs} ${nao_sensors})
+  # the default bodies with the NAO V5/V6's 3-axis gyro (the estimator's model
+  # set nao_v5; the test hil_walk_gyro3)
+  qmb_generate_model(NAME nao_v5 MODEL ${QMB_NAO_XML} DEPENDS ${qmb_nao_model_files}
+    ARGS --bodies torso,${legs} --gyro-axes xyz --contact-on 0.08 --contact-off 0.04)
 
   add_library(qmb_model_nao STATIC ${qmb_model_nao_SOURCES} ${qmb_model_nao_baseline_SOURCES})
   target_include_directories(qmb_model_nao PUBLIC ${QMB_GENERATED_MODEL_DIR})
@@ -127,8 +131,11 @@ if(EXISTS ${QMB_NAO_XML})
       CACHE INTERNAL "generated NAO model tables for the default qmb build")
   set(QMB_GENERATED_MODEL_SOURCES_NAO_FULL ${QMB_GENERATED_MODEL_DIR}/qmb_model_nao_full.c
       CACHE INTERNAL "generated full-body NAO model table (qmb_full capacities)")
+  set(QMB_GENERATED_MODEL_SOURCES_NAO_V5 ${QMB_GENERATED_MODEL_DIR}/qmb_model_nao_v5.c
+      CACHE INTERNAL "generated NAO V5/V6 model table (3-axis gyro; the estimator node's)")
   add_custom_target(qmb_models_generated DEPENDS
-    ${qmb_model_nao_SOURCES} ${qmb_model_nao_baseline_SOURCES} ${qmb_model_nao_full_SOURCES})
+    ${qmb_model_nao_SOURCES} ${qmb_model_nao_baseline_SOURCES} ${qmb_model_nao_full_SOURCES}
+    ${qmb_model_nao_v5_SOURCES})
   # one owner of the custom commands: the libraries wait for it, so a
   # parallel build never runs the same generation twice at once
   add_dependencies(qmb_model_nao qmb_models_generated)

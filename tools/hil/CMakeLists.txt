@@ -16,11 +16,12 @@ target_link_libraries(qmb-eval PRIVATE qmb_lcm qmb_toolcommon PkgConfig::CJSON m
 target_compile_options(qmb-eval PRIVATE ${QMB_WARNINGS})
 
 # estimator node: needs the library and the generated NAO tables. It runs
-# every model set the build provides (est_models.c: nao, nao_full), so it is
+# every model set the build provides (est_models.c: nao, nao_full, nao_v5), so it is
 # built with the full-body capacities (qmb_full) and compiles the generated
 # tables with them (qmb_est_models, also used by qmb-replay).
 if(TARGET qmb_full AND QMB_GENERATED_MODEL_SOURCES_NAO AND QMB_GENERATED_MODEL_SOURCES_NAO_FULL)
-  set(_tables ${QMB_GENERATED_MODEL_SOURCES_NAO} ${QMB_GENERATED_MODEL_SOURCES_NAO_FULL})
+  set(_tables ${QMB_GENERATED_MODEL_SOURCES_NAO} ${QMB_GENERATED_MODEL_SOURCES_NAO_FULL}
+              ${QMB_GENERATED_MODEL_SOURCES_NAO_V5})
   set_source_files_properties(${_tables} PROPERTIES GENERATED TRUE)
   add_library(qmb_est_models STATIC est_models.c est_pose.c ${_tables})
   target_include_directories(qmb_est_models PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}

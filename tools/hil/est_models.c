@@ -11,6 +11,7 @@
 #include "qmb_model_nao.h"
 #include "qmb_model_nao_baseline.h"
 #include "qmb_model_nao_full.h"
+#include "qmb_model_nao_v5.h"
 
 #define TABLE(n)                                                             \
   {                                                                          \
@@ -21,6 +22,8 @@
 static const est_model_set g_sets[] = {
     {"nao", "NAO, torso + legs (7 bodies; the default)", TABLE(nao), TABLE(nao_baseline)},
     {"nao_full", "NAO, torso, head, arms, legs (12 bodies)", TABLE(nao_full), TABLE(nao_baseline)},
+    {"nao_v5", "NAO V5/V6 (3-axis gyro), torso + legs (7 bodies)", TABLE(nao_v5),
+     TABLE(nao_baseline)},
 };
 
 const est_model_set *est_model_find(const char *name) {
