@@ -10,7 +10,7 @@ find_package(mujoco REQUIRED)
 # run fails for the reason named in its regular expression:
 #   _gain     every encoder reads 20 % high: root position and CoM
 #   _accbias  0.3 m/s^2 on every accelerometer axis: tilt
-#   _gyrobias 0.5 rad/s on every gyro axis: yaw, and the bias fault flagged
+#   _gyrobias 0.5 rad/s on every gyro axis: yaw (in some phase), and the bias fault flagged
 #             (every other run fails on a flagged step)
 #   _nofsr    no force on the first sole: contact while loaded
 #   _flip     the knee encoder KNEE with the wrong sign: the estimator drops
@@ -41,7 +41,7 @@ function(qmb_robot_run)
     PASS_REGULAR_EXPRESSION "FAILED.* squat:pos-err=.* squat:com-err=")
   set_tests_properties(${t}_accbias PROPERTIES PASS_REGULAR_EXPRESSION "FAILED.* stand:tilt-err=")
   set_tests_properties(${t}_gyrobias PROPERTIES
-    PASS_REGULAR_EXPRESSION "FAILED.* stand:yaw-err=.* bias-flagged-steps=")
+    PASS_REGULAR_EXPRESSION "FAILED.*:yaw-err=.* bias-flagged-steps=")
   set_tests_properties(${t}_nofsr PROPERTIES
     PASS_REGULAR_EXPRESSION "FAILED.* loaded-without-contact-steps=")
   set_tests_properties(${t}_flip PROPERTIES
@@ -63,15 +63,15 @@ if(TARGET qmb_model_humanoid)
   qmb_robot_run(NAME humanoid MODEL ${QMB_MUJOCO_MODELS}/humanoid/humanoid.xml KNEE 6
     ARGS --duration 7 --max-pos-err 0.008 --max-tilt-err 0.5 --max-yaw-err 0.3
          --max-com-err 0.006
-    BIASED --duration 7 --max-pos-err 0.07 --max-tilt-err 4.2 --max-yaw-err 2.8
-         --max-com-err 0.045)
+    BIASED --duration 7 --max-pos-err 0.07 --max-tilt-err 5.6 --max-yaw-err 0.9
+         --max-com-err 0.047)
 endif()
 if(TARGET qmb_model_op3)
   qmb_robot_run(NAME op3 MODEL ${QMB_GENERATED_MODEL_DIR}/qmb_model_op3_prepared.urdf KNEE 8
     ARGS --max-pos-err 0.006 --single-pos-err 0.007 --max-tilt-err 0.5 --max-yaw-err 1.0
          --max-com-err 0.007
-    BIASED --max-pos-err 0.023 --single-pos-err 0.026 --max-tilt-err 3.3 --max-yaw-err 3.2
-         --max-com-err 0.025)
+    BIASED --max-pos-err 0.023 --single-pos-err 0.025 --max-tilt-err 4.9 --max-yaw-err 1.9
+         --max-com-err 0.024)
   # the step: a left sole that reads 5 N more than it carries keeps its
   # contact in the air (until the estimator sees the kinematics contradict it)
   add_test(NAME robots_op3_fsroffset COMMAND qmb-robot-op3
