@@ -500,6 +500,9 @@ static qmb_status standstill(const qmb_model *m, qmb_data *d) {
   Hc[0][11] = 1; /* the root's angular velocity about the world's z */
   nu[0] = -d->x[0].w[2];
   rv[0] = m->opt.still_rate * m->opt.still_rate;
+  /* a gyro that reads a turn 5 sigma beyond what standing still allows is
+   * not taught by it (a bias far off is learnt by the contacts first) */
+  if (nu[0] * nu[0] > 25 * (d->Pc[11 * QMB_NC + 11] + rv[0])) return QMB_OK;
   qmb_count(&d->count.still);
   return qmb_cm_update_common(m, d, 1, (const qmb_real(*)[QMB_NC])Hc, nu, rv);
 }

@@ -63,15 +63,15 @@ if(TARGET qmb_model_humanoid)
   qmb_robot_run(NAME humanoid MODEL ${QMB_MUJOCO_MODELS}/humanoid/humanoid.xml KNEE 6
     ARGS --duration 7 --max-pos-err 0.008 --max-tilt-err 0.5 --max-yaw-err 0.3
          --max-com-err 0.006
-    BIASED --duration 7 --max-pos-err 0.07 --max-tilt-err 5.6 --max-yaw-err 0.9
-         --max-com-err 0.047)
+    BIASED --duration 7 --max-pos-err 0.07 --max-tilt-err 4.2 --max-yaw-err 3.3
+         --max-com-err 0.045)
 endif()
 if(TARGET qmb_model_op3)
   qmb_robot_run(NAME op3 MODEL ${QMB_GENERATED_MODEL_DIR}/qmb_model_op3_prepared.urdf KNEE 8
     ARGS --max-pos-err 0.006 --single-pos-err 0.007 --max-tilt-err 0.5 --max-yaw-err 1.0
          --max-com-err 0.007
-    BIASED --max-pos-err 0.023 --single-pos-err 0.025 --max-tilt-err 4.9 --max-yaw-err 1.9
-         --max-com-err 0.024)
+    BIASED --max-pos-err 0.023 --single-pos-err 0.026 --max-tilt-err 3.3 --max-yaw-err 3.6
+         --max-com-err 0.025)
   # the step: a left sole that reads 5 N more than it carries keeps its
   # contact in the air (until the estimator sees the kinematics contradict it)
   add_test(NAME robots_op3_fsroffset COMMAND qmb-robot-op3

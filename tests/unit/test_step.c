@@ -1084,6 +1084,14 @@ START_TEST(test_standstill_teaches_vertical_bias) {
   ck_assert_msg(fabs(e0) > 4 * fabs(e) && sd0 > 2 * sd, "without: %g (std %g), with: %g (std %g)",
                 e0, sd0, e, sd);
   ck_assert_int_eq((int)d.count.still, 0);
+  /* a gyro reading a turn far beyond standing still (0.5 rad/s: 2.5 x the
+   * bias bound) is not taught by it while it contradicts it by more than 5
+   * sigma (the robot may be turned unseen, or the gyro is broken): of the 49
+   * supported steps, measured 31 (27 in the float build) take the update,
+   * all 49 without the gate */
+  tm_biped(&m);
+  (void)still_bias_error(&m, &d, 0.5, 50);
+  ck_assert_msg(d.count.still < 45, "standstill updates %lu", d.count.still);
 }
 END_TEST
 
