@@ -337,10 +337,9 @@ static qmb_status check_sensors(const qmb_model *m) {
   return QMB_OK;
 }
 
-/* the standstill's options (still_defaults) */
-static int still_ok(const qmb_options *o) {
-  const qmb_real v[] = {o->gyro_bias_hold_time, o->still_enc, o->still_rate};
-  for (int i = 0; i < 3; i++) {
+/* every one of v[0..n) at least 0 and finite */
+static int all_nonneg(const qmb_real *v, unsigned n) {
+  for (unsigned i = 0; i < n; i++) {
     if (!(v[i] >= 0) || !qmb_finite(v[i])) return 0;
   }
   return 1;
@@ -389,6 +388,9 @@ static qmb_status check_options(const qmb_options *o) {
                              o->floor_height_std,
                              o->acc_bias_learn_acc,
                              o->acc_bias_learn_time,
+                             o->gyro_bias_hold_time,
+                             o->still_enc,
+                             o->still_rate,
                              o->support_gap,
                              o->no_support_vel,
                              o->no_support_acc,
@@ -397,10 +399,7 @@ static qmb_status check_options(const qmb_options *o) {
                              o->vel_lag_std,
                              o->vel_noise_std,
                              o->relin_rot};
-  for (unsigned i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
-    if (!(nonneg[i] >= 0) || !qmb_finite(nonneg[i])) return QMB_ERR_MODEL;
-  }
-  if (!still_ok(o)) return QMB_ERR_MODEL;
+  if (!all_nonneg(nonneg, sizeof nonneg / sizeof nonneg[0])) return QMB_ERR_MODEL;
   if (!(o->gyro_lead <= QMB_GYRO_LEAD_MAX) || !(o->vel_lag_std <= 1)) return QMB_ERR_MODEL;
   if (!(o->vel_noise_std <= 10)) return QMB_ERR_MODEL; /* m/s: more is no walking robot's */
   if (!(o->slip_soften_vel >= 1) || !(o->slip_soften_vel <= QMB_R(1e6)) ||
